@@ -1,0 +1,5 @@
+"""The ``mauav`` command line."""
+
+from mauav.cli.main import main
+
+__all__ = ["main"]

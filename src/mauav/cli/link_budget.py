@@ -1,0 +1,62 @@
+"""``mauav link-budget``: what the chosen parameters imply for each antenna."""
+
+import click
+
+from mauav.cli.common import Config, config_options, echo_json, friendly_errors
+from mauav.physics.link import RATE_DISTANCES_M, LinkBudget, link_budget
+
+
+def _radius_text(lb: LinkBudget, altitude_m: float) -> str:
+    if lb.coverage_radius_m is None:
+        return f"reads nothing ({lb.binding_constraint} fails even at 0 m, H = {altitude_m:g} m)"
+    text = f"{lb.coverage_radius_m:.2f} ({lb.binding_constraint} binds)"
+    return text if lb.contiguous else text + ", not contiguous"
+
+
+def format_table(budgets: list[LinkBudget], config: Config, preset_label: str) -> str:
+    """The human-readable link-budget table."""
+    h = config.scenario.altitude_m
+    rows: list[tuple[str, list[str]]] = [
+        ("coverage radius [m]", [_radius_text(b, h) for b in budgets]),
+        ("reader power at 0 m [dBm]", [f"{b.reader_power_at_0m_dbm:.2f}" for b in budgets]),
+        ("BD power at 0 m [dBm]", [f"{b.bd_power_at_0m_dbm:.2f}" for b in budgets]),
+        ("SNR at 0 m [dB]", [f"{b.snr_at_0m_db:.2f}" for b in budgets]),
+        ("C4 margin at 0 m [dB]", [f"{b.c4_margin_at_0m_db:+.2f}" for b in budgets]),
+        ("C5 margin at 0 m [dB]", [f"{b.c5_margin_at_0m_db:+.2f}" for b in budgets]),
+    ]
+    for d in RATE_DISTANCES_M:
+        cells = [
+            f"{b.rates_bps[d] / 1e6:.2f}" if b.readable[d] else "not readable" for b in budgets
+        ]
+        rows.append((f"rate at {d:g} m [Mbit/s]", cells))
+    rows.append(("hover power P_f(0) [W]", [f"{b.hover_power_w:.2f}" for b in budgets]))
+    v = config.scenario.speed_m_s
+    rows.append((f"power at v_u = {v:g} m/s [W]", [f"{b.cruise_power_w:.2f}" for b in budgets]))
+    header = [f"{b.antenna.upper()} ({b.gain_dbi:g} dBi)" for b in budgets]
+    widths = [max(len(header[i]), *(len(r[1][i]) for r in rows)) for i in range(len(budgets))]
+    label_w = max(len(r[0]) for r in rows)
+    lines = [
+        f"Link budget: preset {preset_label}, xi = {budgets[0].xi_db:.2f} dB, "
+        f"H = {h:g} m, distances horizontal",
+        "  ".join([" " * label_w] + [hd.rjust(w) for hd, w in zip(header, widths, strict=True)]),
+    ]
+    for label, cells in rows:
+        lines.append("  ".join([label.ljust(label_w)] + [c.rjust(w) for c, w in zip(cells, widths, strict=True)]))
+    return "\n".join(lines)
+
+
+@click.command("link-budget")
+@config_options
+@click.option("--antenna", type=click.Choice(["ma", "fpa", "both"]), default="both", show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print the same numbers as JSON.")
+@click.pass_context
+@friendly_errors
+def link_budget_command(ctx: click.Context, config: Config, antenna: str, as_json: bool) -> None:
+    """Coverage radius, powers, SNR and rates of the MA and the FPA."""
+    antennas = ["ma", "fpa"] if antenna == "both" else [antenna]
+    budgets = [link_budget(config, a) for a in antennas]
+    label = ctx.params.get("preset_name") or "paper"
+    if as_json:
+        echo_json({"config": config.to_dict(), "antennas": {b.antenna: b.to_dict() for b in budgets}})
+    else:
+        click.echo(format_table(budgets, config, label))

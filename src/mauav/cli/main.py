@@ -1,0 +1,18 @@
+"""Entry point of the ``mauav`` console script."""
+
+import click
+
+from mauav import __version__
+from mauav.cli.link_budget import link_budget_command
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="mauav")
+def main() -> None:
+    """Movable-antenna UAV data collection from backscatter sensors."""
+
+
+main.add_command(link_budget_command)
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,30 @@
+"""UAV-BD geometry (paper Sec. II-A, eqs. 1-2 and the distance r_k of Sec. II-B)."""
+
+import jax.numpy as jnp
+from jax.typing import ArrayLike
+
+TWO_PI = 2.0 * jnp.pi
+
+
+def horizontal_distance_m(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike) -> jnp.ndarray:
+    """d_k [m]: horizontal UAV-BD distance; positions [..., 2] broadcast against each other."""
+    delta = jnp.asarray(bd_xy_m) - jnp.asarray(uav_xy_m)
+    return jnp.sqrt(jnp.sum(delta * delta, axis=-1))
+
+
+def distance_3d_m(horizontal_m: ArrayLike, altitude_m: ArrayLike) -> jnp.ndarray:
+    """r_k = sqrt(d_k^2 + H^2) [m] (Sec. II-B)."""
+    d = jnp.asarray(horizontal_m)
+    return jnp.sqrt(d * d + jnp.asarray(altitude_m) ** 2)
+
+
+def elevation_rad(horizontal_m: ArrayLike, altitude_m: ArrayLike) -> jnp.ndarray:
+    """theta_k = atan(H / d_k) [rad] in (0, pi/2], eq. (1); pi/2 straight below the UAV."""
+    return jnp.arctan2(jnp.asarray(altitude_m), jnp.asarray(horizontal_m))
+
+
+def azimuth_rad(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike) -> jnp.ndarray:
+    """phi_k = atan2(dy, dx) mod 2 pi [rad] in [0, 2 pi), eq. (2) (MODEL.md 6)."""
+    delta = jnp.asarray(bd_xy_m) - jnp.asarray(uav_xy_m)
+    phi = jnp.arctan2(delta[..., 1], delta[..., 0])
+    return jnp.mod(phi, TWO_PI)

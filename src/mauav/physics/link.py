@@ -1,0 +1,131 @@
+"""Link-budget analysis: what a configuration implies for each antenna.
+
+The coverage radius is the largest horizontal distance at which constraints
+C4 (reader sensitivity) and C5 (BD sensitivity) both hold with the antenna
+pointed at the BD. It is found on a 1 cm grid and refined inside the last
+grid cell, so it is accurate to about 1e-5 m.
+"""
+
+import dataclasses
+from typing import Any
+
+import jax.numpy as jnp
+import numpy as np
+
+from mauav.config import Config
+from mauav.physics.backscatter import (
+    backscatter_efficiency_db,
+    bd_received_power_dbm,
+    data_rate_bps,
+    reader_received_power_dbm,
+    snr_db,
+)
+from mauav.physics.channel import mean_path_loss_db
+from mauav.physics.geometry import distance_3d_m, elevation_rad
+from mauav.physics.propulsion import hover_power_w, propulsion_power_w
+
+RATE_DISTANCES_M = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0)
+"""Horizontal distances [m] at which the report gives the rate."""
+
+_SEARCH_LIMIT_M = 5000.0
+_GRID_STEP_M = 0.01
+
+
+def antenna_gain_dbi(config: Config, antenna: str) -> float:
+    """G_TR [dBi] of ``antenna`` ('ma' or 'fpa')."""
+    if antenna == "ma":
+        return config.radio.gain_ma_dbi
+    if antenna == "fpa":
+        return config.radio.gain_fpa_dbi
+    raise ValueError(f"antenna = {antenna!r} is invalid: allowed is 'ma' or 'fpa'")
+
+
+@dataclasses.dataclass(frozen=True)
+class LinkBudget:
+    """The link budget of one antenna under one configuration (SI units unless named)."""
+
+    antenna: str
+    gain_dbi: float
+    xi_db: float
+    coverage_radius_m: float | None
+    """Largest horizontal distance where C4 and C5 hold; None if nothing is readable at all."""
+    binding_constraint: str
+    """'C4' or 'C5': the one that fails first beyond the radius (or already at 0 m)."""
+    contiguous: bool
+    """True when every distance below the radius is readable too."""
+    reader_power_at_0m_dbm: float
+    bd_power_at_0m_dbm: float
+    snr_at_0m_db: float
+    c4_margin_at_0m_db: float
+    c5_margin_at_0m_db: float
+    rates_bps: dict[float, float]
+    readable: dict[float, bool]
+    hover_power_w: float
+    cruise_power_w: float
+    cruise_speed_m_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["rates_bps"] = {f"{d:g}": r for d, r in self.rates_bps.items()}
+        out["readable"] = {f"{d:g}": r for d, r in self.readable.items()}
+        return out
+
+
+def _margins_db(horizontal_m: np.ndarray, gain_dbi: float, config: Config) -> tuple[np.ndarray, np.ndarray]:
+    d = jnp.asarray(horizontal_m, dtype=jnp.float32)
+    h = config.scenario.altitude_m
+    loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
+    c4 = reader_received_power_dbm(loss, config.radio) - config.radio.reader_sensitivity_dbm
+    c5 = bd_received_power_dbm(loss, config.radio) - config.radio.bd_sensitivity_dbm
+    return np.asarray(c4), np.asarray(c5)
+
+
+def coverage_radius_m(config: Config, antenna: str) -> tuple[float | None, str, bool]:
+    """(radius [m] or None, binding constraint, contiguous) for ``antenna``."""
+    gain = antenna_gain_dbi(config, antenna)
+    grid = np.arange(0.0, _SEARCH_LIMIT_M + _GRID_STEP_M, _GRID_STEP_M)
+    c4, c5 = _margins_db(grid, gain, config)
+    ok = (c4 >= 0) & (c5 >= 0)
+    if not ok.any():
+        return None, "C4" if c4[0] < 0 else "C5", True
+    last = int(np.flatnonzero(ok)[-1])
+    contiguous = bool(ok[: last + 1].all())
+    if last == len(grid) - 1:
+        return float(grid[-1]), "none within the search limit", contiguous
+    fine = np.linspace(grid[last], grid[last + 1], 1001)
+    f4, f5 = _margins_db(fine, gain, config)
+    fine_ok = (f4 >= 0) & (f5 >= 0)
+    idx = int(np.flatnonzero(fine_ok)[-1]) if fine_ok.any() else 0
+    beyond = min(idx + 1, len(fine) - 1)
+    binding = "C4" if f4[beyond] < 0 else "C5"
+    return float(fine[idx]), binding, contiguous
+
+
+def link_budget(config: Config, antenna: str) -> LinkBudget:
+    """The link budget of ``antenna`` ('ma' or 'fpa') under ``config``."""
+    gain = antenna_gain_dbi(config, antenna)
+    radius, binding, contiguous = coverage_radius_m(config, antenna)
+    d = jnp.asarray(RATE_DISTANCES_M, dtype=jnp.float32)
+    h = config.scenario.altitude_m
+    loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain, config.radio)
+    rates = np.asarray(data_rate_bps(loss, config.radio))
+    c4, c5 = _margins_db(np.asarray(RATE_DISTANCES_M), gain, config)
+    ok = (c4 >= 0) & (c5 >= 0)
+    return LinkBudget(
+        antenna=antenna,
+        gain_dbi=float(gain),
+        xi_db=float(backscatter_efficiency_db(config.radio)),
+        coverage_radius_m=radius,
+        binding_constraint=binding,
+        contiguous=contiguous,
+        reader_power_at_0m_dbm=float(reader_received_power_dbm(loss[0], config.radio)),
+        bd_power_at_0m_dbm=float(bd_received_power_dbm(loss[0], config.radio)),
+        snr_at_0m_db=float(snr_db(loss[0], config.radio)),
+        c4_margin_at_0m_db=float(c4[0]),
+        c5_margin_at_0m_db=float(c5[0]),
+        rates_bps={dist: float(r) for dist, r in zip(RATE_DISTANCES_M, rates, strict=True)},
+        readable={dist: bool(o) for dist, o in zip(RATE_DISTANCES_M, ok, strict=True)},
+        hover_power_w=float(hover_power_w(config.rotor)),
+        cruise_power_w=float(propulsion_power_w(config.scenario.speed_m_s, config.rotor)),
+        cruise_speed_m_s=float(config.scenario.speed_m_s),
+    )
