@@ -7,6 +7,19 @@ Learning-based Approach", with the readings of ``shared/MODEL.md``.
 
 __version__ = "0.1.0"
 
-from mauav.config import Config, ConfigError, preset  # noqa: E402
+from mauav.config import Config, ConfigError, preset
 
 __all__ = ["Config", "ConfigError", "__version__", "preset"]
+
+
+def _register() -> None:
+    # Gymnasium ids resolve lazily: the entry point imports JAX only on make().
+    import gymnasium
+
+    for antenna in ("ma", "fpa"):
+        env_id = f"mauav/MAUAV-{antenna.upper()}-v0"
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point="mauav.env.gym:GymnasiumEnv", kwargs={"antenna": antenna})
+
+
+_register()

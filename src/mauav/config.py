@@ -300,7 +300,7 @@ class MDPParams(_Section):
     """Reward and episode settings of the MDP (Sec. III-B, Table I, MODEL.md 9-11)."""
 
     _SECTION = "mdp"
-    _META = ("move_mode",)
+    _META = ("move_mode", "max_steps")
 
     reward_per_bd: float = 50.0
     """r_bs [s]: reward per BD read in a step (Table I)."""
@@ -309,16 +309,14 @@ class MDPParams(_Section):
     gamma: float = 0.99
     """Discount factor [-] (Table I)."""
     max_steps: int = 50
-    """Step limit after which an episode is truncated (MODEL.md 11)."""
+    """Step limit after which an episode is truncated (MODEL.md 11). Static: it sets scan lengths."""
     move_mode: str = "clip"
     """'clip' the new position to the square (default) or 'reject' the move (MODEL.md 9)."""
 
     def _validate(self) -> None:
         self._finite("reward_per_bd", "reward_finish")
         self._check("gamma", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
-        if _is_concrete_number(self.max_steps) and (
-            not float(self.max_steps).is_integer() or self.max_steps < 1
-        ):
+        if not isinstance(self.max_steps, int) or isinstance(self.max_steps, bool) or self.max_steps < 1:
             self._fail("max_steps", self.max_steps, "an integer >= 1")
 
 

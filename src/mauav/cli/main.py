@@ -4,6 +4,7 @@ import click
 
 from mauav import __version__
 from mauav.cli.link_budget import link_budget_command
+from mauav.cli.simulate import simulate_command
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -13,6 +14,7 @@ def main() -> None:
 
 
 main.add_command(link_budget_command)
+main.add_command(simulate_command)
 
 if __name__ == "__main__":
     main()

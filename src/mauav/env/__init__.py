@@ -1,0 +1,26 @@
+"""The MA/FPA data-collection environment (gymnax API) and its Gymnasium adapter."""
+
+from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction
+from mauav.env.layout import (
+    Layout,
+    LayoutError,
+    generate_layout,
+    layout_from_seed,
+    load_layout,
+    save_layout,
+    validate_layout,
+)
+
+__all__ = [
+    "DataCollectionEnv",
+    "EnvParams",
+    "EnvState",
+    "Layout",
+    "LayoutError",
+    "PhysicalAction",
+    "generate_layout",
+    "layout_from_seed",
+    "load_layout",
+    "save_layout",
+    "validate_layout",
+]

@@ -1,0 +1,286 @@
+"""The data-collection MDP (paper Sec. III-B) as a gymnax environment.
+
+One step (MODEL.md 6-13):
+
+1. the action in [-1, 1]^d is clipped and mapped to physical units:
+   a_f in [0, 1], a_r in [0, 2 pi], and for the MA theta_init in [0, pi/2],
+   phi_init in [0, 2 pi];
+2. the UAV moves d_u = a_f d_max in direction a_r at speed v_u; a position
+   outside [0, L]^2 is clipped to the square (default) or the move is rejected;
+   the distance actually flown is charged (T_fly = distance / v_u);
+3. at the new hover point every unread BD meeting C4 and C5 (MA pointed at it,
+   or the omni FPA) is read completely, one after another with the full
+   bandwidth: T_BC = sum S_k / R_k;
+4. the MA starts at (theta_init, phi_init) and serves them in the configured
+   order (greedy by default): T_MA and E_MA are the sums over its turns; the
+   FPA has no turns;
+5. reward [s] = r_bs n_s + r_f [all read] - T_fly - T_MA - T_BC;
+6. terminated when all K are read (or the battery of C6 is spent, if set);
+   truncated at ``mdp.max_steps``.
+"""
+
+from functools import partial
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+from gymnax.environments import spaces
+from gymnax.environments.environment import Environment
+
+from mauav.config import Config, preset
+from mauav.env.layout import Layout, generate_layout, layout_from_seed, validate_layout
+from mauav.physics.backscatter import data_rate_bps, meets_sensitivity, read_time_s
+from mauav.physics.channel import mean_path_loss_db
+from mauav.physics.energy import mission_energy
+from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
+from mauav.physics.turn_order import sequence_cost, serve_order
+
+ANTENNAS = ("ma", "fpa")
+TWO_PI = 2.0 * jnp.pi
+HALF_PI = 0.5 * jnp.pi
+
+
+@struct.dataclass
+class EnvParams:
+    """Everything a step needs besides the state: the configuration and the fixed layout."""
+
+    config: Config
+    layout: Layout  # the fixed layout; ignored when random_layouts
+    random_layouts: bool = struct.field(pytree_node=False, default=False)
+
+
+@struct.dataclass
+class EnvState:
+    """UAV position, read flags, the episode's layout and the running mission totals."""
+
+    uav_xy_m: jax.Array  # [2] position [m]
+    read: jax.Array  # [K] bool: BD data collected
+    layout: Layout
+    time: jax.Array  # steps taken in this episode
+    mission_time_s: jax.Array  # T_fly + T_MA + T_BC so far [s]
+    distance_m: jax.Array  # distance flown so far [m]
+    energy_j: jax.Array  # [4] flight, hover, comm, MA energy so far [J]
+    hover_points: jax.Array  # number of steps that read at least one BD
+    battery_empty: jax.Array  # bool: C6 violated (only when a battery is set)
+
+
+class PhysicalAction(struct.PyTreeNode):
+    """An action in physical units: a_f [-], a_r [rad], theta_init [rad], phi_init [rad]."""
+
+    a_f: jax.Array
+    a_r: jax.Array
+    theta_init: jax.Array
+    phi_init: jax.Array
+
+
+class DataCollectionEnv(Environment[EnvState, EnvParams]):
+    """The MA (or FPA) UAV collecting data from K backscatter devices.
+
+    Args:
+        num_bds: K, fixed at construction (it sets the array shapes).
+        antenna: ``"ma"`` (action a_f, a_r, theta_init, phi_init) or ``"fpa"`` (a_f, a_r).
+    """
+
+    def __init__(self, num_bds: int = 20, antenna: str = "ma") -> None:
+        super().__init__()
+        if antenna not in ANTENNAS:
+            raise ValueError(f"antenna = {antenna!r} is invalid: allowed is 'ma' or 'fpa'")
+        if not isinstance(num_bds, int) or num_bds < 1:
+            raise ValueError(f"num_bds = {num_bds!r} is invalid: allowed is an integer >= 1")
+        self.num_bds = num_bds
+        self.antenna = antenna
+
+    # ------------------------------------------------------------------ params
+    @property
+    def default_params(self) -> EnvParams:
+        config = preset("paper").with_overrides({"scenario.num_bds": self.num_bds})
+        return self.make_params(config)
+
+    def make_params(
+        self, config: Config, layout: Layout | None = None, layout_seed: int = 0,
+        random_layouts: bool = False,
+    ) -> EnvParams:
+        """Params for ``config`` with a given layout, the layout of ``layout_seed``, or a fresh one per episode."""
+        if config.scenario.num_bds != self.num_bds:
+            raise ValueError(
+                f"scenario.num_bds = {config.scenario.num_bds} but this environment was built for K = {self.num_bds}"
+            )
+        if layout is None:
+            layout = layout_from_seed(layout_seed, config.scenario)
+        layout = validate_layout(layout, config.scenario)
+        return EnvParams(config=config, layout=layout, random_layouts=random_layouts)
+
+    @property
+    def name(self) -> str:
+        return f"MAUAV-{self.antenna.upper()}"
+
+    @property
+    def action_dim(self) -> int:
+        return 4 if self.antenna == "ma" else 2
+
+    @property
+    def obs_dim(self) -> int:
+        return 3 * self.num_bds + 2
+
+    def action_space(self, params: EnvParams | None = None) -> spaces.Box:
+        return spaces.Box(-1.0, 1.0, (self.action_dim,), jnp.float32)
+
+    def observation_space(self, params: EnvParams | None = None) -> spaces.Box:
+        return spaces.Box(0.0, 1.0, (self.obs_dim,), jnp.float32)
+
+    # ------------------------------------------------------------------ reset
+    def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[jax.Array, EnvState]:
+        scenario = params.config.scenario
+        layout = generate_layout(key, scenario) if params.random_layouts else params.layout
+        zero = jnp.zeros((), jnp.float32)
+        state = EnvState(
+            uav_xy_m=jnp.array([scenario.start_x_m, scenario.start_y_m], jnp.float32),
+            read=jnp.zeros(self.num_bds, bool),
+            layout=layout,
+            time=jnp.zeros((), jnp.int32),
+            mission_time_s=zero,
+            distance_m=zero,
+            energy_j=jnp.zeros(4, jnp.float32),
+            hover_points=jnp.zeros((), jnp.int32),
+            battery_empty=jnp.zeros((), bool),
+        )
+        return self.get_obs(state, params), state
+
+    # ------------------------------------------------------------------ step
+    def to_physical(self, action: jax.Array) -> PhysicalAction:
+        """Map an agent action in [-1, 1]^d (clipped first) to physical units."""
+        u = jnp.clip(jnp.asarray(action, jnp.float32), -1.0, 1.0)
+        unit = 0.5 * (u + 1.0)  # [0, 1]
+        if self.antenna == "ma":
+            return PhysicalAction(unit[0], TWO_PI * unit[1], HALF_PI * unit[2], TWO_PI * unit[3])
+        zero = jnp.zeros((), jnp.float32)
+        return PhysicalAction(unit[0], TWO_PI * unit[1], zero, zero)
+
+    def step_env(
+        self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
+    ) -> tuple[jax.Array, EnvState, jax.Array, jax.Array, dict[str, Any]]:
+        return self.step_physical(state, self.to_physical(action), params)
+
+    def step_physical(
+        self, state: EnvState, act: PhysicalAction, params: EnvParams
+    ) -> tuple[jax.Array, EnvState, jax.Array, jax.Array, dict[str, Any]]:
+        """One transition from a physical action (no auto-reset); returns obs, state, reward, terminated, info."""
+        cfg = params.config
+        sc = cfg.scenario
+        # -- move (MODEL.md 9)
+        d_u = jnp.clip(act.a_f, 0.0, 1.0) * sc.max_move_m
+        target = state.uav_xy_m + d_u * jnp.stack([jnp.cos(act.a_r), jnp.sin(act.a_r)])
+        inside = jnp.all((target >= 0.0) & (target <= sc.side_m))
+        if cfg.mdp.move_mode == "clip":
+            new_xy = jnp.clip(target, 0.0, sc.side_m)
+        else:
+            new_xy = jnp.where(inside, target, state.uav_xy_m)
+        flown_m = horizontal_distance_m(state.uav_xy_m, new_xy)
+        fly_time_s = flown_m / sc.speed_m_s
+
+        # -- who is read (MODEL.md 7)
+        layout = state.layout
+        served, theta, phi, t_read = self.link_state(state, new_xy, params)
+        read_time = jnp.sum(t_read)
+
+        # -- MA turns (MODEL.md 6)
+        if self.antenna == "ma":
+            theta0 = jnp.clip(act.theta_init, 0.0, HALF_PI)
+            phi0 = jnp.mod(act.phi_init, TWO_PI)
+            sequence = serve_order(theta, phi, served, theta0, phi0, cfg.ma)
+            ma_time, ma_energy = sequence_cost(sequence, theta, phi, theta0, phi0, cfg.ma)
+        else:
+            sequence = -jnp.ones(self.num_bds, jnp.int32)
+            ma_time = ma_energy = jnp.zeros((), jnp.float32)
+
+        # -- accounting (MODEL.md 13)
+        energy = mission_energy(fly_time_s, read_time, ma_time, ma_energy, cfg)
+        step_energy = jnp.stack([energy.flight_j, energy.hover_j, energy.comm_j, energy.ma_j])
+        read = state.read | served
+        n_served = jnp.sum(served)
+        all_read = jnp.all(read)
+        step_time = fly_time_s + ma_time + read_time
+        energy_so_far = state.energy_j + step_energy
+        battery_empty = state.battery_empty
+        if sc.battery_j is not None:
+            battery_empty = jnp.sum(energy_so_far) > sc.battery_j
+
+        # -- reward (MODEL.md 10)
+        reward = (
+            cfg.mdp.reward_per_bd * n_served
+            + cfg.mdp.reward_finish * all_read.astype(jnp.float32)
+            - step_time
+        )
+        new_state = EnvState(
+            uav_xy_m=new_xy,
+            read=read,
+            layout=layout,
+            time=state.time + 1,
+            mission_time_s=state.mission_time_s + step_time,
+            distance_m=state.distance_m + flown_m,
+            energy_j=energy_so_far,
+            hover_points=state.hover_points + (n_served > 0).astype(jnp.int32),
+            battery_empty=battery_empty,
+        )
+        terminated = all_read | battery_empty
+        info = {
+            "distance_m": flown_m,
+            "fly_time_s": fly_time_s,
+            "ma_time_s": ma_time,
+            "read_time_s": read_time,
+            "energy_j": step_energy,  # [4] flight, hover, comm, MA
+            "served": served,  # [K] BDs read in this step
+            "sequence": sequence,  # [K] MA turn order, -1 padded
+            "hover_xy_m": new_xy,
+            "move_rejected": jnp.logical_and(~inside, cfg.mdp.move_mode == "reject"),
+            "all_read": all_read,
+            "battery_empty": battery_empty,
+            "episode_mission_time_s": new_state.mission_time_s,
+            "episode_distance_m": new_state.distance_m,
+            "episode_energy_j": jnp.sum(energy_so_far),
+            "episode_bds_read": jnp.sum(read),
+        }
+        return self.get_obs(new_state, params), new_state, reward.astype(jnp.float32), terminated, info
+
+    def link_state(
+        self, state: EnvState, xy_m: jax.Array, params: EnvParams
+    ) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+        """At hover point ``xy_m``: (served [K] bool, theta [K] rad, phi [K] rad, read time [K] s).
+
+        ``served`` are the unread BDs that meet C4 and C5 there (MODEL.md 7);
+        the read time is S_k / R_k for them and 0 for the others.
+        """
+        cfg = params.config
+        sc = cfg.scenario
+        layout = state.layout
+        d_h = horizontal_distance_m(xy_m, layout.bd_xy_m)  # [K]
+        theta = elevation_rad(d_h, sc.altitude_m)
+        phi = azimuth_rad(xy_m, layout.bd_xy_m)
+        gain = cfg.radio.gain_ma_dbi if self.antenna == "ma" else cfg.radio.gain_fpa_dbi
+        loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
+        served = meets_sensitivity(loss_db, cfg.radio) & ~state.read
+        t_read = jnp.where(served, read_time_s(layout.data_bits, data_rate_bps(loss_db, cfg.radio)), 0.0)
+        return served, theta, phi, t_read
+
+    def is_terminated(self, state: EnvState, params: EnvParams) -> jax.Array:
+        return jnp.all(state.read) | state.battery_empty
+
+    def is_truncated(self, state: EnvState, params: EnvParams) -> jax.Array:
+        """Step limit reached without the episode having terminated (MODEL.md 11)."""
+        return (state.time >= params.config.mdp.max_steps) & ~self.is_terminated(state, params)
+
+    # ------------------------------------------------------------------ observation
+    def get_obs(self, state: EnvState, params: EnvParams, key: jax.Array | None = None) -> jax.Array:
+        """[x/L, y/L, read flags (K), azimuths/2pi (K), horizontal distances/d_max (K)] (MODEL.md 12)."""
+        sc = params.config.scenario
+        bd = state.layout.bd_xy_m
+        phi = azimuth_rad(state.uav_xy_m, bd) / TWO_PI
+        d = horizontal_distance_m(state.uav_xy_m, bd) / sc.max_move_m
+        obs = jnp.concatenate([state.uav_xy_m / sc.side_m, state.read.astype(jnp.float32), phi, d])
+        return jnp.clip(obs, 0.0, 1.0).astype(jnp.float32)
+
+    @partial(jax.jit, static_argnames=("self",))
+    def jit_step_physical(self, state: EnvState, act: PhysicalAction, params: EnvParams):
+        """Jitted :meth:`step_physical` (used by plans and planners)."""
+        return self.step_physical(state, act, params)

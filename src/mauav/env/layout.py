@@ -1,0 +1,130 @@
+"""BD layouts: generated from a key, fixed from a seed, or read from a JSON file.
+
+A layout is K BD positions in the square [0, L]^2 and their data volumes.
+Positions are uniform in the square and volumes uniform in
+[data_min_mbit, data_max_mbit] (paper Sec. IV).
+
+Layout JSON schema (``mauav`` reads and writes exactly this)::
+
+    {
+      "side_m": 200.0,                      # optional; checked against the scenario's L
+      "bds": [
+        {"x_m": 12.5, "y_m": 80.0, "data_mbit": 0.31},
+        ...                                  # K entries
+      ]
+    }
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from mauav.config import ConfigError, ScenarioParams
+from mauav.fileio import write_json_atomic
+from mauav.units import BITS_PER_MBIT
+
+
+@struct.dataclass
+class Layout:
+    """BD positions and data volumes of one episode."""
+
+    bd_xy_m: jax.Array  # [K, 2] BD ground positions [m]
+    data_bits: jax.Array  # [K] data volume S_k [bit]
+
+    @property
+    def num_bds(self) -> int:
+        return int(self.bd_xy_m.shape[-2])
+
+
+class LayoutError(ConfigError):
+    """A layout file or array is invalid (one-line message)."""
+
+
+def generate_layout(key: jax.Array, scenario: ScenarioParams) -> Layout:
+    """Draw a layout: positions ~ U([0, L]^2), S_k ~ U[min, max] Mbit. jit-safe."""
+    k_pos, k_data = jax.random.split(key)
+    k = scenario.num_bds
+    xy = jax.random.uniform(k_pos, (k, 2), minval=0.0, maxval=scenario.side_m)
+    mbit = jax.random.uniform(
+        k_data, (k,), minval=scenario.data_min_mbit, maxval=scenario.data_max_mbit
+    )
+    return Layout(bd_xy_m=xy, data_bits=mbit * BITS_PER_MBIT)
+
+
+def layout_from_seed(seed: int, scenario: ScenarioParams) -> Layout:
+    """The fixed layout of integer ``seed`` (the same on every machine)."""
+    return generate_layout(jax.random.PRNGKey(int(seed)), scenario)
+
+
+def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "layout") -> Layout:
+    """Check shapes, the square and the volumes; return the layout as float32 arrays."""
+    xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
+    bits = np.asarray(layout.data_bits, dtype=np.float64)
+    k = scenario.num_bds
+    if xy.shape != (k, 2) or bits.shape != (k,):
+        raise LayoutError(f"{source}: has {xy.shape[0] if xy.ndim else 0} BDs, the scenario needs num_bds = {k}")
+    if not (np.isfinite(xy).all() and np.isfinite(bits).all()):
+        raise LayoutError(f"{source}: positions and volumes must be finite numbers")
+    side = float(scenario.side_m)
+    outside = np.flatnonzero((xy < 0).any(axis=1) | (xy > side).any(axis=1))
+    if outside.size:
+        i = int(outside[0])
+        raise LayoutError(
+            f"{source}: BD {i} at ({xy[i, 0]:g}, {xy[i, 1]:g}) m is outside the square [0, {side:g}]^2"
+        )
+    bad = np.flatnonzero(bits <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise LayoutError(f"{source}: BD {i} has data volume {bits[i] / BITS_PER_MBIT:g} Mbit; it must be > 0")
+    return Layout(bd_xy_m=jnp.asarray(xy, jnp.float32), data_bits=jnp.asarray(bits, jnp.float32))
+
+
+def layout_to_json(layout: Layout, side_m: float) -> dict:
+    """The JSON document of ``layout`` (schema in the module docstring)."""
+    xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
+    mbit = np.asarray(layout.data_bits, dtype=np.float64) / BITS_PER_MBIT
+    bds = [
+        {"x_m": float(x), "y_m": float(y), "data_mbit": float(m)}
+        for (x, y), m in zip(xy, mbit, strict=True)
+    ]
+    return {"side_m": float(side_m), "bds": bds}
+
+
+def save_layout(layout: Layout, path: str | os.PathLike[str], side_m: float) -> None:
+    """Write ``layout`` as JSON, atomically."""
+    write_json_atomic(path, layout_to_json(layout, side_m))
+
+
+def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layout:
+    """Read and validate a layout file; any problem is one :class:`LayoutError` line."""
+    file = Path(path)
+    source = f"layout file {str(file)!r}"
+    if not file.is_file():
+        raise LayoutError(f"{source} does not exist")
+    try:
+        doc = json.loads(file.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise LayoutError(f"{source} is not valid JSON: {err}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("bds"), list):
+        raise LayoutError(f"{source}: missing field 'bds' (a list of {{x_m, y_m, data_mbit}})")
+    side = doc.get("side_m")
+    if side is not None and not math.isclose(float(side), float(scenario.side_m)):
+        raise LayoutError(f"{source}: side_m = {side} but the scenario has side_m = {scenario.side_m}")
+    rows = []
+    for i, bd in enumerate(doc["bds"]):
+        missing = [f for f in ("x_m", "y_m", "data_mbit") if not isinstance(bd, dict) or f not in bd]
+        if missing:
+            raise LayoutError(f"{source}: BD {i} is missing field {missing[0]!r}")
+        try:
+            rows.append((float(bd["x_m"]), float(bd["y_m"]), float(bd["data_mbit"])))
+        except (TypeError, ValueError):
+            raise LayoutError(f"{source}: BD {i} has a non-numeric field") from None
+    arr = np.asarray(rows, dtype=np.float64).reshape(-1, 3)
+    layout = Layout(bd_xy_m=arr[:, :2], data_bits=arr[:, 2] * BITS_PER_MBIT)
+    return validate_layout(layout, scenario, source)

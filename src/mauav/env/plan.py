@@ -1,0 +1,105 @@
+"""Plans: hand-made or external trajectories evaluated under exactly the package's physics.
+
+A plan file is a JSON list of steps (or ``{"steps": [...], ...}`` with extra
+metadata, as ``mauav plan`` writes). Each step is either
+
+- an action in physical units: ``{"a_f": 0.1, "a_r": 0.79, "theta_init": 1.2, "phi_init": 0.3}``
+  (a_f in [0, 1], angles in radians; theta_init and phi_init are ignored for the FPA), or
+- a target hover point: ``{"x_m": 40.0, "y_m": 25.0}`` with optional
+  ``"theta_init"`` and ``"phi_init"`` [rad]. Without them the MA starts pointed
+  at the BD of smallest azimuth among those it will read there, so that, with
+  no wrap-around, it sweeps upward through the azimuths.
+
+Targets must lie inside the square [0, L]^2.
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav.config import ConfigError
+from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
+
+
+class PlanError(ConfigError):
+    """A plan file or step is invalid (one-line message)."""
+
+
+_ACTION_KEYS = ("a_f", "a_r", "theta_init", "phi_init")
+
+
+def load_plan(path: str | os.PathLike[str]) -> list[dict[str, float]]:
+    """Read a plan file into a list of step dicts; problems raise :class:`PlanError`."""
+    file = Path(path)
+    source = f"plan file {str(file)!r}"
+    if not file.is_file():
+        raise PlanError(f"{source} does not exist")
+    try:
+        doc = json.loads(file.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise PlanError(f"{source} is not valid JSON: {err}") from None
+    steps = doc.get("steps") if isinstance(doc, dict) else doc
+    if not isinstance(steps, list) or not steps:
+        raise PlanError(f"{source}: expected a non-empty list of steps")
+    return [_check_step(step, i, source) for i, step in enumerate(steps)]
+
+
+def _check_step(step: Any, i: int, source: str) -> dict[str, float]:
+    if not isinstance(step, dict):
+        raise PlanError(f"{source}: step {i} must be an object")
+    is_target = "x_m" in step or "y_m" in step
+    needed = ("x_m", "y_m") if is_target else ("a_f", "a_r")
+    for key in needed:
+        if key not in step:
+            raise PlanError(f"{source}: step {i} is missing {key!r} (give a_f, a_r or x_m, y_m)")
+    out = {}
+    for key, value in step.items():
+        if key not in (*_ACTION_KEYS, "x_m", "y_m"):
+            continue
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise PlanError(f"{source}: step {i} field {key!r} = {value!r} is not a number") from None
+        if not math.isfinite(number):
+            raise PlanError(f"{source}: step {i} field {key!r} = {value!r} is not finite")
+        out[key] = number
+    if not is_target and not 0.0 <= out["a_f"] <= 1.0:
+        raise PlanError(f"{source}: step {i} a_f = {out['a_f']} is outside [0, 1]")
+    return out
+
+
+def plan_to_actions(env: DataCollectionEnv, params: EnvParams, steps: list[dict[str, float]]) -> np.ndarray:
+    """Resolve target steps into physical actions [T, 4], following the state step by step."""
+    sc = params.config.scenario
+    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+    actions = []
+    for i, step in enumerate(steps):
+        if "x_m" in step:
+            x, y = step["x_m"], step["y_m"]
+            if not (0.0 <= x <= sc.side_m and 0.0 <= y <= sc.side_m):
+                raise PlanError(f"plan step {i}: target ({x:g}, {y:g}) m is outside [0, {sc.side_m:g}]^2")
+            here = np.asarray(state.uav_xy_m, dtype=np.float64)
+            dx, dy = x - here[0], y - here[1]
+            a_f = min(math.hypot(dx, dy) / sc.max_move_m, 1.0)
+            a_r = math.atan2(dy, dx) % (2 * math.pi)
+            theta0, phi0 = step.get("theta_init"), step.get("phi_init")
+            if theta0 is None or phi0 is None:
+                served, theta, phi, _ = env.link_state(state, jnp.asarray([x, y], jnp.float32), params)
+                served = np.asarray(served)
+                if served.any():
+                    first = int(np.flatnonzero(served)[np.argmin(np.asarray(phi)[served])])
+                    theta0 = float(theta[first]) if theta0 is None else theta0
+                    phi0 = float(phi[first]) if phi0 is None else phi0
+            act = [a_f, a_r, theta0 or 0.0, phi0 or 0.0]
+        else:
+            act = [step["a_f"], step["a_r"], step.get("theta_init", 0.0), step.get("phi_init", 0.0)]
+        actions.append(act)
+        phys = PhysicalAction(*(jnp.float32(v) for v in act))
+        _, state, _, terminated, _ = env.jit_step_physical(state, phys, params)
+    return np.asarray(actions, dtype=np.float32)

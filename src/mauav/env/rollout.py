@@ -1,0 +1,194 @@
+"""Whole episodes: run a policy or a list of physical actions, and account for the mission.
+
+Both rollouts run as one jitted ``lax.scan`` over ``mdp.max_steps`` steps
+without auto-reset; steps after the episode ended are masked out. The result
+is a :class:`Trajectory` (per-step arrays, for plots and reports) and a
+:class:`MissionSummary` (per-episode totals).
+"""
+
+import dataclasses
+from collections.abc import Callable
+from functools import partial
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction
+
+ENERGY_PARTS = ("flight", "hover", "comm", "ma")
+
+
+@dataclasses.dataclass(frozen=True)
+class MissionSummary:
+    """Totals of one episode (SI units)."""
+
+    mission_time_s: float
+    fly_time_s: float
+    ma_time_s: float
+    read_time_s: float
+    energy_j: dict[str, float]
+    total_energy_j: float
+    distance_m: float
+    hover_points: int
+    steps: int
+    bds_read: int
+    num_bds: int
+    all_read: bool
+    truncated: bool
+    episode_return: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class Trajectory:
+    """Per-step record of one episode (NumPy arrays; T = steps taken)."""
+
+    positions_m: np.ndarray  # [T+1, 2] start, then every hover point
+    served: np.ndarray  # [T, K] bool: BDs read at step t
+    sequence: np.ndarray  # [T, K] MA turn order at step t (-1 padded)
+    rewards: np.ndarray  # [T]
+    distance_m: np.ndarray  # [T]
+    fly_time_s: np.ndarray  # [T]
+    ma_time_s: np.ndarray  # [T]
+    read_time_s: np.ndarray  # [T]
+    energy_j: np.ndarray  # [T, 4] flight, hover, comm, MA
+    bd_xy_m: np.ndarray  # [K, 2]
+    data_bits: np.ndarray  # [K]
+
+    def read_at(self) -> np.ndarray:
+        """[K] index of the step at which each BD was read (-1 if never)."""
+        hit = self.served.any(axis=0)
+        return np.where(hit, self.served.argmax(axis=0), -1)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {}
+        for f in dataclasses.fields(self):
+            out[f.name] = np.asarray(getattr(self, f.name)).tolist()
+        out["read_at_step"] = self.read_at().tolist()
+        return out
+
+
+def _scan_episode(env: DataCollectionEnv, params: EnvParams, state: EnvState, step_fn, xs, length):
+    def body(carry, x):
+        state, done = carry
+        obs, next_state, reward, terminated, info = step_fn(state, x)
+        truncated = env.is_truncated(next_state, params)
+        active = ~done
+        state = jax.tree.map(lambda new, old: jnp.where(active, new, old), next_state, state)
+        out = {
+            "active": active,
+            "reward": reward,
+            "terminated": terminated,
+            "truncated": truncated,
+            "xy": info["hover_xy_m"],
+            "served": info["served"],
+            "sequence": info["sequence"],
+            "distance_m": info["distance_m"],
+            "fly_time_s": info["fly_time_s"],
+            "ma_time_s": info["ma_time_s"],
+            "read_time_s": info["read_time_s"],
+            "energy_j": info["energy_j"],
+        }
+        return (state, done | terminated | truncated), out
+
+    (final, _), outs = jax.lax.scan(body, (state, jnp.zeros((), bool)), xs, length=length)
+    return final, outs
+
+
+@partial(jax.jit, static_argnames=("env", "policy"))
+def _policy_episode(env, params, policy, policy_params, key):
+    k_reset, k_steps = jax.random.split(key)
+    obs, state = env.reset_env(k_reset, params)
+
+    def step_fn(state, k):
+        obs = env.get_obs(state, params)
+        action = policy(policy_params, obs, k)
+        return env.step_env(k, state, action, params)
+
+    keys = jax.random.split(k_steps, params.config.mdp.max_steps)
+    return state, _scan_episode(env, params, state, step_fn, keys, None)
+
+
+@partial(jax.jit, static_argnames=("env",))
+def _physical_episode(env, params, actions: PhysicalAction, key):
+    _, state = env.reset_env(key, params)
+
+    def step_fn(state, act):
+        return env.step_physical(state, act, params)
+
+    return state, _scan_episode(env, params, state, step_fn, actions, None)
+
+
+def _finish(env: DataCollectionEnv, initial: EnvState, final: EnvState, outs) -> tuple[Trajectory, MissionSummary]:
+    outs = jax.tree.map(np.asarray, outs)
+    steps = int(outs["active"].sum())
+    sl = slice(0, steps)
+    start = np.asarray(initial.uav_xy_m)[None]
+    traj = Trajectory(
+        positions_m=np.concatenate([start, outs["xy"][sl]]),
+        served=outs["served"][sl],
+        sequence=outs["sequence"][sl],
+        rewards=outs["reward"][sl],
+        distance_m=outs["distance_m"][sl],
+        fly_time_s=outs["fly_time_s"][sl],
+        ma_time_s=outs["ma_time_s"][sl],
+        read_time_s=outs["read_time_s"][sl],
+        energy_j=outs["energy_j"][sl],
+        bd_xy_m=np.asarray(final.layout.bd_xy_m),
+        data_bits=np.asarray(final.layout.data_bits),
+    )
+    energy = np.asarray(final.energy_j, dtype=np.float64)
+    read = np.asarray(final.read)
+    summary = MissionSummary(
+        mission_time_s=float(final.mission_time_s),
+        fly_time_s=float(traj.fly_time_s.sum()),
+        ma_time_s=float(traj.ma_time_s.sum()),
+        read_time_s=float(traj.read_time_s.sum()),
+        energy_j={name: float(e) for name, e in zip(ENERGY_PARTS, energy, strict=True)},
+        total_energy_j=float(energy.sum()),
+        distance_m=float(final.distance_m),
+        hover_points=int(final.hover_points),
+        steps=steps,
+        bds_read=int(read.sum()),
+        num_bds=env.num_bds,
+        all_read=bool(read.all()),
+        truncated=bool(steps > 0 and outs["truncated"][steps - 1]),
+        episode_return=float(traj.rewards.astype(np.float64).sum()),
+    )
+    return traj, summary
+
+
+PolicyFn = Callable[[Any, jax.Array, jax.Array], jax.Array]
+"""``policy(policy_params, obs, key) -> action in [-1, 1]^d``; must be jit-traceable."""
+
+
+def rollout_policy(
+    env: DataCollectionEnv, params: EnvParams, policy: PolicyFn, policy_params: Any, key: jax.Array
+) -> tuple[Trajectory, MissionSummary]:
+    """Run ``policy`` for one episode (at most ``mdp.max_steps`` steps)."""
+    initial, (final, outs) = _policy_episode(env, params, policy, policy_params, key)
+    return _finish(env, initial, final, outs)
+
+
+def rollout_actions(
+    env: DataCollectionEnv, params: EnvParams, actions: np.ndarray, key: jax.Array | None = None
+) -> tuple[Trajectory, MissionSummary]:
+    """Run a [T, 4] array of physical actions (a_f, a_r, theta_init, phi_init).
+
+    Steps after the episode ends are ignored; a plan longer than ``mdp.max_steps``
+    is truncated there; a shorter one simply ends after its last step.
+    """
+    acts = np.asarray(actions, dtype=np.float32).reshape(-1, 4)
+    if not np.isfinite(acts).all():
+        raise ValueError("actions must be finite numbers")
+    acts = acts[: int(params.config.mdp.max_steps)]
+    if len(acts) == 0:
+        raise ValueError("a plan needs at least one step")
+    phys = PhysicalAction(*(jnp.asarray(acts[:, i]) for i in range(4)))
+    key = jax.random.PRNGKey(0) if key is None else key
+    initial, (final, outs) = _physical_episode(env, params, phys, key)
+    return _finish(env, initial, final, outs)
