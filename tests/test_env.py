@@ -39,7 +39,9 @@ def test_reset_and_step_shapes_dtypes_and_bounds(env_and_params):
     assert env.observation_space(params).contains(obs)
     for i in range(30):
         action = env.action_space(params).sample(jax.random.PRNGKey(i))
-        obs, state, reward, terminated, truncated, info = env.step(jax.random.PRNGKey(100 + i), state, action, params)
+        obs, state, reward, terminated, truncated, info = env.step(
+            jax.random.PRNGKey(100 + i), state, action, params
+        )
         assert obs.shape == (62,) and env.observation_space(params).contains(obs)
         assert reward.shape == () and reward.dtype == jnp.float32
         assert terminated.dtype == jnp.bool_ and truncated.dtype == jnp.bool_
@@ -89,7 +91,7 @@ def test_values_finite_over_random_episodes():
 
 def rollout_policy_arrays(env, params, dim, key):
     k0, k1 = jax.random.split(key)
-    obs, state = env.reset(k0, params)
+    _obs, state = env.reset(k0, params)
 
     def body(carry, k):
         state = carry
@@ -127,7 +129,9 @@ def test_reference_rates_used_in_the_worked_examples():
     xi = 10 ** (-1.5 / 10)
     assert ref.rate_bps(ref.path_loss_db(np.array(10.0)), xi) == pytest.approx(hand.RATE_MA_10M, rel=2e-4)
     assert ref.rate_bps(ref.path_loss_db(np.array(0.0)), xi) == pytest.approx(hand.RATE_MA_0M, rel=2e-4)
-    assert ref.rate_bps(ref.path_loss_db(np.array(0.0), g_tr=5.0), xi) == pytest.approx(hand.RATE_FPA_0M, rel=2e-4)
+    assert ref.rate_bps(ref.path_loss_db(np.array(0.0), g_tr=5.0), xi) == pytest.approx(
+        hand.RATE_FPA_0M, rel=2e-4
+    )
     assert ref.propulsion_w(10.0) == pytest.approx(hand.P_CRUISE_W, abs=1e-3)
     assert ref.propulsion_w(0.0) == pytest.approx(hand.P_HOVER_W, abs=1e-3)
 
@@ -162,8 +166,10 @@ def test_hand_computed_fpa_episode():
     assert traj.read_at().tolist() == [0, 1, 2]
 
 
-@pytest.mark.parametrize(("order", "turn_time", "first"), [("greedy", 1.0, [1, 0]), ("index", 2.0, [0, 1]),
-                                                             ("optimal", 1.0, [1, 0])])
+@pytest.mark.parametrize(
+    ("order", "turn_time", "first"),
+    [("greedy", 1.0, [1, 0]), ("index", 2.0, [0, 1]), ("optimal", 1.0, [1, 0])],
+)
 def test_turn_orders(order, turn_time, first):
     # index order from phi = 0: A (phi = pi, 1 s) then back to B (phi = 0, 1 s)
     traj, s = run_plan("ma", hand.MA_PLAN, **{"ma.turn_order": order})
@@ -181,7 +187,9 @@ def test_azimuth_wrap_option_shortens_turns():
     assert wrapped.ma_time_s == pytest.approx(1.1, abs=1e-4)
 
 
-@pytest.mark.parametrize(("mode", "distance", "end"), [("clip", 50.0, (0.0, 50.0)), ("reject", 0.0, (0.0, 0.0))])
+@pytest.mark.parametrize(
+    ("mode", "distance", "end"), [("clip", 50.0, (0.0, 50.0)), ("reject", 0.0, (0.0, 0.0))]
+)
 def test_move_clip_and_reject(mode, distance, end):
     # from (0, 0), a_f = 0.25 -> 70.71 m towards 3 pi / 4: target (-50, 50) is outside the square
     plan = [{"a_f": 0.25, "a_r": 0.75 * math.pi, "theta_init": 0.0, "phi_init": 0.0}]
@@ -194,7 +202,7 @@ def test_truncation_at_step_limit_and_termination_when_all_read():
     plan = [{"a_f": 0.0, "a_r": 0.0}] * 10
     _, s = run_plan("ma", plan, **{"mdp.max_steps": 4})
     assert s.truncated and s.steps == 4 and not s.all_read
-    _, done = run_plan("ma", hand.MA_PLAN + [{"a_f": 0.5, "a_r": 0.0}])
+    _, done = run_plan("ma", [*hand.MA_PLAN, {"a_f": 0.5, "a_r": 0.0}])
     assert done.all_read and done.steps == 2  # the step after termination is not taken
 
 
@@ -238,8 +246,13 @@ def test_layout_json_round_trip(tmp_path):
     [
         ({"side_m": 200}, "missing field 'bds'"),
         ({"bds": [{"x_m": 1, "y_m": 2}] * 3}, "missing field 'data_mbit'"),
-        ({"bds": [{"x_m": 1, "y_m": 2, "data_mbit": 0.2}] * 2 + [{"x_m": 250, "y_m": 2, "data_mbit": 0.2}]},
-         "outside the square"),
+        (
+            {
+                "bds": [{"x_m": 1, "y_m": 2, "data_mbit": 0.2}] * 2
+                + [{"x_m": 250, "y_m": 2, "data_mbit": 0.2}]
+            },
+            "outside the square",
+        ),
         ({"bds": [{"x_m": 1, "y_m": 2, "data_mbit": -0.2}] * 3}, "must be > 0"),
         ({"bds": [{"x_m": 1, "y_m": 2, "data_mbit": 0.2}] * 2}, "has 2 BDs"),
         ({"side_m": 100, "bds": []}, "side_m = 100"),
@@ -255,8 +268,13 @@ def test_bad_layout_files(tmp_path, doc, needle):
 
 @pytest.mark.parametrize(
     ("doc", "needle"),
-    [([], "non-empty list"), ([{"x_m": 1}], "missing 'y_m'"), ([{"a_f": "x", "a_r": 0}], "not a number"),
-     ([{"a_f": 2, "a_r": 0}], "outside [0, 1]"), ("{", "not valid JSON")],
+    [
+        ([], "non-empty list"),
+        ([{"x_m": 1}], "missing 'y_m'"),
+        ([{"a_f": "x", "a_r": 0}], "not a number"),
+        ([{"a_f": 2, "a_r": 0}], "outside [0, 1]"),
+        ("{", "not valid JSON"),
+    ],
 )
 def test_bad_plan_files(tmp_path, doc, needle):
     path = tmp_path / "plan.json"
@@ -274,14 +292,26 @@ def test_layout_seed_is_deterministic():
 
 
 # ---------------------------------------------------------------- the simulate command
-@pytest.mark.parametrize(("antenna", "plan", "expect"), [("ma", hand.MA_PLAN, hand.MA_EXPECT),
-                                                          ("fpa", hand.FPA_PLAN, hand.FPA_EXPECT)])
+@pytest.mark.parametrize(
+    ("antenna", "plan", "expect"),
+    [("ma", hand.MA_PLAN, hand.MA_EXPECT), ("fpa", hand.FPA_PLAN, hand.FPA_EXPECT)],
+)
 def test_simulate_cli_reproduces_hand_episodes(tmp_path, antenna, plan, expect):
     plan_file, layout_file = tmp_path / "plan.json", tmp_path / "layout.json"
     plan_file.write_text(json.dumps(plan))
     save_layout(hand.layout(), layout_file, 200.0)
-    args = ["simulate", "--plan", str(plan_file), "--layout", str(layout_file), "--antenna", antenna,
-            "--set", "scenario.num_bds=3", "--json"]
+    args = [
+        "simulate",
+        "--plan",
+        str(plan_file),
+        "--layout",
+        str(layout_file),
+        "--antenna",
+        antenna,
+        "--set",
+        "scenario.num_bds=3",
+        "--json",
+    ]
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)

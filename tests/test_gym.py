@@ -16,8 +16,9 @@ def test_check_env(env_id):
 
 
 def test_kwargs_reach_the_config():
-    env = gymnasium.make("mauav/MAUAV-FPA-v0", num_bds=5, side_m=120.0, preset_name="linear-griffin",
-                         max_steps=7).unwrapped
+    env = gymnasium.make(
+        "mauav/MAUAV-FPA-v0", num_bds=5, side_m=120.0, preset_name="linear-griffin", max_steps=7
+    ).unwrapped
     assert env.config.scenario.side_m == 120.0 and env.config.radio.xi_model == "linear"
     assert env.action_space.shape == (2,)
     env.reset(seed=0)

@@ -89,7 +89,7 @@ def test_path_loss_rate_and_constraints_match_numpy(literal, gain):
     ok = np.asarray(meets_sensitivity(loss, radio))
     expect_ok = ref.readable(expect, xi)
     # float32 vs float64 may disagree only within a hair of the threshold
-    p_bd, p_tr = ref.received_powers_w(expect, xi)
+    _p_bd, p_tr = ref.received_powers_w(expect, xi)
     margin = np.abs(10 * np.log10(p_tr) + 30 - (-100.0))
     assert np.all((ok == expect_ok) | (margin < 1e-3))
 

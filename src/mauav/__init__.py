@@ -19,7 +19,9 @@ def _register() -> None:
     for antenna in ("ma", "fpa"):
         env_id = f"mauav/MAUAV-{antenna.upper()}-v0"
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point="mauav.env.gym:GymnasiumEnv", kwargs={"antenna": antenna})
+            gymnasium.register(
+                id=env_id, entry_point="mauav.env.gym:GymnasiumEnv", kwargs={"antenna": antenna}
+            )
 
 
 _register()

@@ -215,8 +215,15 @@ class RadioParams(_Section):
     def _validate(self) -> None:
         self._positive("carrier_freq_hz", "reader_power_w", "bandwidth_hz", "los_a", "los_b")
         self._finite(
-            "eta_los_db", "eta_nlos_db", "gain_ma_dbi", "gain_fpa_dbi", "gain_bd_dbi",
-            "noise_dbm", "reader_sensitivity_dbm", "bd_sensitivity_dbm", "xi_db",
+            "eta_los_db",
+            "eta_nlos_db",
+            "gain_ma_dbi",
+            "gain_fpa_dbi",
+            "gain_bd_dbi",
+            "noise_dbm",
+            "reader_sensitivity_dbm",
+            "bd_sensitivity_dbm",
+            "xi_db",
         )
         if self.xi_model == "linear":
             self._positive("polarization_mismatch", "modulation_factor", "on_object_penalty")
@@ -289,8 +296,14 @@ class RotorParams(_Section):
 
     def _validate(self) -> None:
         self._positive(
-            "tip_speed_m_s", "induced_velocity_m_s", "radius_m", "disc_area_m2", "solidity",
-            "weight_n", "blade_angular_velocity_rad_s", "air_density_kg_m3",
+            "tip_speed_m_s",
+            "induced_velocity_m_s",
+            "radius_m",
+            "disc_area_m2",
+            "solidity",
+            "weight_n",
+            "blade_angular_velocity_rad_s",
+            "air_density_kg_m3",
         )
         self._non_negative("profile_drag", "fuselage_drag_ratio", "induced_power_factor")
 
@@ -376,7 +389,7 @@ class Config:
         flat: dict[str, Any] = {}
         for section, values in data.items():
             if section not in SECTIONS:
-                raise ConfigError(_unknown_message(section, list(SECTIONS) + ["preset"], "section"))
+                raise ConfigError(_unknown_message(section, [*list(SECTIONS), "preset"], "section"))
             if not isinstance(values, dict):
                 raise ConfigError(f"[{section}] must be a table of key = value pairs")
             for name_, value in values.items():

@@ -31,15 +31,35 @@ def friendly_errors(func: Callable[..., Any]) -> Callable[..., Any]:
 def config_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """--preset, --config and --set, resolved into a ``config`` keyword argument."""
 
-    @click.option("--preset", "preset_name", type=click.Choice(sorted(PRESETS)), default=None,
-                  help="Named parameter set (default: paper, or the file's preset).")
-    @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None,
-                  help="Scenario file (TOML) with [scenario], [radio], [ma], [rotor], [mdp] tables.")
-    @click.option("--set", "overrides", multiple=True, metavar="SECTION.FIELD=VALUE",
-                  help="Override one field, e.g. --set scenario.side_m=300 (repeatable).")
+    @click.option(
+        "--preset",
+        "preset_name",
+        type=click.Choice(sorted(PRESETS)),
+        default=None,
+        help="Named parameter set (default: paper, or the file's preset).",
+    )
+    @click.option(
+        "--config",
+        "config_file",
+        type=click.Path(dir_okay=False),
+        default=None,
+        help="Scenario file (TOML) with [scenario], [radio], [ma], [rotor], [mdp] tables.",
+    )
+    @click.option(
+        "--set",
+        "overrides",
+        multiple=True,
+        metavar="SECTION.FIELD=VALUE",
+        help="Override one field, e.g. --set scenario.side_m=300 (repeatable).",
+    )
     @functools.wraps(func)
-    def wrapper(*args: Any, preset_name: str | None, config_file: str | None,
-                overrides: tuple[str, ...], **kwargs: Any) -> Any:
+    def wrapper(
+        *args: Any,
+        preset_name: str | None,
+        config_file: str | None,
+        overrides: tuple[str, ...],
+        **kwargs: Any,
+    ) -> Any:
         try:
             config = load_config(config_file, overrides, preset_name)
         except ConfigError as err:

@@ -25,9 +25,7 @@ def format_table(budgets: list[LinkBudget], config: Config, preset_label: str) -
         ("C5 margin at 0 m [dB]", [f"{b.c5_margin_at_0m_db:+.2f}" for b in budgets]),
     ]
     for d in RATE_DISTANCES_M:
-        cells = [
-            f"{b.rates_bps[d] / 1e6:.2f}" if b.readable[d] else "not readable" for b in budgets
-        ]
+        cells = [f"{b.rates_bps[d] / 1e6:.2f}" if b.readable[d] else "not readable" for b in budgets]
         rows.append((f"rate at {d:g} m [Mbit/s]", cells))
     rows.append(("hover power P_f(0) [W]", [f"{b.hover_power_w:.2f}" for b in budgets]))
     v = config.scenario.speed_m_s
@@ -41,7 +39,9 @@ def format_table(budgets: list[LinkBudget], config: Config, preset_label: str) -
         "  ".join([" " * label_w] + [hd.rjust(w) for hd, w in zip(header, widths, strict=True)]),
     ]
     for label, cells in rows:
-        lines.append("  ".join([label.ljust(label_w)] + [c.rjust(w) for c, w in zip(cells, widths, strict=True)]))
+        lines.append(
+            "  ".join([label.ljust(label_w)] + [c.rjust(w) for c, w in zip(cells, widths, strict=True)])
+        )
     return "\n".join(lines)
 
 

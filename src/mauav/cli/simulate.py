@@ -11,12 +11,21 @@ from mauav.fileio import write_json_atomic
 
 
 def layout_options(func):
-    func = click.option("--layout-seed", type=int, default=None, help="Fixed layout drawn from this seed.")(func)
-    return click.option("--layout", "layout_file", type=click.Path(dir_okay=False), default=None,
-                        help="Layout JSON file (schema in docs/environment.md).")(func)
+    func = click.option("--layout-seed", type=int, default=None, help="Fixed layout drawn from this seed.")(
+        func
+    )
+    return click.option(
+        "--layout",
+        "layout_file",
+        type=click.Path(dir_okay=False),
+        default=None,
+        help="Layout JSON file (schema in docs/environment.md).",
+    )(func)
 
 
-def resolve_layout(config: Config, layout_file: str | None, layout_seed: int | None, default_seed: int | None = None):
+def resolve_layout(
+    config: Config, layout_file: str | None, layout_seed: int | None, default_seed: int | None = None
+):
     """The layout named by --layout or --layout-seed (exactly one, unless a default seed is given)."""
     if layout_file is not None and layout_seed is not None:
         raise UserError("give either --layout or --layout-seed, not both")
@@ -64,12 +73,23 @@ def trajectory_report(traj: Trajectory, summary: MissionSummary) -> dict:
 @click.option("--plan", "plan_file", required=True, type=click.Path(dir_okay=False), help="Plan JSON file.")
 @layout_options
 @click.option("--antenna", type=click.Choice(["ma", "fpa"]), default="ma", show_default=True)
-@click.option("--save-trajectory", type=click.Path(dir_okay=False), default=None,
-              help="Write the per-step trajectory as JSON.")
+@click.option(
+    "--save-trajectory",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write the per-step trajectory as JSON.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @friendly_errors
-def simulate_command(config: Config, plan_file: str, layout_file: str | None, layout_seed: int | None,
-                     antenna: str, save_trajectory: str | None, as_json: bool) -> None:
+def simulate_command(
+    config: Config,
+    plan_file: str,
+    layout_file: str | None,
+    layout_seed: int | None,
+    antenna: str,
+    save_trajectory: str | None,
+    as_json: bool,
+) -> None:
     """Evaluate a plan (actions or hover points) under the package's physics."""
     steps = load_plan(plan_file)
     layout = resolve_layout(config, layout_file, layout_seed)

@@ -98,7 +98,10 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         return self.make_params(config)
 
     def make_params(
-        self, config: Config, layout: Layout | None = None, layout_seed: int = 0,
+        self,
+        config: Config,
+        layout: Layout | None = None,
+        layout_seed: int = 0,
         random_layouts: bool = False,
     ) -> EnvParams:
         """Params for ``config`` with a given layout, the layout of ``layout_seed``, or a fresh one per episode."""

@@ -10,7 +10,7 @@ infinite action raises ``ValueError``. There is no auto-reset: call ``reset``
 after ``terminated`` or ``truncated``, as Gymnasium expects.
 """
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import jax
@@ -22,15 +22,23 @@ from mauav.config import Config, preset
 from mauav.env.core import DataCollectionEnv
 
 _INFO_KEYS = (
-    "distance_m", "fly_time_s", "ma_time_s", "read_time_s", "energy_j", "served",
-    "episode_mission_time_s", "episode_distance_m", "episode_energy_j", "episode_bds_read",
+    "distance_m",
+    "fly_time_s",
+    "ma_time_s",
+    "read_time_s",
+    "energy_j",
+    "served",
+    "episode_mission_time_s",
+    "episode_distance_m",
+    "episode_energy_j",
+    "episode_bds_read",
 )
 
 
 class GymnasiumEnv(gymnasium.Env):
     """The MA or FPA data-collection environment with Gymnasium's API (see docs/environment.md)."""
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(
         self,

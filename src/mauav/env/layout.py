@@ -51,9 +51,7 @@ def generate_layout(key: jax.Array, scenario: ScenarioParams) -> Layout:
     k_pos, k_data = jax.random.split(key)
     k = scenario.num_bds
     xy = jax.random.uniform(k_pos, (k, 2), minval=0.0, maxval=scenario.side_m)
-    mbit = jax.random.uniform(
-        k_data, (k,), minval=scenario.data_min_mbit, maxval=scenario.data_max_mbit
-    )
+    mbit = jax.random.uniform(k_data, (k,), minval=scenario.data_min_mbit, maxval=scenario.data_max_mbit)
     return Layout(bd_xy_m=xy, data_bits=mbit * BITS_PER_MBIT)
 
 
@@ -68,7 +66,9 @@ def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "lay
     bits = np.asarray(layout.data_bits, dtype=np.float64)
     k = scenario.num_bds
     if xy.shape != (k, 2) or bits.shape != (k,):
-        raise LayoutError(f"{source}: has {xy.shape[0] if xy.ndim else 0} BDs, the scenario needs num_bds = {k}")
+        raise LayoutError(
+            f"{source}: has {xy.shape[0] if xy.ndim else 0} BDs, the scenario needs num_bds = {k}"
+        )
     if not (np.isfinite(xy).all() and np.isfinite(bits).all()):
         raise LayoutError(f"{source}: positions and volumes must be finite numbers")
     side = float(scenario.side_m)
@@ -81,7 +81,9 @@ def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "lay
     bad = np.flatnonzero(bits <= 0)
     if bad.size:
         i = int(bad[0])
-        raise LayoutError(f"{source}: BD {i} has data volume {bits[i] / BITS_PER_MBIT:g} Mbit; it must be > 0")
+        raise LayoutError(
+            f"{source}: BD {i} has data volume {bits[i] / BITS_PER_MBIT:g} Mbit; it must be > 0"
+        )
     return Layout(bd_xy_m=jnp.asarray(xy, jnp.float32), data_bits=jnp.asarray(bits, jnp.float32))
 
 
@@ -90,8 +92,7 @@ def layout_to_json(layout: Layout, side_m: float) -> dict:
     xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
     mbit = np.asarray(layout.data_bits, dtype=np.float64) / BITS_PER_MBIT
     bds = [
-        {"x_m": float(x), "y_m": float(y), "data_mbit": float(m)}
-        for (x, y), m in zip(xy, mbit, strict=True)
+        {"x_m": float(x), "y_m": float(y), "data_mbit": float(m)} for (x, y), m in zip(xy, mbit, strict=True)
     ]
     return {"side_m": float(side_m), "bds": bds}
 

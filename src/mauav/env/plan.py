@@ -101,5 +101,5 @@ def plan_to_actions(env: DataCollectionEnv, params: EnvParams, steps: list[dict[
             act = [step["a_f"], step["a_r"], step.get("theta_init", 0.0), step.get("phi_init", 0.0)]
         actions.append(act)
         phys = PhysicalAction(*(jnp.float32(v) for v in act))
-        _, state, _, terminated, _ = env.jit_step_physical(state, phys, params)
+        _, state, _, _terminated, _ = env.jit_step_physical(state, phys, params)
     return np.asarray(actions, dtype=np.float32)

@@ -75,7 +75,7 @@ class Trajectory:
 def _scan_episode(env: DataCollectionEnv, params: EnvParams, state: EnvState, step_fn, xs, length):
     def body(carry, x):
         state, done = carry
-        obs, next_state, reward, terminated, info = step_fn(state, x)
+        _obs, next_state, reward, terminated, info = step_fn(state, x)
         truncated = env.is_truncated(next_state, params)
         active = ~done
         state = jax.tree.map(lambda new, old: jnp.where(active, new, old), next_state, state)
@@ -102,7 +102,7 @@ def _scan_episode(env: DataCollectionEnv, params: EnvParams, state: EnvState, st
 @partial(jax.jit, static_argnames=("env", "policy"))
 def _policy_episode(env, params, policy, policy_params, key):
     k_reset, k_steps = jax.random.split(key)
-    obs, state = env.reset_env(k_reset, params)
+    _obs, state = env.reset_env(k_reset, params)
 
     def step_fn(state, k):
         obs = env.get_obs(state, params)
@@ -123,7 +123,9 @@ def _physical_episode(env, params, actions: PhysicalAction, key):
     return state, _scan_episode(env, params, state, step_fn, actions, None)
 
 
-def _finish(env: DataCollectionEnv, initial: EnvState, final: EnvState, outs) -> tuple[Trajectory, MissionSummary]:
+def _finish(
+    env: DataCollectionEnv, initial: EnvState, final: EnvState, outs
+) -> tuple[Trajectory, MissionSummary]:
     outs = jax.tree.map(np.asarray, outs)
     steps = int(outs["active"].sum())
     sl = slice(0, steps)

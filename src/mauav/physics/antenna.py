@@ -29,9 +29,7 @@ def turn_angles_rad(
 
 def reorientation_time_s(d_theta: ArrayLike, d_phi: ArrayLike, ma: MAParams) -> jnp.ndarray:
     """t_MA = max(|dtheta| / v_theta, |dphi| / v_phi) [s]."""
-    return jnp.maximum(
-        jnp.asarray(d_theta) / ma.elev_speed_rad_s, jnp.asarray(d_phi) / ma.azim_speed_rad_s
-    )
+    return jnp.maximum(jnp.asarray(d_theta) / ma.elev_speed_rad_s, jnp.asarray(d_phi) / ma.azim_speed_rad_s)
 
 
 def reorientation_energy_j(d_theta: ArrayLike, d_phi: ArrayLike, ma: MAParams) -> jnp.ndarray:

@@ -40,9 +40,7 @@ def bd_received_power_dbm(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.nd
 def reader_received_power_dbm(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.ndarray:
     """P_r^TR = xi P_c |h|^4 [dBm]: backscattered power reaching the reader."""
     return (
-        backscatter_efficiency_db(radio)
-        + watt_to_dbm(radio.reader_power_w)
-        - 2.0 * jnp.asarray(path_loss_db)
+        backscatter_efficiency_db(radio) + watt_to_dbm(radio.reader_power_w) - 2.0 * jnp.asarray(path_loss_db)
     )
 
 

@@ -1,10 +1,10 @@
 """Rotary-wing propulsion power (paper eq. 9; Zeng, Xu & Zhang 2019)::
 
-    P_f(v) = P0 (1 + 3 v^2 / v_tip^2)
-           + P1 (sqrt(1 + v^4 / (4 v0^4)) - v^2 / (2 v0^2))^(1/2)
-           + Xi rho s A v^3 / 2,
-    P0 = (mu / 8) rho s A omega^3 R^3   (s included by default, MODEL.md 5),
-    P1 = (1 + iota) W^(3/2) / sqrt(2 rho A).
+P_f(v) = P0 (1 + 3 v^2 / v_tip^2)
+       + P1 (sqrt(1 + v^4 / (4 v0^4)) - v^2 / (2 v0^2))^(1/2)
+       + Xi rho s A v^3 / 2,
+P0 = (mu / 8) rho s A omega^3 R^3   (s included by default, MODEL.md 5),
+P1 = (1 + iota) W^(3/2) / sqrt(2 rho A).
 """
 
 import jax.numpy as jnp
@@ -41,8 +41,13 @@ def propulsion_power_w(speed_m_s: ArrayLike, rotor: RotorParams) -> jnp.ndarray:
         jnp.sqrt(1.0 + v2 * v2 / (4.0 * v0_2 * v0_2)) - v2 / (2.0 * v0_2)
     )
     parasite = (
-        0.5 * rotor.fuselage_drag_ratio * rotor.air_density_kg_m3 * rotor.solidity
-        * rotor.disc_area_m2 * v * v2
+        0.5
+        * rotor.fuselage_drag_ratio
+        * rotor.air_density_kg_m3
+        * rotor.solidity
+        * rotor.disc_area_m2
+        * v
+        * v2
     )
     return profile + induced + parasite
 
