@@ -34,7 +34,7 @@ from mauav.physics.backscatter import data_rate_bps, meets_sensitivity, read_tim
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.energy import mission_energy
 from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
-from mauav.physics.turn_order import sequence_cost, serve_order
+from mauav.physics.turn_order import serve
 
 ANTENNAS = ("ma", "fpa")
 TWO_PI = 2.0 * jnp.pi
@@ -184,15 +184,14 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
 
         # -- who is read (MODEL.md 7)
         layout = state.layout
-        served, theta, phi, t_read = self.link_state(state, new_xy, params)
+        served, theta, phi, d_h, t_read = self._link(state, new_xy, params)
         read_time = jnp.sum(t_read)
 
         # -- MA turns (MODEL.md 6)
         if self.antenna == "ma":
             theta0 = jnp.clip(act.theta_init, 0.0, HALF_PI)
             phi0 = jnp.mod(act.phi_init, TWO_PI)
-            sequence = serve_order(theta, phi, served, theta0, phi0, cfg.ma)
-            ma_time, ma_energy = sequence_cost(sequence, theta, phi, theta0, phi0, cfg.ma)
+            sequence, ma_time, ma_energy = serve(theta, phi, served, theta0, phi0, cfg.ma)
         else:
             sequence = -jnp.ones(self.num_bds, jnp.int32)
             ma_time = ma_energy = jnp.zeros((), jnp.float32)
@@ -244,7 +243,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             "episode_energy_j": jnp.sum(energy_so_far),
             "episode_bds_read": jnp.sum(read),
         }
-        return self.get_obs(new_state, params), new_state, reward.astype(jnp.float32), terminated, info
+        obs = self._observation(new_xy, read, phi, d_h, sc)
+        return obs, new_state, reward.astype(jnp.float32), terminated, info
 
     def link_state(
         self, state: EnvState, xy_m: jax.Array, params: EnvParams
@@ -254,6 +254,10 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         ``served`` are the unread BDs that meet C4 and C5 there (MODEL.md 7);
         the read time is S_k / R_k for them and 0 for the others.
         """
+        served, theta, phi, _, t_read = self._link(state, xy_m, params)
+        return served, theta, phi, t_read
+
+    def _link(self, state: EnvState, xy_m: jax.Array, params: EnvParams):
         cfg = params.config
         sc = cfg.scenario
         layout = state.layout
@@ -264,7 +268,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
         served = meets_sensitivity(loss_db, cfg.radio) & ~state.read
         t_read = jnp.where(served, read_time_s(layout.data_bits, data_rate_bps(loss_db, cfg.radio)), 0.0)
-        return served, theta, phi, t_read
+        return served, theta, phi, d_h, t_read
 
     def is_terminated(self, state: EnvState, params: EnvParams) -> jax.Array:
         return jnp.all(state.read) | state.battery_empty
@@ -276,11 +280,16 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
     # ------------------------------------------------------------------ observation
     def get_obs(self, state: EnvState, params: EnvParams, key: jax.Array | None = None) -> jax.Array:
         """[x/L, y/L, read flags (K), azimuths/2pi (K), horizontal distances/d_max (K)] (MODEL.md 12)."""
-        sc = params.config.scenario
         bd = state.layout.bd_xy_m
-        phi = azimuth_rad(state.uav_xy_m, bd) / TWO_PI
-        d = horizontal_distance_m(state.uav_xy_m, bd) / sc.max_move_m
-        obs = jnp.concatenate([state.uav_xy_m / sc.side_m, state.read.astype(jnp.float32), phi, d])
+        phi = azimuth_rad(state.uav_xy_m, bd)
+        d_h = horizontal_distance_m(state.uav_xy_m, bd)
+        return self._observation(state.uav_xy_m, state.read, phi, d_h, params.config.scenario)
+
+    @staticmethod
+    def _observation(xy_m, read, phi, d_h, sc) -> jax.Array:
+        obs = jnp.concatenate(
+            [xy_m / sc.side_m, read.astype(jnp.float32), phi / TWO_PI, d_h / sc.max_move_m]
+        )
         return jnp.clip(obs, 0.0, 1.0).astype(jnp.float32)
 
     @partial(jax.jit, static_argnames=("self",))

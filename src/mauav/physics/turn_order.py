@@ -25,28 +25,48 @@ def _turn_cost(theta_from, phi_from, theta_to, phi_to, ma: MAParams):
     return reorientation_time_s(d_theta, d_phi, ma), reorientation_energy_j(d_theta, d_phi, ma)
 
 
-def _sequential_order(theta, phi, mask, theta0, phi0, ma: MAParams, greedy: bool) -> jax.Array:
+def _sequential_order(theta, phi, mask, theta0, phi0, ma: MAParams, greedy: bool):
+    """Greedy or index order; returns (sequence, total time [s], total energy [J])."""
     k = mask.shape[0]
     count = jnp.sum(mask)
+    slots = jnp.arange(k)
 
     def body(carry):
-        i, cur_theta, cur_phi, remaining, seq = carry
+        i, cur_theta, cur_phi, remaining, seq, t_sum, e_sum = carry
         if greedy:
-            cost, _ = _turn_cost(cur_theta, cur_phi, theta, phi, ma)
+            d_theta, d_phi = turn_angles_rad(cur_theta, cur_phi, theta, phi, ma)
+            cost = reorientation_time_s(d_theta, d_phi, ma)
             idx = jnp.argmin(jnp.where(remaining, cost, jnp.inf))
         else:
             idx = jnp.argmax(remaining)
-        return i + 1, theta[idx], phi[idx], remaining.at[idx].set(False), seq.at[i].set(idx)
+        # one-hot selection instead of gather/scatter: much faster on CPU under vmap
+        hot = slots == idx
+        next_theta = jnp.sum(jnp.where(hot, theta, 0.0))
+        next_phi = jnp.sum(jnp.where(hot, phi, 0.0))
+        t, e = _turn_cost(cur_theta, cur_phi, next_theta, next_phi, ma)
+        return (
+            i + 1,
+            next_theta,
+            next_phi,
+            remaining & ~hot,
+            jnp.where(slots == i, idx, seq),
+            t_sum + t,
+            e_sum + e,
+        )
 
     # as many turns as BDs to serve: few at most hover points, so a while loop beats K fixed steps
+    zero = jnp.zeros((), theta.dtype)
     init = (
         jnp.zeros((), jnp.int32),
         jnp.asarray(theta0, theta.dtype),
         jnp.asarray(phi0, phi.dtype),
         mask,
         -jnp.ones(k, jnp.int32),
+        zero,
+        zero,
     )
-    return jax.lax.while_loop(lambda c: c[0] < count, body, init)[4]
+    _, _, _, _, seq, t_sum, e_sum = jax.lax.while_loop(lambda c: c[0] < count, body, init)
+    return seq, t_sum, e_sum
 
 
 def _held_karp_order(theta, phi, mask, theta0, phi0, ma: MAParams) -> jax.Array:
@@ -90,17 +110,29 @@ def _held_karp_order(theta, phi, mask, theta0, phi0, ma: MAParams) -> jax.Array:
     return jnp.concatenate([seq, -jnp.ones(k - m, jnp.int32)]) if k > m else seq
 
 
-def serve_order(
+def serve(
     theta: jax.Array, phi: jax.Array, mask: jax.Array, theta0: jax.Array, phi0: jax.Array, ma: MAParams
-) -> jax.Array:
-    """The [K] sequence of qualified BDs (``mask``) served from pointing (theta0, phi0) [rad]."""
+) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """Serve the qualified BDs (``mask``) from pointing (theta0, phi0) [rad].
+
+    Returns the [K] sequence, the total turning time [s] and energy [J].
+    """
     if ma.turn_order == "index":
         return _sequential_order(theta, phi, mask, theta0, phi0, ma, greedy=False)
     greedy = _sequential_order(theta, phi, mask, theta0, phi0, ma, greedy=True)
     if ma.turn_order == "greedy":
         return greedy
-    exact = _held_karp_order(theta, phi, mask, theta0, phi0, ma)
-    return jnp.where(jnp.sum(mask) <= ma.optimal_order_max, exact, greedy)
+    exact_seq = _held_karp_order(theta, phi, mask, theta0, phi0, ma)
+    exact = (exact_seq, *sequence_cost(exact_seq, theta, phi, theta0, phi0, ma))
+    use_exact = jnp.sum(mask) <= ma.optimal_order_max
+    return jax.tree.map(lambda a, b: jnp.where(use_exact, a, b), exact, greedy)
+
+
+def serve_order(
+    theta: jax.Array, phi: jax.Array, mask: jax.Array, theta0: jax.Array, phi0: jax.Array, ma: MAParams
+) -> jax.Array:
+    """The [K] sequence of qualified BDs (``mask``) served from pointing (theta0, phi0) [rad]."""
+    return serve(theta, phi, mask, theta0, phi0, ma)[0]
 
 
 def sequence_cost(
