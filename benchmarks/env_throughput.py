@@ -16,6 +16,7 @@ import jax
 import numpy as np
 
 import mauav
+import mauav.env  # noqa: F401  (before any JAX work: it sets synchronous CPU dispatch)
 from mauav.env import DataCollectionEnv
 
 

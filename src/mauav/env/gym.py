@@ -8,6 +8,10 @@ Registered ids (after ``import mauav``): ``mauav/MAUAV-MA-v0`` and
 Actions outside [-1, 1] are clipped (as the JAX environment does); a NaN or
 infinite action raises ``ValueError``. There is no auto-reset: call ``reset``
 after ``terminated`` or ``truncated``, as Gymnasium expects.
+
+Latency: importing ``mauav.env`` switches JAX's CPU dispatch to synchronous
+(see ``mauav._dispatch``), which cuts a step's latency about fourfold; it takes
+effect only if no JAX computation ran earlier in the process.
 """
 
 from typing import Any, ClassVar
@@ -102,7 +106,7 @@ class GymnasiumEnv(gymnasium.Env):
         if not np.isfinite(act).all():
             raise ValueError(f"action {act.tolist()} contains NaN or infinity")
         self._state, obs, flags, info_vec = self._step(self._state, act)
-        obs, flags, info_vec = jax.device_get((obs, flags, info_vec))
+        obs, flags, info_vec = np.asarray(obs), np.asarray(flags), np.asarray(info_vec)
         info = _unpack_info(info_vec, self.jax_env.num_bds)
         return obs, float(flags[0]), bool(flags[1]), bool(flags[2]), info
 
