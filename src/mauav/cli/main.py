@@ -5,6 +5,7 @@ import click
 from mauav import __version__
 from mauav.cli.link_budget import link_budget_command
 from mauav.cli.simulate import simulate_command
+from mauav.cli.train import evaluate_command, train_command
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -15,6 +16,8 @@ def main() -> None:
 
 main.add_command(link_budget_command)
 main.add_command(simulate_command)
+main.add_command(train_command)
+main.add_command(evaluate_command)
 
 if __name__ == "__main__":
     main()

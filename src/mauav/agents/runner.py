@@ -1,0 +1,288 @@
+"""Training runs on disk: seeds vmapped in one process, chunked, checkpointed, resumable.
+
+A run directory holds:
+
+- ``run.json``: what was asked (algorithm, antenna, agent and scenario
+  configuration, layout, seeds, package version);
+- ``config.toml``: the resolved scenario; ``layout.json``: the fixed layout;
+- ``metrics.jsonl`` and ``metrics.csv``: one row per seed and log window;
+- ``checkpoint.msgpack``: the whole train state of every seed (written
+  atomically after each chunk); ``--resume`` continues from it.
+"""
+
+import csv
+import dataclasses
+import io
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav import __version__
+from mauav.agents.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
+from mauav.agents.train import Trainer, config_class, make_train
+from mauav.config import Config, ConfigError
+from mauav.env import DataCollectionEnv, EnvParams, Layout, layout_from_seed, load_layout, save_layout
+from mauav.fileio import write_json_atomic, write_text_atomic
+from mauav.scenario_file import dumps_toml
+
+CHECKPOINT = "checkpoint.msgpack"
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines a training run."""
+
+    algo: str
+    antenna: str
+    agent: dict[str, Any]  # fields of SACConfig or ACConfig
+    scenario: dict[str, Any]  # Config.to_dict()
+    layout_seed: int | None = 0  # None with random_layouts
+    random_layouts: bool = False
+    seeds: int = 1
+    seed_base: int = 0
+    log_interval_steps: int = 5_000
+
+    def agent_config(self) -> Any:
+        cls = config_class(self.algo)
+        values = dict(self.agent)
+        if "hidden" in values:
+            values["hidden"] = tuple(values["hidden"])
+        try:
+            return cls(**values)
+        except TypeError as err:
+            raise ConfigError(f"agent configuration: {err}") from None
+
+    def config(self) -> Config:
+        return Config.from_dict(self.scenario)
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def agent_config_dict(config: Any) -> dict[str, Any]:
+    out = dataclasses.asdict(config)
+    out["hidden"] = list(out["hidden"])
+    return out
+
+
+def build(spec: RunSpec, layout: Layout | None = None) -> tuple[DataCollectionEnv, EnvParams, Trainer]:
+    """Environment, its params and the trainer of ``spec``."""
+    config = spec.config()
+    env = DataCollectionEnv(config.scenario.num_bds, spec.antenna)
+    if layout is None and not spec.random_layouts:
+        layout = layout_from_seed(spec.layout_seed or 0, config.scenario)
+    params = env.make_params(config, layout=layout, random_layouts=spec.random_layouts)
+    trainer = make_train(spec.agent_config(), env, params, spec.log_interval_steps)
+    return env, params, trainer
+
+
+def seed_keys(spec: RunSpec) -> jax.Array:
+    return jnp.stack([jax.random.PRNGKey(spec.seed_base + i) for i in range(spec.seeds)])
+
+
+def metrics_rows(metrics: Any, first_window: int, steps_per_window: int, spec: RunSpec, wall_s: float) -> list[dict]:
+    """Rows (one per seed and window) from stacked metrics of shape [seeds, windows, ...]."""
+    m = jax.tree.map(np.asarray, metrics)
+    rows = []
+    loss_names = ("critic_loss", "actor_loss", "alpha_loss") if spec.algo == "sac" else ("policy_loss", "value_loss", "entropy")
+    for s in range(m.episodes.shape[0]):
+        for w in range(m.episodes.shape[1]):
+            n = float(m.episodes[s, w])
+            full = float(m.all_read[s, w])
+            row = {
+                "seed": spec.seed_base + s,
+                "window": first_window + w,
+                "env_steps": (first_window + w + 1) * steps_per_window,
+                "episodes": int(n),
+                "mean_return": float(m.return_sum[s, w]) / n if n else None,
+                "mean_mission_time_s": float(m.mission_time_sum[s, w]) / n if n else None,
+                "mean_distance_m": float(m.distance_sum[s, w]) / n if n else None,
+                "all_read_fraction": full / n if n else None,
+                "mean_mission_time_all_read_s": float(m.all_read_time_sum[s, w]) / full if full else None,
+                loss_names[0]: float(m.losses[s, w, 0]),
+                loss_names[1]: float(m.losses[s, w, 1]),
+                loss_names[2]: float(m.losses[s, w, 2]),
+                "alpha" if spec.algo == "sac" else "policy_entropy": float(m.alpha[s, w]),
+                "wall_s": round(wall_s, 3),
+            }
+            rows.append(row)
+    return rows
+
+
+def write_metrics(out: Path, rows: list[dict]) -> None:
+    write_text_atomic(out / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in rows))
+    if rows:
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+        write_text_atomic(out / "metrics.csv", buf.getvalue())
+
+
+def read_metrics(out: Path) -> list[dict]:
+    path = out / "metrics.jsonl"
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def load_spec(out: Path) -> RunSpec:
+    path = out / "run.json"
+    if not path.is_file():
+        raise ConfigError(f"{str(out)!r} is not a run directory (no run.json)")
+    try:
+        return RunSpec(**json.loads(path.read_text()))
+    except (json.JSONDecodeError, TypeError) as err:
+        raise ConfigError(f"{str(path)!r} is corrupt: {err}") from None
+
+
+def run_layout(out: Path, spec: RunSpec) -> Layout | None:
+    """The run's fixed layout, from its layout.json when there is one."""
+    path = out / "layout.json"
+    if spec.random_layouts or not path.is_file():
+        return None
+    return load_layout(path, spec.config().scenario)
+
+
+def load_run_state(out: Path, spec: RunSpec, trainer: Trainer) -> tuple[Any, dict]:
+    """The checkpointed, seed-batched train state of the run in ``out``."""
+    template = jax.eval_shape(jax.vmap(trainer.init), seed_keys(spec))
+    template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
+    return load_checkpoint(out / CHECKPOINT, template)
+
+
+class Progress:
+    """tqdm progress bar with steps/s, ETA, recent return and mission time (silent if disabled)."""
+
+    def __init__(self, total: int, initial: int, enabled: bool, desc: str) -> None:
+        self.bar = None
+        if enabled:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, unit="step", unit_scale=True, desc=desc, dynamic_ncols=True)
+
+    def update(self, steps: int, rows: list[dict]) -> None:
+        if self.bar is None:
+            return
+        recent = [r for r in rows[-max(1, len(rows) // 4) :] if r["mean_return"] is not None]
+        if recent:
+            ret = np.mean([r["mean_return"] for r in recent])
+            mt = np.mean([r["mean_mission_time_s"] for r in recent])
+            self.bar.set_postfix_str(f"return {ret:.0f}, mission {mt:.1f} s")
+        self.bar.update(steps)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def train_run(
+    spec: RunSpec,
+    out_dir: str | Path,
+    resume: bool = False,
+    progress: bool = True,
+    layout: Layout | None = None,
+    checkpoint_interval_s: float = 30.0,
+    stop_after_windows: int | None = None,
+) -> dict[str, Any]:
+    """Train (or continue training) the run ``spec`` in ``out_dir``; returns a short summary.
+
+    Metrics are written after every log window, the checkpoint every
+    ``checkpoint_interval_s`` seconds and at the end. ``stop_after_windows``
+    ends the call early (as an interruption would, after a checkpoint): for
+    tests of ``resume``.
+    """
+    out = Path(out_dir)
+    ckpt = out / CHECKPOINT
+    if resume:
+        if not ckpt.is_file():
+            raise CheckpointError(f"nothing to resume in {str(out)!r}: no {CHECKPOINT}")
+        spec = load_spec(out)
+        layout = run_layout(out, spec)
+    elif ckpt.is_file() or (out / "run.json").is_file():
+        raise ConfigError(f"{str(out)!r} already holds a run: pass --resume, or choose another --out")
+    env, params, trainer = build(spec, layout)
+    if not resume:
+        out.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(out / "run.json", spec.to_json())
+        write_text_atomic(out / "config.toml", dumps_toml(spec.config()))
+        if not spec.random_layouts:
+            save_layout(params.layout, out / "layout.json", float(spec.config().scenario.side_m))
+
+    run_chunk = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None)), static_argnums=1)
+    if resume:
+        state, meta = load_run_state(out, spec, trainer)
+        done_windows = int(meta["windows_done"])
+        rows = [r for r in read_metrics(out) if r["window"] < done_windows]
+        wall0 = float(meta.get("wall_s", 0.0))
+    else:
+        state = jax.jit(jax.vmap(trainer.init))(seed_keys(spec))
+        done_windows, rows, wall0 = 0, [], 0.0
+
+    total = trainer.total_windows
+    bar = Progress(total * trainer.steps_per_window, done_windows * trainer.steps_per_window, progress,
+                   f"{spec.algo.upper()}+{spec.antenna.upper()} x{spec.seeds}")
+    t0 = time.perf_counter()
+    last_checkpoint = t0
+    stop_at = total if stop_after_windows is None else min(total, done_windows + stop_after_windows)
+    try:
+        while done_windows < stop_at:
+            state, metrics = run_chunk(state, 1)
+            wall = wall0 + time.perf_counter() - t0
+            rows += metrics_rows(metrics, done_windows, trainer.steps_per_window, spec, wall)
+            done_windows += 1
+            write_metrics(out, rows)
+            now = time.perf_counter()
+            if now - last_checkpoint >= checkpoint_interval_s or done_windows == stop_at:
+                meta = {
+                    "mauav_version": __version__,
+                    "windows_done": done_windows,
+                    "env_steps": done_windows * trainer.steps_per_window,
+                    "wall_s": wall,
+                    "spec": spec.to_json(),
+                }
+                save_checkpoint(ckpt, state, meta)
+                last_checkpoint = now
+            bar.update(trainer.steps_per_window, rows[-spec.seeds :])
+    finally:
+        bar.close()
+    return {
+        "out": str(out),
+        "env_steps": done_windows * trainer.steps_per_window,
+        "wall_s": wall0 + time.perf_counter() - t0,
+        "final": [r for r in rows if r["window"] == done_windows - 1],
+    }
+
+
+def checkpoint_meta(out_dir: str | Path) -> dict:
+    return read_meta(Path(out_dir) / CHECKPOINT)
+
+
+def evaluate_run(out_dir: str | Path, layout: Layout | None = None) -> list[tuple[Any, Any]]:
+    """Deterministic evaluation of every seed of a run on ``layout`` (default: the run's own).
+
+    Returns one (Trajectory, MissionSummary) per seed.
+    """
+    from mauav.policy import LearnedPolicy
+
+    out = Path(out_dir)
+    spec = load_spec(out)
+    if layout is None:
+        layout = run_layout(out, spec)
+        if layout is None:  # trained on random layouts: evaluate on the layout of seed 0
+            layout = layout_from_seed(0, spec.config().scenario)
+    env, _, trainer = build(spec, layout)
+    params = env.make_params(spec.config(), layout=layout)
+    state, _ = load_run_state(out, spec, trainer)
+    actor = trainer.actor_params(state)
+    results = []
+    for i in range(spec.seeds):
+        seed_params = jax.tree.map(lambda x, i=i: jnp.asarray(x[i]), actor)
+        policy = LearnedPolicy(f"{spec.algo}-{spec.antenna}-seed{spec.seed_base + i}", trainer.act, seed_params)
+        results.append(policy.rollout(env, params, jax.random.PRNGKey(i)))
+    return results

@@ -1,0 +1,234 @@
+"""Soft Actor-Critic (paper Algorithm 1; Haarnoja et al. 2018), fully jitted.
+
+Read top to bottom: the hyperparameters, the training state, one gradient
+update (critic, actor, temperature, target networks), one environment
+iteration (act, step, store, update), and ``make_train``.
+
+Equations (paper Sec. III-C):
+
+- critic target  y = r + gamma (1 - terminated) (min_i Q_target_i(s', a') - alpha log pi(a'|s')),
+  a' ~ pi(.|s'); the bootstrap goes through truncation but not termination;
+- critic loss    sum_i E[(Q_i(s, a) - y)^2];
+- actor loss     E[alpha log pi(a|s) - min_i Q_i(s, a)], a ~ pi(.|s) reparameterised;
+- temperature    J(alpha) = E[-alpha (log pi(a|s) + H_target)], H_target = -dim(A);
+- targets        theta'_i <- tau theta_i + (1 - tau) theta'_i.
+"""
+
+import dataclasses
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from mauav.agents.common import EpisodeStats, IterationMetrics, episode_stats_init, track_episodes
+from mauav.agents.networks import GaussianActor, TwinCritic, squashed_sample
+from mauav.agents.replay import Replay, replay_add, replay_init, replay_sample
+
+
+@dataclasses.dataclass(frozen=True)
+class SACConfig:
+    """SAC hyperparameters (defaults chosen by measurement, see docs/agents.md)."""
+
+    total_steps: int = 150_000
+    """Environment steps per seed, summed over the parallel environments."""
+    num_envs: int = 4
+    """Parallel environments stepped together each iteration."""
+    updates_per_step: float = 0.25
+    """Gradient updates per environment step (update-to-data ratio)."""
+    hidden: tuple[int, ...] = (64, 64)
+    """Hidden layer widths of the actor and of each critic."""
+    gamma: float = 0.99
+    """Discount factor (paper Table I)."""
+    tau: float = 0.005
+    """Polyak coefficient of the target critics."""
+    actor_lr: float = 3e-4
+    """Adam learning rate of the actor."""
+    critic_lr: float = 3e-4
+    """Adam learning rate of the critics."""
+    alpha_lr: float = 3e-4
+    """Adam learning rate of the temperature."""
+    init_alpha: float = 0.1
+    """Initial entropy coefficient alpha."""
+    target_entropy: float | None = None
+    """H_target; None means -dim(A) (paper Sec. III-C)."""
+    batch_size: int = 256
+    """Minibatch size of each update."""
+    buffer_size: int = 100_000
+    """Replay capacity [transitions]."""
+    learning_starts: int = 5_000
+    """Environment steps of uniform random actions before updates begin."""
+    reward_scale: float = 0.01
+    """Rewards (seconds, up to ~1,500 per episode) are multiplied by this for learning."""
+
+    def __post_init__(self) -> None:
+        _positive_ints(self, "total_steps", "num_envs", "batch_size", "buffer_size")
+        if self.updates_per_step <= 0 or self.reward_scale <= 0 or not 0 < self.tau <= 1:
+            raise ValueError("sac: updates_per_step and reward_scale must be > 0 and tau in (0, 1]")
+        if not 0 <= self.gamma <= 1:
+            raise ValueError(f"sac.gamma = {self.gamma} is invalid: allowed is [0, 1]")
+        if self.learning_starts < 0:
+            raise ValueError(f"sac.learning_starts = {self.learning_starts} is invalid: allowed is >= 0")
+
+    @property
+    def updates_per_iteration(self) -> int:
+        return max(1, round(self.updates_per_step * self.num_envs))
+
+
+def _positive_ints(cfg: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(cfg, name)
+        if not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} = {value!r} is invalid: allowed is an integer >= 1")
+
+
+@struct.dataclass
+class SACState:
+    """Everything a SAC run carries from one iteration to the next."""
+
+    actor_params: Any
+    critic_params: Any
+    target_params: Any
+    log_alpha: jax.Array
+    actor_opt: Any
+    critic_opt: Any
+    alpha_opt: Any
+    replay: Replay
+    env_state: Any
+    obs: jax.Array  # [num_envs, obs_dim]
+    episodes: EpisodeStats
+    key: jax.Array
+    env_steps: jax.Array  # environment steps taken so far (all envs)
+
+
+def make_sac(config: SACConfig, env, env_params):
+    """Build (init, iteration, act) for ``env``: pure functions of the train state."""
+    act_dim = env.action_dim
+    obs_dim = env.obs_dim
+    actor = GaussianActor(config.hidden, act_dim)
+    critic = TwinCritic(config.hidden)
+    actor_tx = optax.adam(config.actor_lr)
+    critic_tx = optax.adam(config.critic_lr)
+    alpha_tx = optax.adam(config.alpha_lr)
+    target_entropy = -float(act_dim) if config.target_entropy is None else config.target_entropy
+    n = config.num_envs
+
+    def init(key: jax.Array) -> SACState:
+        k_actor, k_critic, k_env, key = jax.random.split(key, 4)
+        dummy_obs = jnp.zeros((1, obs_dim))
+        actor_params = actor.init(k_actor, dummy_obs)
+        critic_params = critic.init(k_critic, dummy_obs, jnp.zeros((1, act_dim)))
+        log_alpha = jnp.log(jnp.asarray(config.init_alpha, jnp.float32))
+        obs, env_state = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(k_env, n), env_params)
+        return SACState(
+            actor_params=actor_params,
+            critic_params=critic_params,
+            target_params=critic_params,
+            log_alpha=log_alpha,
+            actor_opt=actor_tx.init(actor_params),
+            critic_opt=critic_tx.init(critic_params),
+            alpha_opt=alpha_tx.init(log_alpha),
+            replay=replay_init(config.buffer_size, obs_dim, act_dim),
+            env_state=env_state,
+            obs=obs,
+            episodes=episode_stats_init(n),
+            key=key,
+            env_steps=jnp.zeros((), jnp.int32),
+        )
+
+    def update(ts: SACState, key: jax.Array) -> tuple[SACState, jax.Array]:
+        k_batch, k_next, k_pi = jax.random.split(key, 3)
+        obs, action, reward, next_obs, terminated = replay_sample(ts.replay, k_batch, config.batch_size)
+        alpha = jnp.exp(ts.log_alpha)
+
+        # critic: regress both Q's on the soft Bellman target
+        next_a, next_logp = squashed_sample(*actor.apply(ts.actor_params, next_obs), k_next)
+        q_next = jnp.min(critic.apply(ts.target_params, next_obs, next_a), axis=0)
+        target = reward + config.gamma * (1.0 - terminated) * (q_next - alpha * next_logp)
+        target = jax.lax.stop_gradient(target)
+
+        def critic_loss(params):
+            q = critic.apply(params, obs, action)  # [2, B]
+            return jnp.sum(jnp.mean((q - target[None]) ** 2, axis=1))
+
+        loss_q, grads = jax.value_and_grad(critic_loss)(ts.critic_params)
+        updates, critic_opt = critic_tx.update(grads, ts.critic_opt, ts.critic_params)
+        critic_params = optax.apply_updates(ts.critic_params, updates)
+
+        # actor: maximise min Q - alpha log pi through the reparameterised sample
+        def actor_loss(params):
+            a, logp = squashed_sample(*actor.apply(params, obs), k_pi)
+            q = jnp.min(critic.apply(critic_params, obs, a), axis=0)
+            return jnp.mean(alpha * logp - q), logp
+
+        (loss_pi, logp), grads = jax.value_and_grad(actor_loss, has_aux=True)(ts.actor_params)
+        updates, actor_opt = actor_tx.update(grads, ts.actor_opt, ts.actor_params)
+        actor_params = optax.apply_updates(ts.actor_params, updates)
+
+        # temperature: J(alpha) = E[-alpha (log pi + H_target)]
+        logp = jax.lax.stop_gradient(logp)
+
+        def alpha_loss(log_alpha):
+            return jnp.mean(-jnp.exp(log_alpha) * (logp + target_entropy))
+
+        loss_a, grad = jax.value_and_grad(alpha_loss)(ts.log_alpha)
+        updates, alpha_opt = alpha_tx.update(grad, ts.alpha_opt, ts.log_alpha)
+        log_alpha = optax.apply_updates(ts.log_alpha, updates)
+
+        target_params = optax.incremental_update(critic_params, ts.target_params, config.tau)
+        ts = ts.replace(
+            actor_params=actor_params,
+            critic_params=critic_params,
+            target_params=target_params,
+            log_alpha=log_alpha,
+            actor_opt=actor_opt,
+            critic_opt=critic_opt,
+            alpha_opt=alpha_opt,
+        )
+        return ts, jnp.stack([loss_q, loss_pi, loss_a])
+
+    def iteration(ts: SACState, _: Any = None) -> tuple[SACState, IterationMetrics]:
+        key, k_act, k_rand, k_step, k_upd = jax.random.split(ts.key, 5)
+        policy_a, _ = squashed_sample(*actor.apply(ts.actor_params, ts.obs), k_act)
+        random_a = jax.random.uniform(k_rand, (n, act_dim), minval=-1.0, maxval=1.0)
+        warmup = ts.env_steps < config.learning_starts
+        action = jnp.where(warmup, random_a, policy_a)
+        next_obs, env_state, reward, terminated, truncated, info = jax.vmap(
+            env.step, in_axes=(0, 0, 0, None)
+        )(jax.random.split(k_step, n), ts.env_state, action, env_params)
+        replay = replay_add(
+            ts.replay, ts.obs, action, reward * config.reward_scale, info["final_observation"], terminated
+        )
+        episodes, finished = track_episodes(ts.episodes, reward, terminated, truncated, info)
+        ts = ts.replace(
+            replay=replay,
+            env_state=env_state,
+            obs=next_obs,
+            episodes=episodes,
+            key=key,
+            env_steps=ts.env_steps + n,
+        )
+
+        def learn(ts):
+            keys = jax.random.split(k_upd, config.updates_per_iteration)
+            ts, losses = jax.lax.scan(update, ts, keys)
+            return ts, jnp.mean(losses, axis=0)
+
+        ready = ts.env_steps >= max(config.learning_starts, config.batch_size)
+        ts, losses = jax.lax.cond(ready, learn, lambda ts: (ts, jnp.zeros(3)), ts)
+        metrics = finished.with_losses(losses, jnp.exp(ts.log_alpha))
+        return ts, metrics
+
+    def act(actor_params, obs: jax.Array, key: jax.Array | None = None) -> jax.Array:
+        """Deterministic action tanh(mean) in [-1, 1]^d."""
+        del key
+        mean, _ = actor.apply(actor_params, obs)
+        return jnp.tanh(mean)
+
+    return init, iteration, act
+
+
+def iterations_for(config: SACConfig) -> int:
+    """Number of iterations that make up ``config.total_steps`` environment steps."""
+    return max(1, config.total_steps // config.num_envs)
