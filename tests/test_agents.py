@@ -1,0 +1,210 @@
+"""Agents: probe environments, a tiny scenario, determinism, vmapped seeds, checkpoints and resume."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import hand_episodes as hand
+from mauav.agents.ac import ACConfig
+from mauav.agents.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from mauav.agents.networks import TwinCritic, ValueNet
+from mauav.agents.runner import RunSpec, agent_config_dict, load_run_state, build, train_run
+from mauav.agents.sac import SACConfig
+from mauav.agents.train import make_train
+from mauav.cli import main
+from mauav.env import DataCollectionEnv
+from mauav.policy import LearnedPolicy
+from probe_envs import ProbeEnv
+
+SAC_PROBE = SACConfig(total_steps=3000, num_envs=4, updates_per_step=1.0, learning_starts=200, batch_size=64,
+                      buffer_size=3000, reward_scale=1.0, init_alpha=0.01, hidden=(32, 32), critic_lr=1e-3)
+AC_PROBE = ACConfig(total_steps=60000, num_envs=16, n_steps=2, hidden=(32, 32), learning_rate=3e-3,
+                    reward_scale=1.0, max_grad_norm=10.0)
+
+
+def train_probe(kind, config):
+    env = ProbeEnv(kind)
+    trainer = make_train(config, env, None, log_interval_steps=1000)
+    state, _ = jax.jit(trainer.train)(jax.random.PRNGKey(0))
+    return env, trainer, state
+
+
+def sac_q(config, state, obs, action):
+    q = TwinCritic(config.hidden).apply(state.critic_params, jnp.asarray(obs), jnp.asarray(action))
+    return np.asarray(jnp.min(q, axis=0))
+
+
+def ac_v(config, state, obs):
+    return np.asarray(ValueNet(config.hidden).apply(state.params["value"], jnp.asarray(obs)))
+
+
+# ---------------------------------------------------------------- probes
+@pytest.mark.parametrize("algo", ["sac", "ac"])
+def test_probe_constant_reward(algo):
+    config = SAC_PROBE if algo == "sac" else AC_PROBE
+    _, trainer, state = train_probe("constant", config)
+    obs = np.zeros((4, 1))
+    got = sac_q(config, state, obs, np.linspace(-1, 1, 4)[:, None]) if algo == "sac" else ac_v(config, state, obs)
+    np.testing.assert_allclose(got, 1.0, atol=0.1)
+
+
+@pytest.mark.parametrize("algo", ["sac", "ac"])
+def test_probe_observation_dependent_reward(algo):
+    config = SAC_PROBE if algo == "sac" else AC_PROBE
+    _, trainer, state = train_probe("observation", config)
+    obs = np.array([[-1.0], [1.0]])
+    got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
+    np.testing.assert_allclose(got, [-1.0, 1.0], atol=0.15)
+
+
+@pytest.mark.parametrize("algo", ["sac", "ac"])
+def test_probe_one_step_delayed_reward(algo):
+    config = SAC_PROBE if algo == "sac" else AC_PROBE
+    _, trainer, state = train_probe("delayed", config)
+    obs = np.array([[0.0], [1.0]])
+    got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
+    # V(s0) = gamma * 1 = 0.99 (SAC adds a small entropy bonus alpha * H at s1)
+    np.testing.assert_allclose(got, [0.99, 1.0], atol=0.15)
+
+
+@pytest.mark.parametrize("algo", ["sac", "ac"])
+def test_probe_action_dependent_reward(algo):
+    config = SAC_PROBE if algo == "sac" else AC_PROBE
+    _, trainer, state = train_probe("action", config)
+    action = trainer.act(trainer.actor_params(state), jnp.zeros((1, 1)), None)
+    assert float(action[0, 0]) == pytest.approx(0.3, abs=0.12)
+
+
+# ---------------------------------------------------------------- a tiny scenario
+def tiny():
+    env = DataCollectionEnv(3, "ma")
+    params = env.make_params(hand.config(**{"mdp.max_steps": 10}), layout=hand.layout())
+    return env, params
+
+
+def test_sac_learns_the_three_bd_scenario():
+    env, params = tiny()
+    config = SACConfig(total_steps=16000, learning_starts=1000, num_envs=4, updates_per_step=0.5)
+    trainer = make_train(config, env, params, log_interval_steps=2000)
+    state, metrics = jax.jit(trainer.train)(jax.random.PRNGKey(0))
+    _, summary = LearnedPolicy("sac", trainer.act, state.actor_params).rollout(env, params, jax.random.PRNGKey(0))
+    assert summary.all_read
+    # the hand plan of tests/hand_episodes.py takes 22.28 s; random flight takes minutes
+    assert summary.mission_time_s < 30.0
+    first, last = (float(metrics.mission_time_sum[i] / max(metrics.episodes[i], 1)) for i in (0, -1))
+    assert last < 0.5 * first
+
+
+def test_ac_improves_on_the_paper_scenario():
+    # On the 3-BD layout AC settles on not flying at all (return 0 beats the flight penalties it
+    # sees before it ever reaches a BD); on the paper's 20-BD scenario it learns within 600k steps.
+    env = DataCollectionEnv(20, "ma")
+    config = ACConfig(total_steps=600_000, num_envs=16, n_steps=5)
+    trainer = make_train(config, env, env.default_params, log_interval_steps=50_000)
+    _, metrics = jax.jit(trainer.train)(jax.random.PRNGKey(0))
+    episodes = np.maximum(np.asarray(metrics.episodes), 1)
+    frac = np.asarray(metrics.all_read) / episodes
+    ret = np.asarray(metrics.return_sum) / episodes
+    assert frac[-3:].mean() > frac[:2].mean() + 0.2
+    assert ret[-3:].mean() > ret[:2].mean() + 200
+
+
+# ---------------------------------------------------------------- determinism and seeds
+@pytest.mark.parametrize("algo", ["sac", "ac"])
+def test_same_seed_same_result_and_vmapped_seeds_differ(algo):
+    env, params = tiny()
+    config = SACConfig(total_steps=2000, learning_starts=500, num_envs=2) if algo == "sac" else \
+        ACConfig(total_steps=4000, num_envs=4)
+    trainer = make_train(config, env, params, log_interval_steps=1000)
+    a = jax.jit(trainer.train)(jax.random.PRNGKey(1))
+    b = jax.jit(trainer.train)(jax.random.PRNGKey(1))
+    for x, y in zip(jax.tree.leaves(trainer.actor_params(a[0])), jax.tree.leaves(trainer.actor_params(b[0])), strict=True):
+        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+    keys = jnp.stack([jax.random.PRNGKey(1), jax.random.PRNGKey(2)])
+    both, _ = jax.jit(jax.vmap(trainer.train))(keys)
+    leaves = jax.tree.leaves(trainer.actor_params(both))
+    assert not np.allclose(np.asarray(leaves[0][0]), np.asarray(leaves[0][1]))
+    # (a vmapped seed is not bit-identical to the same seed alone: batched kernels round
+    # differently and training amplifies it; the same batch twice is identical)
+    again, _ = jax.jit(jax.vmap(trainer.train))(keys)
+    np.testing.assert_array_equal(np.asarray(leaves[0]), np.asarray(jax.tree.leaves(trainer.actor_params(again))[0]))
+
+
+# ---------------------------------------------------------------- runs, checkpoints, resume
+def small_spec(algo="sac", seeds=2):
+    agent = SACConfig(total_steps=3000, learning_starts=500, num_envs=2, buffer_size=4000) if algo == "sac" \
+        else ACConfig(total_steps=6000, num_envs=4)
+    return RunSpec(algo=algo, antenna="ma", agent=agent_config_dict(agent), scenario=hand.config().to_dict(),
+                   layout_seed=3, seeds=seeds, log_interval_steps=1000)
+
+
+@pytest.mark.parametrize("algo", ["sac", "ac"])
+def test_resume_continues_and_matches_an_uninterrupted_run(tmp_path, algo):
+    spec = small_spec(algo)
+    train_run(spec, tmp_path / "full", progress=False)
+    train_run(spec, tmp_path / "cut", progress=False, stop_after_windows=1)
+    rows = [json.loads(line) for line in (tmp_path / "cut" / "metrics.jsonl").read_text().splitlines()]
+    assert {r["window"] for r in rows} == {0}
+    summary = train_run(None, tmp_path / "cut", resume=True, progress=False)
+    assert summary["env_steps"] == 3000 if algo == "sac" else 6000
+    full = (tmp_path / "full" / "metrics.jsonl").read_text().splitlines()
+    cut = (tmp_path / "cut" / "metrics.jsonl").read_text().splitlines()
+    strip = lambda lines: [{k: v for k, v in json.loads(x).items() if k != "wall_s"} for x in lines]  # noqa: E731
+    assert strip(full) == strip(cut)
+    _, _, trainer = build(spec)
+    s_full, _ = load_run_state(tmp_path / "full", spec, trainer)
+    s_cut, _ = load_run_state(tmp_path / "cut", spec, trainer)
+    for x, y in zip(jax.tree.leaves(s_full), jax.tree.leaves(s_cut), strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_checkpoint_errors_are_one_line(tmp_path):
+    state = {"w": np.ones((2, 3), np.float32)}
+    path = tmp_path / "c.msgpack"
+    save_checkpoint(path, state, {"step": 1})
+    loaded, meta = load_checkpoint(path, state)
+    assert meta == {"step": 1} and np.array_equal(loaded["w"], state["w"])
+    with pytest.raises(CheckpointError, match="does not match"):
+        load_checkpoint(path, {"w": np.ones((3, 3), np.float32)})
+    path.write_bytes(b"\x00garbage" * 10)
+    with pytest.raises(CheckpointError, match="corrupt|not a mauav checkpoint"):
+        load_checkpoint(path, state)
+    with pytest.raises(CheckpointError, match="does not exist"):
+        load_checkpoint(tmp_path / "none.msgpack", state)
+
+
+@pytest.mark.parametrize(("algo", "antenna"), [("sac", "ma"), ("ac", "fpa")])
+def test_train_then_evaluate_cli(tmp_path, algo, antenna):
+    out = tmp_path / "run"
+    steps = "2000" if algo == "sac" else "4000"
+    args = ["train", "--algo", algo, "--antenna", antenna, "--steps", steps, "--seeds", "2", "--quiet",
+            "--out", str(out), "--log-interval", "1000", "--set", "scenario.num_bds=5"]
+    if algo == "sac":
+        args += ["--agent-set", "learning_starts=500", "--agent-set", "buffer_size=5000"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    assert (out / "checkpoint.msgpack").is_file() and (out / "metrics.csv").is_file()
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert set(data) == {"seed0", "seed1"} and data["seed0"]["num_bds"] == 5
+    report = json.loads((out / "evaluation.json").read_text())
+    assert len(report["seed0"]["trajectory"]["positions_m"]) == data["seed0"]["steps"] + 1
+    again = CliRunner().invoke(main, args)
+    assert again.exit_code != 0 and "--resume" in again.output
+
+
+def test_train_cli_bad_input(tmp_path):
+    result = CliRunner().invoke(main, ["train", "--agent-set", "batchsize=3", "--out", str(tmp_path / "x")])
+    assert result.exit_code != 0 and "did you mean 'batch_size'" in result.output
+    result = CliRunner().invoke(main, ["train", "--resume", "--out", str(tmp_path / "none")])
+    assert result.exit_code != 0 and "nothing to resume" in result.output
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "run.json").write_text(json.dumps(small_spec().to_json()))
+    (tmp_path / "bad" / "checkpoint.msgpack").write_bytes(b"broken")
+    result = CliRunner().invoke(main, ["train", "--resume", "--out", str(tmp_path / "bad")])
+    assert result.exit_code != 0 and "corrupt" in result.output and "Traceback" not in result.output
