@@ -31,7 +31,7 @@ from mauav.agents.networks import MLP, ValueNet
 class ACConfig:
     """Actor-critic hyperparameters (see docs/agents.md)."""
 
-    total_steps: int = 1_000_000
+    total_steps: int = 5_000_000
     """Environment steps per seed, summed over the parallel environments."""
     num_envs: int = 16
     """Parallel environments."""
@@ -122,7 +122,7 @@ def make_ac(config: ACConfig, env, env_params):
         loss_v = jnp.mean((returns - v) ** 2)
         return loss_pi + config.value_coef * loss_v, (loss_pi, loss_v, entropy)
 
-    def iteration(ts: ACState, _: Any = None) -> tuple[ACState, IterationMetrics]:
+    def iteration(ts: ACState, t: Any = None) -> tuple[ACState, IterationMetrics]:
         key, k_roll = jax.random.split(ts.key)
         ts, ((obs, action, reward, terminated, truncated, final_obs), finished) = jax.lax.scan(
             env_step, ts, jax.random.split(k_roll, config.n_steps)

@@ -214,7 +214,7 @@ def train_run(
         if not spec.random_layouts:
             save_layout(params.layout, out / "layout.json", float(spec.config().scenario.side_m))
 
-    run_chunk = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None)), static_argnums=1)
+    run_chunk = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None, None)), static_argnums=1)
     if resume:
         state, meta = load_run_state(out, spec, trainer)
         done_windows = int(meta["windows_done"])
@@ -232,7 +232,7 @@ def train_run(
     stop_at = total if stop_after_windows is None else min(total, done_windows + stop_after_windows)
     try:
         while done_windows < stop_at:
-            state, metrics = run_chunk(state, 1)
+            state, metrics = run_chunk(state, 1, done_windows)
             wall = wall0 + time.perf_counter() - t0
             rows += metrics_rows(metrics, done_windows, trainer.steps_per_window, spec, wall)
             done_windows += 1

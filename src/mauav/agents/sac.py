@@ -31,7 +31,7 @@ from mauav.agents.replay import Replay, replay_add, replay_init, replay_sample
 class SACConfig:
     """SAC hyperparameters (defaults chosen by measurement, see docs/agents.md)."""
 
-    total_steps: int = 150_000
+    total_steps: int = 250_000
     """Environment steps per seed, summed over the parallel environments."""
     num_envs: int = 4
     """Parallel environments stepped together each iteration."""
@@ -56,7 +56,7 @@ class SACConfig:
     batch_size: int = 256
     """Minibatch size of each update."""
     buffer_size: int = 100_000
-    """Replay capacity [transitions]."""
+    """Replay capacity [transitions]; a multiple of num_envs."""
     learning_starts: int = 5_000
     """Environment steps of uniform random actions before updates begin."""
     reward_scale: float = 0.01
@@ -68,6 +68,8 @@ class SACConfig:
             raise ValueError("sac: updates_per_step and reward_scale must be > 0 and tau in (0, 1]")
         if not 0 <= self.gamma <= 1:
             raise ValueError(f"sac.gamma = {self.gamma} is invalid: allowed is [0, 1]")
+        if self.buffer_size % self.num_envs:
+            raise ValueError(f"sac.buffer_size = {self.buffer_size} must be a multiple of num_envs = {self.num_envs}")
         if self.learning_starts < 0:
             raise ValueError(f"sac.learning_starts = {self.learning_starts} is invalid: allowed is >= 0")
 
@@ -137,9 +139,10 @@ def make_sac(config: SACConfig, env, env_params):
             env_steps=jnp.zeros((), jnp.int32),
         )
 
-    def update(ts: SACState, key: jax.Array) -> tuple[SACState, jax.Array]:
+    def update(ts: SACState, replay: Replay, size: jax.Array, key: jax.Array) -> tuple[SACState, jax.Array]:
+        # ``ts`` carries no replay here (see ``learn``); the data come from ``replay``
         k_batch, k_next, k_pi = jax.random.split(key, 3)
-        obs, action, reward, next_obs, terminated = replay_sample(ts.replay, k_batch, config.batch_size)
+        obs, action, reward, next_obs, terminated = replay_sample(replay, size, k_batch, config.batch_size)
         alpha = jnp.exp(ts.log_alpha)
 
         # critic: regress both Q's on the soft Bellman target
@@ -188,18 +191,22 @@ def make_sac(config: SACConfig, env, env_params):
         )
         return ts, jnp.stack([loss_q, loss_pi, loss_a])
 
-    def iteration(ts: SACState, _: Any = None) -> tuple[SACState, IterationMetrics]:
+    def iteration(ts: SACState, t: jax.Array) -> tuple[SACState, IterationMetrics]:
+        """Iteration ``t`` (global index, unbatched under vmap over seeds)."""
         key, k_act, k_rand, k_step, k_upd = jax.random.split(ts.key, 5)
         policy_a, _ = squashed_sample(*actor.apply(ts.actor_params, ts.obs), k_act)
         random_a = jax.random.uniform(k_rand, (n, act_dim), minval=-1.0, maxval=1.0)
-        warmup = ts.env_steps < config.learning_starts
+        steps_before = t * n
+        warmup = steps_before < config.learning_starts
         action = jnp.where(warmup, random_a, policy_a)
         next_obs, env_state, reward, terminated, truncated, info = jax.vmap(
             env.step, in_axes=(0, 0, 0, None)
         )(jax.random.split(k_step, n), ts.env_state, action, env_params)
+        position = steps_before % config.buffer_size
         replay = replay_add(
-            ts.replay, ts.obs, action, reward * config.reward_scale, info["final_observation"], terminated
+            ts.replay, position, ts.obs, action, reward * config.reward_scale, info["final_observation"], terminated
         )
+        size = jnp.minimum(steps_before + n, config.buffer_size)
         episodes, finished = track_episodes(ts.episodes, reward, terminated, truncated, info)
         ts = ts.replace(
             replay=replay,
@@ -210,13 +217,18 @@ def make_sac(config: SACConfig, env, env_params):
             env_steps=ts.env_steps + n,
         )
 
-        def learn(ts):
-            keys = jax.random.split(k_upd, config.updates_per_iteration)
-            ts, losses = jax.lax.scan(update, ts, keys)
-            return ts, jnp.mean(losses, axis=0)
+        # Only the learner's parameters pass through the cond (its predicate is unbatched, so
+        # under vmap it stays a cond and the warm-up skips the updates).
+        learner = ts.replace(replay=None, env_state=None)
 
-        ready = ts.env_steps >= max(config.learning_starts, config.batch_size)
-        ts, losses = jax.lax.cond(ready, learn, lambda ts: (ts, jnp.zeros(3)), ts)
+        def learn(learner):
+            keys = jax.random.split(k_upd, config.updates_per_iteration)
+            learner, losses = jax.lax.scan(lambda lr, k: update(lr, replay, size, k), learner, keys)
+            return learner, jnp.mean(losses, axis=0)
+
+        ready = steps_before + n >= max(config.learning_starts, config.batch_size)
+        learner, losses = jax.lax.cond(ready, learn, lambda lr: (lr, jnp.zeros(3)), learner)
+        ts = learner.replace(replay=replay, env_state=env_state)
         metrics = finished.with_losses(losses, jnp.exp(ts.log_alpha))
         return ts, metrics
 

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from typing import Any
 
 import jax
+import jax.numpy as jnp
 
 from mauav.agents import ac, sac
 from mauav.agents.common import IterationMetrics, merge
@@ -37,7 +38,8 @@ class Trainer:
     """The pure functions of one algorithm on one environment."""
 
     init: Callable[[jax.Array], Any]
-    run_windows: Callable[[Any, int], tuple[Any, IterationMetrics]]
+    run_windows: Callable[[Any, int, Any], tuple[Any, IterationMetrics]]
+    """``run_windows(state, num_windows, first_window)``; ``first_window`` must not be batched."""
     act: Callable[[Any, jax.Array, jax.Array], jax.Array]
     steps_per_window: int
     total_windows: int
@@ -48,7 +50,7 @@ class Trainer:
 
     def train(self, key: jax.Array) -> tuple[Any, IterationMetrics]:
         """A whole run from ``key``: jit it, and vmap it over keys for several seeds."""
-        return self.run_windows(self.init(key), self.total_windows)
+        return self.run_windows(self.init(key), self.total_windows, 0)
 
 
 def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000) -> Trainer:
@@ -64,11 +66,12 @@ def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000) ->
     steps_per_window = iters_per_window * per_iter
     total_windows = max(1, config.total_steps // steps_per_window)
 
-    def run_windows(state, num_windows: int):
-        def window(state, _):
-            state, metrics = jax.lax.scan(iteration, state, None, length=iters_per_window)
+    def run_windows(state, num_windows: int, first_window):
+        def window(state, w):
+            ts = w * iters_per_window + jnp.arange(iters_per_window)
+            state, metrics = jax.lax.scan(iteration, state, ts)
             return state, merge(metrics)
 
-        return jax.lax.scan(window, state, None, length=num_windows)
+        return jax.lax.scan(window, state, first_window + jnp.arange(num_windows))
 
     return Trainer(init, run_windows, act, steps_per_window, total_windows)

@@ -1,0 +1,131 @@
+"""Open tours from a start point over a set of points: PyVRP, or a built-in 2-opt/Or-opt.
+
+The tour starts at ``start`` and ends at its last point (no return). PyVRP
+(MIT licence, an iterated local search of the state of the art for vehicle
+routing) solves it as a one-vehicle VRP whose edges back to the depot cost
+nothing. Without PyVRP (``pip install mauav[planner]``), nearest neighbour
+followed by 2-opt and Or-opt moves to a local optimum is used.
+"""
+
+import importlib.util
+
+import numpy as np
+
+_SCALE = 1000.0  # PyVRP needs integer distances: millimetres
+
+
+def pyvrp_available() -> bool:
+    return importlib.util.find_spec("pyvrp") is not None
+
+
+def path_length(start: np.ndarray, points: np.ndarray, order: np.ndarray) -> float:
+    """Length [m] of the open path start -> points[order[0]] -> ... -> points[order[-1]]."""
+    if len(order) == 0:
+        return 0.0
+    seq = np.vstack([start[None], points[order]])
+    return float(np.sum(np.linalg.norm(np.diff(seq, axis=0), axis=1)))
+
+
+def _distance_matrix(start: np.ndarray, points: np.ndarray) -> np.ndarray:
+    all_pts = np.vstack([start[None], points])
+    return np.linalg.norm(all_pts[:, None] - all_pts[None], axis=-1)
+
+
+def _pyvrp_order(start: np.ndarray, points: np.ndarray, time_limit_s: float, seed: int) -> np.ndarray:
+    from pyvrp import Model
+    from pyvrp.stop import MaxRuntime
+
+    dist = _distance_matrix(start, points)
+    model = Model()
+    locs = [model.add_location(x=int(round(p[0] * _SCALE)), y=int(round(p[1] * _SCALE)))
+            for p in np.vstack([start[None], points])]
+    model.add_depot(locs[0])
+    model.add_vehicle_type(num_available=1)
+    for loc in locs[1:]:
+        model.add_client(loc)
+    for i, a in enumerate(locs):
+        for j, b in enumerate(locs):
+            if i != j:
+                # the way back to the depot is free: an open tour
+                model.add_edge(a, b, distance=0 if j == 0 else int(round(dist[i, j] * _SCALE)))
+    result = model.solve(stop=MaxRuntime(time_limit_s), seed=seed, display=False, collect_stats=False)
+    route = result.best.routes()[0]
+    return np.asarray([act.idx for act in route if act.is_client], dtype=int)
+
+
+def _nearest_neighbour(dist: np.ndarray) -> list[int]:
+    n = dist.shape[0] - 1
+    left = set(range(1, n + 1))
+    order, cur = [], 0
+    while left:
+        nxt = min(left, key=lambda j: dist[cur, j])
+        order.append(nxt)
+        left.remove(nxt)
+        cur = nxt
+    return order
+
+
+def _cost(dist: np.ndarray, route: list[int]) -> float:
+    seq = [0, *route]
+    return float(sum(dist[a, b] for a, b in zip(seq[:-1], seq[1:], strict=True)))
+
+
+def _two_opt_or_opt(dist: np.ndarray, route: list[int]) -> list[int]:
+    """Local search to a 2-opt and Or-opt (segments of 1-3) local optimum of the open path."""
+    best = _cost(dist, route)
+    improved = True
+    while improved:
+        improved = False
+        n = len(route)
+        for i in range(n - 1):
+            for j in range(i + 1, n):
+                cand = route[:i] + route[i : j + 1][::-1] + route[j + 1 :]
+                c = _cost(dist, cand)
+                if c < best - 1e-9:
+                    route, best, improved = cand, c, True
+        for seg in (1, 2, 3):
+            for i in range(len(route) - seg + 1):
+                piece, rest = route[i : i + seg], route[:i] + route[i + seg :]
+                for k in range(len(rest) + 1):
+                    for p in (piece, piece[::-1]):
+                        cand = rest[:k] + p + rest[k:]
+                        c = _cost(dist, cand)
+                        if c < best - 1e-9:
+                            route, best, improved = cand, c, True
+                            break
+                    else:
+                        continue
+                    break
+    return route
+
+
+def local_search_order(start: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Built-in open tour: nearest neighbour, then 2-opt and Or-opt."""
+    dist = _distance_matrix(start, points)
+    route = _two_opt_or_opt(dist, _nearest_neighbour(dist))
+    return np.asarray(route, dtype=int) - 1
+
+
+def open_tour(
+    start: np.ndarray, points: np.ndarray, time_limit_s: float = 1.0, solver: str = "auto", seed: int = 0
+) -> np.ndarray:
+    """Visiting order (indices into ``points``) of a short open tour from ``start``.
+
+    ``solver``: ``"pyvrp"``, ``"local"`` (built-in) or ``"auto"`` (PyVRP when
+    installed). The better of PyVRP's tour and the local search's is kept.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    start = np.asarray(start, dtype=float)
+    if len(points) <= 1:
+        return np.arange(len(points))
+    if solver not in ("auto", "pyvrp", "local"):
+        raise ValueError(f"solver = {solver!r} is invalid: allowed is 'auto', 'pyvrp' or 'local'")
+    if solver == "pyvrp" and not pyvrp_available():
+        raise ValueError("solver 'pyvrp' requested but PyVRP is not installed (pip install mauav[planner])")
+    local = local_search_order(start, points) if solver != "pyvrp" or len(points) <= 60 else None
+    if solver == "local" or not pyvrp_available():
+        return local
+    vrp = _pyvrp_order(start, points, time_limit_s, seed)
+    if local is not None and path_length(start, points, local) < path_length(start, points, vrp):
+        return local
+    return vrp
