@@ -16,7 +16,7 @@ import jax
 import numpy as np
 
 import mauav
-import mauav.env  # noqa: F401  (before any JAX work: it sets synchronous CPU dispatch)
+import mauav.env
 from mauav.env import DataCollectionEnv
 
 
@@ -70,8 +70,10 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--num-bds", type=int, default=20)
     args = parser.parse_args()
-    print(f"mauav {mauav.__version__}, jax {jax.__version__}, {jax.devices()[0].platform}, "
-          f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}")
+    print(
+        f"mauav {mauav.__version__}, jax {jax.__version__}, {jax.devices()[0].platform}, "
+        f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}"
+    )
     print(f"K = {args.num_bds}, random actions, auto-reset, {args.steps} scanned steps per call")
     for antenna in ("ma", "fpa"):
         env = DataCollectionEnv(args.num_bds, antenna)
@@ -80,7 +82,9 @@ def main() -> None:
             rate = scanned_steps_per_s(env, batch, steps)
             print(f"{antenna.upper():3s} batch {batch:5d}: {rate:12,.0f} env steps/s")
     for antenna in ("ma", "fpa"):
-        print(f"{antenna.upper():3s} Gymnasium adapter step: {adapter_latency_us(antenna, args.steps):.1f} us")
+        print(
+            f"{antenna.upper():3s} Gymnasium adapter step: {adapter_latency_us(antenna, args.steps):.1f} us"
+        )
 
 
 if __name__ == "__main__":

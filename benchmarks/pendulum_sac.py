@@ -32,8 +32,12 @@ class PendulumForAgents:
     def step(self, key, state, action, params=None):
         obs, state, reward, terminated, truncated, info = self.env.step(key, state, 2.0 * action, self.params)
         zero = jnp.zeros(())
-        info = {"final_observation": info["final_observation"], "all_read": jnp.zeros((), bool),
-                "episode_mission_time_s": zero, "episode_distance_m": zero}
+        info = {
+            "final_observation": info["final_observation"],
+            "all_read": jnp.zeros((), bool),
+            "episode_mission_time_s": zero,
+            "episode_distance_m": zero,
+        }
         return obs, state, reward, terminated, truncated, info
 
 
@@ -58,8 +62,16 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     args = parser.parse_args()
     env = PendulumForAgents()
-    config = SACConfig(total_steps=args.steps, num_envs=1, updates_per_step=1.0, learning_starts=1000,
-                       hidden=(256, 256), reward_scale=1.0, init_alpha=1.0, buffer_size=args.steps)
+    config = SACConfig(
+        total_steps=args.steps,
+        num_envs=1,
+        updates_per_step=1.0,
+        learning_starts=1000,
+        hidden=(256, 256),
+        reward_scale=1.0,
+        init_alpha=1.0,
+        buffer_size=args.steps,
+    )
     trainer = make_train(config, env, None, log_interval_steps=2000)
     keys = jnp.stack([jax.random.PRNGKey(s) for s in range(args.seeds)])
     t0 = time.perf_counter()
@@ -68,12 +80,16 @@ def main() -> None:
     wall = time.perf_counter() - t0
     m = jax.tree.map(np.asarray, metrics)
     curve = m.return_sum / np.maximum(m.episodes, 1)
-    print(f"SAC on gymnax Pendulum-v1, {args.steps} steps, {args.seeds} seeds vmapped, 256-256, UTD 1: {wall:.0f} s")
+    print(
+        f"SAC on gymnax Pendulum-v1, {args.steps} steps, {args.seeds} seeds vmapped, 256-256, UTD 1: {wall:.0f} s"
+    )
     for s in range(args.seeds):
         params = jax.tree.map(lambda x, s=s: x[s], state.actor_params)
         ev = evaluate(env, trainer.act, params, jax.random.PRNGKey(100 + s))
-        print(f"seed {s}: training return by 2k steps {np.round(curve[s]).astype(int).tolist()}; "
-              f"deterministic evaluation over 10 episodes {ev:.1f}")
+        print(
+            f"seed {s}: training return by 2k steps {np.round(curve[s]).astype(int).tolist()}; "
+            f"deterministic evaluation over 10 episodes {ev:.1f}"
+        )
     print(f"mean of the last window over seeds: {curve[:, -1].mean():.1f} (goal: -250 or better)")
 
 

@@ -24,10 +24,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 import jax
 import jax.numpy as jnp
 
+import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
 from mauav.env import DataCollectionEnv
@@ -38,8 +38,14 @@ WARMUP = 1000
 def our_sac_steps_per_s(hidden: tuple[int, ...], steps: int, seeds: int = 1) -> float:
     """Env steps/s per process: compile, run the warm-up, then time ``steps`` updating steps."""
     env = DataCollectionEnv(20, "ma")
-    config = SACConfig(total_steps=WARMUP + steps, num_envs=1, updates_per_step=1.0, learning_starts=WARMUP,
-                       hidden=hidden, batch_size=256)
+    config = SACConfig(
+        total_steps=WARMUP + steps,
+        num_envs=1,
+        updates_per_step=1.0,
+        learning_starts=WARMUP,
+        hidden=hidden,
+        batch_size=256,
+    )
     trainer = make_train(config, env, env.default_params, log_interval_steps=WARMUP)
     run = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None, None)), static_argnums=1)
     keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
@@ -63,7 +69,9 @@ def pinned_processes_steps_per_s(steps: int) -> float:
     )
     env = dict(os.environ, XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
     procs = [
-        subprocess.Popen(["taskset", "-c", str(c), sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env)
+        subprocess.Popen(
+            ["taskset", "-c", str(c), sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env
+        )
         for c in range(cores)
     ]
     return sum(float(p.communicate()[0].strip().splitlines()[-1]) for p in procs)
@@ -76,9 +84,21 @@ def sb3_steps_per_s(hidden: tuple[int, ...], steps: int) -> float | None:
     except ImportError:
         return None
     env = gymnasium.make("mauav/MAUAV-MA-v0")
-    model = SAC("MlpPolicy", env, learning_starts=WARMUP, batch_size=256, train_freq=1, gradient_steps=1,
-                gamma=0.99, tau=0.005, learning_rate=3e-4, buffer_size=100_000,
-                policy_kwargs={"net_arch": list(hidden)}, seed=0, device="cpu")
+    model = SAC(
+        "MlpPolicy",
+        env,
+        learning_starts=WARMUP,
+        batch_size=256,
+        train_freq=1,
+        gradient_steps=1,
+        gamma=0.99,
+        tau=0.005,
+        learning_rate=3e-4,
+        buffer_size=100_000,
+        policy_kwargs={"net_arch": list(hidden)},
+        seed=0,
+        device="cpu",
+    )
     model.learn(total_timesteps=WARMUP + 200)  # warm-up and the first updates
     t0 = time.perf_counter()
     model.learn(total_timesteps=steps, reset_num_timesteps=False)
@@ -89,17 +109,27 @@ def default_run() -> dict:
     out = Path(tempfile.mkdtemp(prefix="mauav-bench-"))
     try:
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "mauav.cli.main", "train", "--out", str(out / "run"), "--quiet"],
-                       check=True)
+        subprocess.run(
+            [sys.executable, "-m", "mauav.cli.main", "train", "--out", str(out / "run"), "--quiet"],
+            check=True,
+        )
         wall = time.perf_counter() - t0
         peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         rows = [json.loads(line) for line in (out / "run" / "metrics.jsonl").read_text().splitlines()]
         final = rows[-1]["mean_mission_time_s"]
-        reached = next(r for r in rows if r["mean_mission_time_s"] is not None
-                       and r["mean_mission_time_s"] <= 1.05 * final)
-        return {"wall_s": wall, "peak_mib": peak_mib, "final_mission_time_s": final,
-                "steps_to_quality": reached["env_steps"], "wall_to_quality_s": reached["wall_s"],
-                "total_steps": rows[-1]["env_steps"]}
+        reached = next(
+            r
+            for r in rows
+            if r["mean_mission_time_s"] is not None and r["mean_mission_time_s"] <= 1.05 * final
+        )
+        return {
+            "wall_s": wall,
+            "peak_mib": peak_mib,
+            "final_mission_time_s": final,
+            "steps_to_quality": reached["env_steps"],
+            "wall_to_quality_s": reached["wall_s"],
+            "total_steps": rows[-1]["env_steps"],
+        }
     finally:
         shutil.rmtree(out, ignore_errors=True)
 
@@ -110,8 +140,10 @@ def main() -> None:
     parser.add_argument("--skip-sb3", action="store_true")
     parser.add_argument("--skip-default-run", action="store_true")
     args = parser.parse_args()
-    print(f"jax {jax.__version__} on {jax.devices()[0].platform}, {os.cpu_count()} cores; "
-          f"SAC, 1 env, 1 update per env step, batch 256, K = 20")
+    print(
+        f"jax {jax.__version__} on {jax.devices()[0].platform}, {os.cpu_count()} cores; "
+        f"SAC, 1 env, 1 update per env step, batch 256, K = 20"
+    )
     ours = {}
     for hidden in ((64, 64), (256, 256)):
         ours[hidden] = our_sac_steps_per_s(hidden, args.steps)
@@ -125,14 +157,20 @@ def main() -> None:
         for hidden in ((64, 64), (256, 256)):
             sb3 = sb3_steps_per_s(hidden, max(args.steps // 4, 500))
             if sb3 is None:
-                print("Stable-Baselines3 not installed (pip install torch==2.13.0 stable-baselines3): skipped")
+                print(
+                    "Stable-Baselines3 not installed (pip install torch==2.13.0 stable-baselines3): skipped"
+                )
                 break
-            print(f"SB3 SAC {hidden[0]}-{hidden[1]}: {sb3:8.0f} env steps/s  -> mauav is {ours[hidden] / sb3:.1f}x")
+            print(
+                f"SB3 SAC {hidden[0]}-{hidden[1]}: {sb3:8.0f} env steps/s  -> mauav is {ours[hidden] / sb3:.1f}x"
+            )
     if not args.skip_default_run:
         r = default_run()
-        print(f"default `mauav train` (SAC + MA, {r['total_steps']} steps): {r['wall_s']:.0f} s wall, "
-              f"peak memory {r['peak_mib']:.0f} MiB, final mission time {r['final_mission_time_s']:.1f} s "
-              f"(stochastic policy), within 5% of it after {r['steps_to_quality']} steps / {r['wall_to_quality_s']:.0f} s")
+        print(
+            f"default `mauav train` (SAC + MA, {r['total_steps']} steps): {r['wall_s']:.0f} s wall, "
+            f"peak memory {r['peak_mib']:.0f} MiB, final mission time {r['final_mission_time_s']:.1f} s "
+            f"(stochastic policy), within 5% of it after {r['steps_to_quality']} steps / {r['wall_to_quality_s']:.0f} s"
+        )
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ import hand_episodes as hand
 from mauav.agents.ac import ACConfig
 from mauav.agents.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mauav.agents.networks import TwinCritic, ValueNet
-from mauav.agents.runner import RunSpec, agent_config_dict, load_run_state, build, train_run
+from mauav.agents.runner import RunSpec, agent_config_dict, build, load_run_state, train_run
 from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
 from mauav.cli import main
@@ -20,10 +20,27 @@ from mauav.env import DataCollectionEnv
 from mauav.policy import LearnedPolicy
 from probe_envs import ProbeEnv
 
-SAC_PROBE = SACConfig(total_steps=3000, num_envs=4, updates_per_step=1.0, learning_starts=200, batch_size=64,
-                      buffer_size=3000, reward_scale=1.0, init_alpha=0.01, hidden=(32, 32), critic_lr=1e-3)
-AC_PROBE = ACConfig(total_steps=60000, num_envs=16, n_steps=2, hidden=(32, 32), learning_rate=3e-3,
-                    reward_scale=1.0, max_grad_norm=10.0)
+SAC_PROBE = SACConfig(
+    total_steps=3000,
+    num_envs=4,
+    updates_per_step=1.0,
+    learning_starts=200,
+    batch_size=64,
+    buffer_size=3000,
+    reward_scale=1.0,
+    init_alpha=0.01,
+    hidden=(32, 32),
+    critic_lr=1e-3,
+)
+AC_PROBE = ACConfig(
+    total_steps=60000,
+    num_envs=16,
+    n_steps=2,
+    hidden=(32, 32),
+    learning_rate=3e-3,
+    reward_scale=1.0,
+    max_grad_norm=10.0,
+)
 
 
 def train_probe(kind, config):
@@ -48,7 +65,11 @@ def test_probe_constant_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
     _, trainer, state = train_probe("constant", config)
     obs = np.zeros((4, 1))
-    got = sac_q(config, state, obs, np.linspace(-1, 1, 4)[:, None]) if algo == "sac" else ac_v(config, state, obs)
+    got = (
+        sac_q(config, state, obs, np.linspace(-1, 1, 4)[:, None])
+        if algo == "sac"
+        else ac_v(config, state, obs)
+    )
     np.testing.assert_allclose(got, 1.0, atol=0.1)
 
 
@@ -91,7 +112,9 @@ def test_sac_learns_the_three_bd_scenario():
     config = SACConfig(total_steps=16000, learning_starts=1000, num_envs=4, updates_per_step=0.5)
     trainer = make_train(config, env, params, log_interval_steps=2000)
     state, metrics = jax.jit(trainer.train)(jax.random.PRNGKey(0))
-    _, summary = LearnedPolicy("sac", trainer.act, state.actor_params).rollout(env, params, jax.random.PRNGKey(0))
+    _, summary = LearnedPolicy("sac", trainer.act, state.actor_params).rollout(
+        env, params, jax.random.PRNGKey(0)
+    )
     assert summary.all_read
     # the hand plan of tests/hand_episodes.py takes 22.28 s; random flight takes minutes
     assert summary.mission_time_s < 30.0
@@ -117,12 +140,17 @@ def test_ac_improves_on_the_paper_scenario():
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_same_seed_same_result_and_vmapped_seeds_differ(algo):
     env, params = tiny()
-    config = SACConfig(total_steps=2000, learning_starts=500, num_envs=2) if algo == "sac" else \
-        ACConfig(total_steps=4000, num_envs=4)
+    config = (
+        SACConfig(total_steps=2000, learning_starts=500, num_envs=2)
+        if algo == "sac"
+        else ACConfig(total_steps=4000, num_envs=4)
+    )
     trainer = make_train(config, env, params, log_interval_steps=1000)
     a = jax.jit(trainer.train)(jax.random.PRNGKey(1))
     b = jax.jit(trainer.train)(jax.random.PRNGKey(1))
-    for x, y in zip(jax.tree.leaves(trainer.actor_params(a[0])), jax.tree.leaves(trainer.actor_params(b[0])), strict=True):
+    for x, y in zip(
+        jax.tree.leaves(trainer.actor_params(a[0])), jax.tree.leaves(trainer.actor_params(b[0])), strict=True
+    ):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
     keys = jnp.stack([jax.random.PRNGKey(1), jax.random.PRNGKey(2)])
     both, _ = jax.jit(jax.vmap(trainer.train))(keys)
@@ -131,15 +159,27 @@ def test_same_seed_same_result_and_vmapped_seeds_differ(algo):
     # (a vmapped seed is not bit-identical to the same seed alone: batched kernels round
     # differently and training amplifies it; the same batch twice is identical)
     again, _ = jax.jit(jax.vmap(trainer.train))(keys)
-    np.testing.assert_array_equal(np.asarray(leaves[0]), np.asarray(jax.tree.leaves(trainer.actor_params(again))[0]))
+    np.testing.assert_array_equal(
+        np.asarray(leaves[0]), np.asarray(jax.tree.leaves(trainer.actor_params(again))[0])
+    )
 
 
 # ---------------------------------------------------------------- runs, checkpoints, resume
 def small_spec(algo="sac", seeds=2):
-    agent = SACConfig(total_steps=3000, learning_starts=500, num_envs=2, buffer_size=4000) if algo == "sac" \
+    agent = (
+        SACConfig(total_steps=3000, learning_starts=500, num_envs=2, buffer_size=4000)
+        if algo == "sac"
         else ACConfig(total_steps=6000, num_envs=4)
-    return RunSpec(algo=algo, antenna="ma", agent=agent_config_dict(agent), scenario=hand.config().to_dict(),
-                   layout_seed=3, seeds=seeds, log_interval_steps=1000)
+    )
+    return RunSpec(
+        algo=algo,
+        antenna="ma",
+        agent=agent_config_dict(agent),
+        scenario=hand.config().to_dict(),
+        layout_seed=3,
+        seeds=seeds,
+        log_interval_steps=1000,
+    )
 
 
 @pytest.mark.parametrize("algo", ["sac", "ac"])
@@ -181,8 +221,24 @@ def test_checkpoint_errors_are_one_line(tmp_path):
 def test_train_then_evaluate_cli(tmp_path, algo, antenna):
     out = tmp_path / "run"
     steps = "2000" if algo == "sac" else "4000"
-    args = ["train", "--algo", algo, "--antenna", antenna, "--steps", steps, "--seeds", "2", "--quiet",
-            "--out", str(out), "--log-interval", "1000", "--set", "scenario.num_bds=5"]
+    args = [
+        "train",
+        "--algo",
+        algo,
+        "--antenna",
+        antenna,
+        "--steps",
+        steps,
+        "--seeds",
+        "2",
+        "--quiet",
+        "--out",
+        str(out),
+        "--log-interval",
+        "1000",
+        "--set",
+        "scenario.num_bds=5",
+    ]
     if algo == "sac":
         args += ["--agent-set", "learning_starts=500", "--agent-set", "buffer_size=5000"]
     result = CliRunner().invoke(main, args)

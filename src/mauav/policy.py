@@ -22,7 +22,9 @@ class Policy(Protocol):
 
     name: str
 
-    def rollout(self, env: DataCollectionEnv, params: EnvParams, key: jax.Array) -> tuple[Trajectory, MissionSummary]: ...
+    def rollout(
+        self, env: DataCollectionEnv, params: EnvParams, key: jax.Array
+    ) -> tuple[Trajectory, MissionSummary]: ...
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,7 +35,9 @@ class LearnedPolicy:
     act: Callable[[Any, jax.Array, jax.Array], jax.Array]
     params: Any
 
-    def rollout(self, env: DataCollectionEnv, params: EnvParams, key: jax.Array) -> tuple[Trajectory, MissionSummary]:
+    def rollout(
+        self, env: DataCollectionEnv, params: EnvParams, key: jax.Array
+    ) -> tuple[Trajectory, MissionSummary]:
         return rollout_policy(env, params, self.act, self.params, key)
 
 
@@ -44,7 +48,9 @@ class PlanPolicy:
     name: str
     actions: np.ndarray
 
-    def rollout(self, env: DataCollectionEnv, params: EnvParams, key: jax.Array) -> tuple[Trajectory, MissionSummary]:
+    def rollout(
+        self, env: DataCollectionEnv, params: EnvParams, key: jax.Array
+    ) -> tuple[Trajectory, MissionSummary]:
         return rollout_actions(env, params, self.actions, key)
 
 

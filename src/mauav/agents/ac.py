@@ -97,7 +97,9 @@ def make_ac(config: ACConfig, env, env_params):
             "value": value.init(k_v, dummy),
         }
         obs, env_state = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(k_env, n), env_params)
-        return ACState(params, tx.init(params), env_state, obs, episode_stats_init(n), key, jnp.zeros((), jnp.int32))
+        return ACState(
+            params, tx.init(params), env_state, obs, episode_stats_init(n), key, jnp.zeros((), jnp.int32)
+        )
 
     def env_step(carry, key):
         ts = carry

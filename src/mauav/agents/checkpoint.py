@@ -54,7 +54,9 @@ def _read(path: str | os.PathLike[str]) -> tuple[dict[str, Any], Any]:
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{str(file)!r} is not a mauav checkpoint")
     if payload.get("version") != VERSION:
-        raise CheckpointError(f"checkpoint {str(file)!r} has format version {payload.get('version')}, expected {VERSION}")
+        raise CheckpointError(
+            f"checkpoint {str(file)!r} has format version {payload.get('version')}, expected {VERSION}"
+        )
     try:
         meta = json.loads(payload["meta"])
     except (KeyError, TypeError, json.JSONDecodeError):

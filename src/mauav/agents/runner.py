@@ -85,11 +85,17 @@ def seed_keys(spec: RunSpec) -> jax.Array:
     return jnp.stack([jax.random.PRNGKey(spec.seed_base + i) for i in range(spec.seeds)])
 
 
-def metrics_rows(metrics: Any, first_window: int, steps_per_window: int, spec: RunSpec, wall_s: float) -> list[dict]:
+def metrics_rows(
+    metrics: Any, first_window: int, steps_per_window: int, spec: RunSpec, wall_s: float
+) -> list[dict]:
     """Rows (one per seed and window) from stacked metrics of shape [seeds, windows, ...]."""
     m = jax.tree.map(np.asarray, metrics)
     rows = []
-    loss_names = ("critic_loss", "actor_loss", "alpha_loss") if spec.algo == "sac" else ("policy_loss", "value_loss", "entropy")
+    loss_names = (
+        ("critic_loss", "actor_loss", "alpha_loss")
+        if spec.algo == "sac"
+        else ("policy_loss", "value_loss", "entropy")
+    )
     for s in range(m.episodes.shape[0]):
         for w in range(m.episodes.shape[1]):
             n = float(m.episodes[s, w])
@@ -164,7 +170,9 @@ class Progress:
         if enabled:
             from tqdm.auto import tqdm
 
-            self.bar = tqdm(total=total, initial=initial, unit="step", unit_scale=True, desc=desc, dynamic_ncols=True)
+            self.bar = tqdm(
+                total=total, initial=initial, unit="step", unit_scale=True, desc=desc, dynamic_ncols=True
+            )
 
     def update(self, steps: int, rows: list[dict]) -> None:
         if self.bar is None:
@@ -225,8 +233,12 @@ def train_run(
         done_windows, rows, wall0 = 0, [], 0.0
 
     total = trainer.total_windows
-    bar = Progress(total * trainer.steps_per_window, done_windows * trainer.steps_per_window, progress,
-                   f"{spec.algo.upper()}+{spec.antenna.upper()} x{spec.seeds}")
+    bar = Progress(
+        total * trainer.steps_per_window,
+        done_windows * trainer.steps_per_window,
+        progress,
+        f"{spec.algo.upper()}+{spec.antenna.upper()} x{spec.seeds}",
+    )
     t0 = time.perf_counter()
     last_checkpoint = t0
     stop_at = total if stop_after_windows is None else min(total, done_windows + stop_after_windows)
@@ -283,6 +295,8 @@ def evaluate_run(out_dir: str | Path, layout: Layout | None = None) -> list[tupl
     results = []
     for i in range(spec.seeds):
         seed_params = jax.tree.map(lambda x, i=i: jnp.asarray(x[i]), actor)
-        policy = LearnedPolicy(f"{spec.algo}-{spec.antenna}-seed{spec.seed_base + i}", trainer.act, seed_params)
+        policy = LearnedPolicy(
+            f"{spec.algo}-{spec.antenna}-seed{spec.seed_base + i}", trainer.act, seed_params
+        )
         results.append(policy.rollout(env, params, jax.random.PRNGKey(i)))
     return results

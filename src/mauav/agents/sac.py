@@ -69,7 +69,9 @@ class SACConfig:
         if not 0 <= self.gamma <= 1:
             raise ValueError(f"sac.gamma = {self.gamma} is invalid: allowed is [0, 1]")
         if self.buffer_size % self.num_envs:
-            raise ValueError(f"sac.buffer_size = {self.buffer_size} must be a multiple of num_envs = {self.num_envs}")
+            raise ValueError(
+                f"sac.buffer_size = {self.buffer_size} must be a multiple of num_envs = {self.num_envs}"
+            )
         if self.learning_starts < 0:
             raise ValueError(f"sac.learning_starts = {self.learning_starts} is invalid: allowed is >= 0")
 
@@ -204,7 +206,13 @@ def make_sac(config: SACConfig, env, env_params):
         )(jax.random.split(k_step, n), ts.env_state, action, env_params)
         position = steps_before % config.buffer_size
         replay = replay_add(
-            ts.replay, position, ts.obs, action, reward * config.reward_scale, info["final_observation"], terminated
+            ts.replay,
+            position,
+            ts.obs,
+            action,
+            reward * config.reward_scale,
+            info["final_observation"],
+            terminated,
         )
         size = jnp.minimum(steps_before + n, config.buffer_size)
         episodes, finished = track_episodes(ts.episodes, reward, terminated, truncated, info)

@@ -4,6 +4,7 @@ import click
 
 from mauav import __version__
 from mauav.cli.link_budget import link_budget_command
+from mauav.cli.plan import plan_command
 from mauav.cli.simulate import simulate_command
 from mauav.cli.train import evaluate_command, train_command
 
@@ -16,6 +17,7 @@ def main() -> None:
 
 main.add_command(link_budget_command)
 main.add_command(simulate_command)
+main.add_command(plan_command)
 main.add_command(train_command)
 main.add_command(evaluate_command)
 

@@ -55,23 +55,42 @@ def agent_config(algo: str, path: str | None, steps: int | None, overrides: tupl
 @config_options
 @click.option("--algo", type=click.Choice(["sac", "ac"]), default="sac", show_default=True)
 @click.option("--antenna", type=click.Choice(["ma", "fpa"]), default="ma", show_default=True)
-@click.option("--steps", type=int, default=None, help="Environment steps per seed (default: the algorithm's).")
+@click.option(
+    "--steps", type=int, default=None, help="Environment steps per seed (default: the algorithm's)."
+)
 @click.option("--seeds", type=int, default=1, show_default=True, help="Seeds trained together (vmapped).")
 @click.option("--seed-base", type=int, default=0, show_default=True, help="First seed.")
 @layout_options
 @click.option("--random-layouts", is_flag=True, help="A fresh layout every episode.")
-@click.option("--agent-config", type=click.Path(dir_okay=False), default=None,
-              help="TOML file with a [sac] or [ac] table of hyperparameters.")
+@click.option(
+    "--agent-config",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="TOML file with a [sac] or [ac] table of hyperparameters.",
+)
 @click.option("--agent-set", multiple=True, metavar="FIELD=VALUE", help="Override one hyperparameter.")
 @click.option("--out", type=click.Path(file_okay=False), default="runs/train", show_default=True)
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its last checkpoint.")
 @click.option("--log-interval", type=int, default=5000, show_default=True, help="Env steps per metrics row.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @friendly_errors
-def train_command(config: Config, algo: str, antenna: str, steps: int | None, seeds: int, seed_base: int,
-                  layout_file: str | None, layout_seed: int | None, random_layouts: bool,
-                  agent_config: str | None, agent_set: tuple[str, ...], out: str, resume: bool,
-                  log_interval: int, quiet: bool) -> None:
+def train_command(
+    config: Config,
+    algo: str,
+    antenna: str,
+    steps: int | None,
+    seeds: int,
+    seed_base: int,
+    layout_file: str | None,
+    layout_seed: int | None,
+    random_layouts: bool,
+    agent_config: str | None,
+    agent_set: tuple[str, ...],
+    out: str,
+    resume: bool,
+    log_interval: int,
+    quiet: bool,
+) -> None:
     """Train SAC or AC on the MA or FPA environment."""
     layout = None
     if not resume:
@@ -81,9 +100,15 @@ def train_command(config: Config, algo: str, antenna: str, steps: int | None, se
         if not random_layouts:
             layout = resolve_layout(config, layout_file, layout_seed, default_seed=0)
         spec = RunSpec(
-            algo=algo, antenna=antenna, agent=agent_config_dict(agent), scenario=config.to_dict(),
+            algo=algo,
+            antenna=antenna,
+            agent=agent_config_dict(agent),
+            scenario=config.to_dict(),
             layout_seed=None if (random_layouts or layout_file) else (layout_seed or 0),
-            random_layouts=random_layouts, seeds=seeds, seed_base=seed_base, log_interval_steps=log_interval,
+            random_layouts=random_layouts,
+            seeds=seeds,
+            seed_base=seed_base,
+            log_interval_steps=log_interval,
         )
     else:
         spec = None
@@ -93,9 +118,12 @@ def train_command(config: Config, algo: str, antenna: str, steps: int | None, se
         raise UserError(f"interrupted; the last checkpoint in {out} is intact: rerun with --resume") from None
     for row in summary["final"]:
         mt = row["mean_mission_time_s"]
-        click.echo(f"seed {row['seed']}: return {row['mean_return']:.1f}, mission time "
-                   f"{mt:.2f} s, all read {row['all_read_fraction']:.0%} (last window, stochastic policy)"
-                   if mt is not None else f"seed {row['seed']}: no finished episode in the last window")
+        click.echo(
+            f"seed {row['seed']}: return {row['mean_return']:.1f}, mission time "
+            f"{mt:.2f} s, all read {row['all_read_fraction']:.0%} (last window, stochastic policy)"
+            if mt is not None
+            else f"seed {row['seed']}: no finished episode in the last window"
+        )
     click.echo(f"{summary['env_steps']} env steps per seed in {summary['wall_s']:.1f} s -> {out}")
 
 
@@ -122,5 +150,9 @@ def evaluate_command(run_dir: str, layout_file: str | None, layout_seed: int | N
         echo_json({k: v["summary"] for k, v in report.items()})
         return
     for i, (_, summary) in enumerate(results):
-        click.echo(format_summary(summary, f"{spec.algo.upper()} + {spec.antenna.upper()}, seed {spec.seed_base + i}"))
+        click.echo(
+            format_summary(
+                summary, f"{spec.algo.upper()} + {spec.antenna.upper()}, seed {spec.seed_base + i}"
+            )
+        )
     click.echo(f"trajectories -> {Path(run_dir) / 'evaluation.json'}")

@@ -1,7 +1,6 @@
 """The MA/FPA data-collection environment (gymnax API) and its Gymnasium adapter."""
 
 import mauav._dispatch  # noqa: F401  (must run before gymnax starts JAX)
-
 from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction
 from mauav.env.layout import (
     Layout,

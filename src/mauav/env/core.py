@@ -287,9 +287,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
 
     @staticmethod
     def _observation(xy_m, read, phi, d_h, sc) -> jax.Array:
-        obs = jnp.concatenate(
-            [xy_m / sc.side_m, read.astype(jnp.float32), phi / TWO_PI, d_h / sc.max_move_m]
-        )
+        obs = jnp.concatenate([xy_m / sc.side_m, read.astype(jnp.float32), phi / TWO_PI, d_h / sc.max_move_m])
         return jnp.clip(obs, 0.0, 1.0).astype(jnp.float32)
 
     @partial(jax.jit, static_argnames=("self",))

@@ -70,18 +70,26 @@ class PlanResult:
         ]
 
 
+@jax.jit
+def _readable_rows(points: jax.Array, bd_xy: jax.Array, gain_dbi: jax.Array, config: Config) -> jax.Array:
+    h = config.scenario.altitude_m
+    d = horizontal_distance_m(points[:, None, :], bd_xy[None])
+    loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
+    return meets_sensitivity(loss, config.radio)
+
+
 def readable_matrix(points: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str) -> np.ndarray:
     """[P, K] bool: BD k meets C4 and C5 from hover point p (physics, not a radius)."""
-    gain = antenna_gain_dbi(config, antenna)
-    h = config.scenario.altitude_m
-
-    @jax.jit
-    def rows(pts):
-        d = horizontal_distance_m(pts[:, None, :], jnp.asarray(bd_xy)[None])
-        loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain, config.radio)
-        return meets_sensitivity(loss, config.radio)
-
-    out = [np.asarray(rows(jnp.asarray(points[i : i + 4096], jnp.float32))) for i in range(0, len(points), 4096)]
+    points = np.asarray(points, dtype=np.float32).reshape(-1, 2)
+    gain = jnp.float32(antenna_gain_dbi(config, antenna))
+    bd = jnp.asarray(bd_xy, jnp.float32)
+    out = []
+    for i in range(0, len(points), 4096):
+        block = points[i : i + 4096]
+        size = 64 if len(block) <= 64 else 4096  # two padded shapes: no recompilation per call
+        padded = np.zeros((size, 2), np.float32)
+        padded[: len(block)] = block
+        out.append(np.asarray(_readable_rows(jnp.asarray(padded), bd, gain, config))[: len(block)])
     return np.concatenate(out) if out else np.zeros((0, len(bd_xy)), bool)
 
 
@@ -135,7 +143,9 @@ def _first_reads(readable_rows: np.ndarray) -> np.ndarray:
     return out
 
 
-def _refine(hover: np.ndarray, start: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str) -> np.ndarray:
+def _refine(
+    hover: np.ndarray, start: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str
+) -> np.ndarray:
     """One pass: move each hover point towards the segment joining its neighbours (close-enough TSP)."""
     hover = hover.copy()
     fractions = np.linspace(0.0, 1.0, 41)
@@ -164,6 +174,16 @@ def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: s
     return hover[first.any(axis=1)]
 
 
+@jax.jit
+def _start_costs(xy: jax.Array, mask: jax.Array, bd: jax.Array, config: Config):
+    """Turning time of serving ``mask`` from ``xy`` when starting pointed at each BD."""
+    d = horizontal_distance_m(xy, bd)
+    theta = elevation_rad(d, config.scenario.altitude_m)
+    phi = azimuth_rad(xy, bd)
+    t = jax.vmap(lambda t0, p0: serve(theta, phi, mask, t0, p0, config.ma)[1])(theta, phi)
+    return theta, phi, jnp.where(mask, t, jnp.inf)
+
+
 def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each hover point, the starting pointing (at one of its BDs) with the least turning time."""
     if env.antenna == "fpa":
@@ -173,25 +193,14 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
     read = np.zeros(env.num_bds, bool)
     readable = readable_matrix(hover, np.asarray(bd), cfg, env.antenna)
     thetas, phis = [], []
-
-    @jax.jit
-    def costs(xy, mask):
-        d = horizontal_distance_m(xy, bd)
-        theta = elevation_rad(d, cfg.scenario.altitude_m)
-        phi = azimuth_rad(xy, bd)
-        t = jax.vmap(lambda t0, p0: serve(theta, phi, mask, t0, p0, cfg.ma)[1])(theta, phi)
-        return theta, phi, jnp.where(mask, t, jnp.inf)
-
     for h, xy in enumerate(hover):
         mask = readable[h] & ~read
-        theta, phi, t = (np.asarray(x) for x in costs(jnp.asarray(xy, jnp.float32), jnp.asarray(mask)))
-        if mask.any():
-            best = int(np.argmin(t))
-            thetas.append(float(theta[best]))
-            phis.append(float(phi[best]))
-        else:
-            thetas.append(0.0)
-            phis.append(0.0)
+        theta, phi, t = (
+            np.asarray(x) for x in _start_costs(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg)
+        )
+        best = int(np.argmin(t)) if mask.any() else None
+        thetas.append(float(theta[best]) if best is not None else 0.0)
+        phis.append(float(phi[best]) if best is not None else 0.0)
         read |= mask
     return np.asarray(thetas), np.asarray(phis)
 
@@ -207,16 +216,23 @@ def plan_mission(
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
     radius, _, _ = coverage_radius_m(config, antenna)
     if radius is None:
-        raise ValueError(f"the {antenna.upper()} can read no BD at all under this configuration (see mauav link-budget)")
+        raise ValueError(
+            f"the {antenna.upper()} can read no BD at all under this configuration (see mauav link-budget)"
+        )
     points = candidate_points(bd_xy, radius, float(sc.side_m))
     readable = readable_matrix(points, bd_xy, config, antenna)
     chosen = points[greedy_cover(readable, points, start)]
 
-    def tour(hover):
-        order = open_tour(start, hover, options.time_limit_s, options.solver, options.seed)
+    def tour(hover, first=False):
+        # refinement re-tours small sets with the fast local search; PyVRP gets the first
+        # tour (and larger sets) with the full time limit
+        solver = options.solver
+        if not first and solver == "auto" and len(hover) <= 60:
+            solver = "local"
+        order = open_tour(start, hover, options.time_limit_s, solver, options.seed)
         return hover[order]
 
-    hover = tour(chosen)
+    hover = tour(chosen, first=True)
     best_len = path_length(start, hover, np.arange(len(hover)))
     for _ in range(options.refine_passes):
         moved = _drop_empty(_refine(hover, start, bd_xy, config, antenna), bd_xy, config, antenna)
@@ -264,5 +280,8 @@ def plan_actions(config: Config, layout: Layout, antenna: str, plan: PlanResult)
 
 
 def describe(plan: PlanResult) -> dict[str, Any]:
-    return {"hover_points": len(plan.hover_xy_m), "tour_length_m": plan.tour_length_m,
-            "planning_time_s": plan.planning_time_s}
+    return {
+        "hover_points": len(plan.hover_xy_m),
+        "tour_length_m": plan.tour_length_m,
+        "planning_time_s": plan.planning_time_s,
+    }

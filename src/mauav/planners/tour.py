@@ -37,8 +37,10 @@ def _pyvrp_order(start: np.ndarray, points: np.ndarray, time_limit_s: float, see
 
     dist = _distance_matrix(start, points)
     model = Model()
-    locs = [model.add_location(x=int(round(p[0] * _SCALE)), y=int(round(p[1] * _SCALE)))
-            for p in np.vstack([start[None], points])]
+    locs = [
+        model.add_location(x=int(round(p[0] * _SCALE)), y=int(round(p[1] * _SCALE)))
+        for p in np.vstack([start[None], points])
+    ]
     model.add_depot(locs[0])
     model.add_vehicle_type(num_available=1)
     for loc in locs[1:]:

@@ -1,0 +1,136 @@
+"""Planner and lower bound: known optima, feasibility, bound <= plan, better than nearest neighbour."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from mauav.cli import main
+from mauav.config import preset
+from mauav.env import DataCollectionEnv, Layout, layout_from_seed
+from mauav.planners import PlannerOptions, lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
+from mauav.planners.tour import local_search_order, open_tour, path_length, pyvrp_available
+from mauav.policy import PlanPolicy, evaluate
+
+
+def layout_of(xy, mbit=0.3):
+    xy = np.asarray(xy, np.float32)
+    return Layout(bd_xy_m=xy, data_bits=np.full(len(xy), mbit * 1e6, np.float32))
+
+
+def config_for(k, **over):
+    return preset("paper").with_overrides({"scenario.num_bds": k, **over})
+
+
+def fly(config, layout, antenna, plan):
+    env = DataCollectionEnv(config.scenario.num_bds, antenna)
+    params = env.make_params(config, layout=layout)
+    policy = PlanPolicy("planner", plan_actions(config, layout, antenna, plan))
+    return evaluate(policy, env, [params])[0][1]
+
+
+def test_one_hover_point_when_all_bds_are_readable_from_one_place():
+    xy = [[100, 100], [105, 100], [100, 106], [96, 97]]
+    config, layout = config_for(4), layout_of(xy)
+    plan = plan_mission(config, layout, "ma")
+    s = fly(config, layout, "ma", plan)
+    assert s.all_read and len(plan.hover_xy_m) == 1 and s.hover_points == 1
+    # tour = distance to the single hover point, which refinement pulls towards the start:
+    # at most |centre| - r + the cluster's spread (36.06 m radius), at least the bound
+    centre = math.hypot(100, 100)
+    assert s.distance_m == pytest.approx(float(np.linalg.norm(plan.hover_xy_m[0])), rel=1e-5)
+    assert lower_bound(config, layout, "ma").distance_m - 1e-6 <= s.distance_m <= centre - 36.06 + 8.0
+
+
+def test_fpa_on_a_line_reaches_the_optimum():
+    # BDs on the bottom edge, 40 m apart: the best open path runs along the edge and stops
+    # 7.17 m (the FPA's radius) short of the last BD: 180 - 7.17 = 172.83 m
+    xy = [[20, 0], [60, 0], [100, 0], [140, 0], [180, 0]]
+    config, layout = config_for(5), layout_of(xy)
+    plan = plan_mission(config, layout, "fpa")
+    s = fly(config, layout, "fpa", plan)
+    assert s.all_read and s.hover_points == 5
+    assert s.distance_m == pytest.approx(172.83, abs=1.5)
+    bound = lower_bound(config, layout, "fpa")
+    assert bound.distance_m <= s.distance_m + 1e-6
+
+
+def test_fpa_visits_every_separated_bd():
+    xy = [[30, 40], [150, 20], [90, 170], [180, 180], [20, 120]]
+    config, layout = config_for(5), layout_of(xy)
+    plan = plan_mission(config, layout, "fpa")
+    s = fly(config, layout, "fpa", plan)
+    assert s.all_read and s.hover_points == 5 and len(plan.hover_xy_m) == 5
+    # every hover point lies within the FPA radius of its BD
+    d = np.linalg.norm(plan.hover_xy_m[:, None] - np.asarray(xy)[None], axis=-1).min(axis=0)
+    assert (d <= 7.2).all()
+
+
+@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+def test_random_layouts_feasible_bound_below_and_better_than_nearest_neighbour(antenna):
+    config = preset("paper")
+    plans, nns = [], []
+    for seed in range(4):
+        layout = layout_from_seed(seed, config.scenario)
+        s = fly(config, layout, antenna, plan_mission(config, layout, antenna))
+        n = fly(config, layout, antenna, nearest_neighbour_plan(config, layout, antenna))
+        assert s.all_read and n.all_read
+        bound = lower_bound(config, layout, antenna)
+        assert bound.mission_time_s <= s.mission_time_s and bound.mission_time_s <= n.mission_time_s
+        plans.append(s.mission_time_s)
+        nns.append(n.mission_time_s)
+    assert np.mean(plans) < np.mean(nns)
+    assert all(p <= q * 1.02 for p, q in zip(plans, nns, strict=True))
+
+
+def test_built_in_tour_fallback_matches_brute_force():
+    import itertools
+
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(0, 100, (7, 2))
+    start = np.zeros(2)
+    best = min(path_length(start, pts, np.array(p)) for p in itertools.permutations(range(7)))
+    local = local_search_order(start, pts)
+    assert sorted(local.tolist()) == list(range(7))
+    assert path_length(start, pts, local) <= best * 1.05
+    auto = open_tour(start, pts, time_limit_s=0.2)
+    assert path_length(start, pts, auto) <= best * 1.05
+
+
+def test_planner_without_pyvrp_still_reads_everything():
+    config = preset("paper")
+    layout = layout_from_seed(5, config.scenario)
+    plan = plan_mission(config, layout, "ma", PlannerOptions(solver="local"))
+    assert fly(config, layout, "ma", plan).all_read
+
+
+@pytest.mark.skipif(not pyvrp_available(), reason="PyVRP not installed")
+def test_pyvrp_tour_is_a_permutation():
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(0, 200, (25, 2))
+    order = open_tour(np.zeros(2), pts, time_limit_s=0.2, solver="pyvrp")
+    assert sorted(order.tolist()) == list(range(25))
+
+
+def test_unreadable_configuration_is_a_clear_error():
+    config = preset("linear-griffin")
+    layout = layout_from_seed(0, config.scenario)
+    with pytest.raises(ValueError, match="can read no BD"):
+        plan_mission(config, layout, "fpa")
+
+
+def test_plan_cli(tmp_path):
+    out = tmp_path / "plan.json"
+    result = CliRunner().invoke(main, ["plan", "--layout-seed", "0", "--json", "--save-plan", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert data["summary"]["all_read"] and 0 <= data["gap"] < 2
+    assert data["lower_bound_s"] <= data["summary"]["mission_time_s"]
+    sim = CliRunner().invoke(main, ["simulate", "--plan", str(out), "--layout-seed", "0", "--json"])
+    assert json.loads(sim.output)["mission_time_s"] == pytest.approx(
+        data["summary"]["mission_time_s"], rel=1e-5
+    )
+    bad = CliRunner().invoke(main, ["plan", "--layout-seed", "0", "--time-limit", "0"])
+    assert bad.exit_code != 0 and "--time-limit" in bad.output
