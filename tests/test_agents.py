@@ -63,7 +63,7 @@ def ac_v(config, state, obs):
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_probe_constant_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
-    _, trainer, state = train_probe("constant", config)
+    _, _trainer, state = train_probe("constant", config)
     obs = np.zeros((4, 1))
     got = (
         sac_q(config, state, obs, np.linspace(-1, 1, 4)[:, None])
@@ -76,7 +76,7 @@ def test_probe_constant_reward(algo):
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_probe_observation_dependent_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
-    _, trainer, state = train_probe("observation", config)
+    _, _trainer, state = train_probe("observation", config)
     obs = np.array([[-1.0], [1.0]])
     got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
     np.testing.assert_allclose(got, [-1.0, 1.0], atol=0.15)
@@ -85,7 +85,7 @@ def test_probe_observation_dependent_reward(algo):
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_probe_one_step_delayed_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
-    _, trainer, state = train_probe("delayed", config)
+    _, _trainer, state = train_probe("delayed", config)
     obs = np.array([[0.0], [1.0]])
     got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
     # V(s0) = gamma * 1 = 0.99 (SAC adds a small entropy bonus alpha * H at s1)
@@ -211,7 +211,7 @@ def test_checkpoint_errors_are_one_line(tmp_path):
     with pytest.raises(CheckpointError, match="does not match"):
         load_checkpoint(path, {"w": np.ones((3, 3), np.float32)})
     path.write_bytes(b"\x00garbage" * 10)
-    with pytest.raises(CheckpointError, match="corrupt|not a mauav checkpoint"):
+    with pytest.raises(CheckpointError, match=r"corrupt|not a mauav checkpoint"):
         load_checkpoint(path, state)
     with pytest.raises(CheckpointError, match="does not exist"):
         load_checkpoint(tmp_path / "none.msgpack", state)

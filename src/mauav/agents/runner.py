@@ -214,7 +214,7 @@ def train_run(
         layout = run_layout(out, spec)
     elif ckpt.is_file() or (out / "run.json").is_file():
         raise ConfigError(f"{str(out)!r} already holds a run: pass --resume, or choose another --out")
-    env, params, trainer = build(spec, layout)
+    _env, params, trainer = build(spec, layout)
     if not resume:
         out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "run.json", spec.to_json())

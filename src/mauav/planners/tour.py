@@ -8,6 +8,7 @@ followed by 2-opt and Or-opt moves to a local optimum is used.
 """
 
 import importlib.util
+import itertools
 
 import numpy as np
 
@@ -38,7 +39,7 @@ def _pyvrp_order(start: np.ndarray, points: np.ndarray, time_limit_s: float, see
     dist = _distance_matrix(start, points)
     model = Model()
     locs = [
-        model.add_location(x=int(round(p[0] * _SCALE)), y=int(round(p[1] * _SCALE)))
+        model.add_location(x=round(p[0] * _SCALE), y=round(p[1] * _SCALE))
         for p in np.vstack([start[None], points])
     ]
     model.add_depot(locs[0])
@@ -49,7 +50,7 @@ def _pyvrp_order(start: np.ndarray, points: np.ndarray, time_limit_s: float, see
         for j, b in enumerate(locs):
             if i != j:
                 # the way back to the depot is free: an open tour
-                model.add_edge(a, b, distance=0 if j == 0 else int(round(dist[i, j] * _SCALE)))
+                model.add_edge(a, b, distance=0 if j == 0 else round(dist[i, j] * _SCALE))
     result = model.solve(stop=MaxRuntime(time_limit_s), seed=seed, display=False, collect_stats=False)
     route = result.best.routes()[0]
     return np.asarray([act.idx for act in route if act.is_client], dtype=int)
@@ -69,7 +70,7 @@ def _nearest_neighbour(dist: np.ndarray) -> list[int]:
 
 def _cost(dist: np.ndarray, route: list[int]) -> float:
     seq = [0, *route]
-    return float(sum(dist[a, b] for a, b in zip(seq[:-1], seq[1:], strict=True)))
+    return float(sum(dist[a, b] for a, b in itertools.pairwise(seq)))
 
 
 def _two_opt_or_opt(dist: np.ndarray, route: list[int]) -> list[int]:
