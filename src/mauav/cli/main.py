@@ -5,6 +5,7 @@ import click
 from mauav import __version__
 from mauav.cli.link_budget import link_budget_command
 from mauav.cli.plan import plan_command
+from mauav.cli.run import run_command
 from mauav.cli.simulate import simulate_command
 from mauav.cli.train import evaluate_command, train_command
 
@@ -15,6 +16,7 @@ def main() -> None:
     """Movable-antenna UAV data collection from backscatter sensors."""
 
 
+main.add_command(run_command)
 main.add_command(link_budget_command)
 main.add_command(simulate_command)
 main.add_command(plan_command)

@@ -1,0 +1,1 @@
+"""Experiments: the main job, the paper's figures and sweeps. They write data; plotting only reads it."""

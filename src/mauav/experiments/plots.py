@@ -1,0 +1,68 @@
+"""Figures drawn from saved data only (never trains)."""
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mauav.fileio import write_bytes_atomic  # noqa: E402
+
+
+def save_figure(fig: Any, path_stem: Path) -> list[Path]:
+    """Write ``fig`` as PNG and PDF next to each other, atomically; return the paths."""
+    import io
+
+    paths = []
+    for ext in ("png", "pdf"):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=ext, dpi=150, bbox_inches="tight")
+        path = path_stem.with_suffix(f".{ext}")
+        write_bytes_atomic(path, buf.getvalue())
+        paths.append(path)
+    plt.close(fig)
+    return paths
+
+
+def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: Path) -> list[Path]:
+    """One panel per method: the path, hover points, and BDs coloured by the hover point that read them.
+
+    ``trajectories`` maps a method name to a ``Trajectory.to_dict()`` plus an optional ``"label"``.
+    """
+    names = list(trajectories)
+    cols = min(3, len(names))
+    rows = int(np.ceil(len(names) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.2 * rows), squeeze=False)
+    for ax, name in zip(axes.flat, names, strict=False):
+        t = trajectories[name]
+        pos = np.asarray(t["positions_m"])
+        bd = np.asarray(t["bd_xy_m"])
+        read_at = np.asarray(t["read_at_step"])
+        hovers = max(len(pos) - 1, 1)
+        cmap = plt.get_cmap("viridis")
+        colours = [cmap(r / max(hovers - 1, 1)) if r >= 0 else (0.8, 0.1, 0.1, 1.0) for r in read_at]
+        ax.plot(pos[:, 0], pos[:, 1], "-", color="0.4", lw=1.2, zorder=1)
+        served = np.asarray(t["served"]).any(axis=1) if len(t["served"]) else np.zeros(0, bool)
+        hp = pos[1:][served] if len(served) else pos[:0]
+        ax.scatter(hp[:, 0], hp[:, 1], marker="x", s=40, color="k", zorder=3, label="hover point")
+        ax.scatter(bd[:, 0], bd[:, 1], c=colours, s=22, zorder=2, label="BD (colour: where read)")
+        unread = read_at < 0
+        if unread.any():
+            ax.scatter(bd[unread, 0], bd[unread, 1], facecolors="none", edgecolors="r", s=60, zorder=4,
+                       label="never read")
+        ax.plot(pos[0, 0], pos[0, 1], "s", color="tab:orange", zorder=4, label="start")
+        ax.set_xlim(-5, side_m + 5)
+        ax.set_ylim(-5, side_m + 5)
+        ax.set_aspect("equal")
+        ax.set_title(t.get("label", name), fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    for ax in list(axes.flat)[len(names):]:
+        ax.axis("off")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    return save_figure(fig, path_stem)
