@@ -3,7 +3,7 @@
 The tour starts at ``start`` and ends at its last point (no return). PyVRP
 (MIT licence, an iterated local search of the state of the art for vehicle
 routing) solves it as a one-vehicle VRP whose edges back to the depot cost
-nothing. Without PyVRP (``pip install mauav[planner]``), nearest neighbour
+nothing. Without PyVRP (a core dependency; the fallback serves installs without it), nearest neighbour
 followed by 2-opt and Or-opt moves to a local optimum is used.
 """
 
@@ -124,7 +124,7 @@ def open_tour(
     if solver not in ("auto", "pyvrp", "local"):
         raise ValueError(f"solver = {solver!r} is invalid: allowed is 'auto', 'pyvrp' or 'local'")
     if solver == "pyvrp" and not pyvrp_available():
-        raise ValueError("solver 'pyvrp' requested but PyVRP is not installed (pip install mauav[planner])")
+        raise ValueError("solver 'pyvrp' requested but PyVRP is not installed (pip install pyvrp)")
     local = local_search_order(start, points) if solver != "pyvrp" or len(points) <= 60 else None
     if solver == "local" or not pyvrp_available():
         return local
