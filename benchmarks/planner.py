@@ -12,9 +12,9 @@ import argparse
 import math
 import time
 
-import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 import numpy as np
 
+import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.config import preset
 from mauav.env import DataCollectionEnv, layout_from_seed
 from mauav.env.rollout import rollout_actions
@@ -38,7 +38,11 @@ def run(k: int, antenna: str, layouts: int) -> dict[str, float]:
         plan = plan_mission(config, layout, antenna)
         out["t_plan"].append(time.perf_counter() - t0)
         _, s = rollout_actions(env, params, plan_actions(config, layout, antenna, plan))
-        _, n = rollout_actions(env, params, plan_actions(config, layout, antenna, nearest_neighbour_plan(config, layout, antenna)))
+        _, n = rollout_actions(
+            env,
+            params,
+            plan_actions(config, layout, antenna, nearest_neighbour_plan(config, layout, antenna)),
+        )
         out["plan"].append(s.mission_time_s)
         out["dist"].append(s.distance_m)
         out["all"].append(float(s.all_read and n.all_read))
@@ -53,13 +57,17 @@ def main() -> None:
     parser.add_argument("--sizes", default="20,50,200")
     args = parser.parse_args()
     print(f"PyVRP installed: {pyvrp_available()}; {args.layouts} layouts per row; means")
-    print(f"{'K':>4} {'L [m]':>6} {'ant':>4} {'plan time':>10} {'planner':>9} {'tour':>8} {'NN':>8} {'bound':>8} {'gap':>6} {'all read':>8}")
+    print(
+        f"{'K':>4} {'L [m]':>6} {'ant':>4} {'plan time':>10} {'planner':>9} {'tour':>8} {'NN':>8} {'bound':>8} {'gap':>6} {'all read':>8}"
+    )
     for k in (int(x) for x in args.sizes.split(",")):
         for antenna in ("ma", "fpa"):
             r = run(k, antenna, args.layouts)
             gap = (r["plan"] - r["bound"]) / r["bound"]
-            print(f"{k:4d} {r['side']:6.0f} {antenna:>4} {r['t_plan']:9.2f}s {r['plan']:8.2f}s {r['dist']:7.1f}m "
-                  f"{r['nn']:7.2f}s {r['bound']:7.2f}s {gap:6.1%} {r['all']:8.0%}")
+            print(
+                f"{k:4d} {r['side']:6.0f} {antenna:>4} {r['t_plan']:9.2f}s {r['plan']:8.2f}s {r['dist']:7.1f}m "
+                f"{r['nn']:7.2f}s {r['bound']:7.2f}s {gap:6.1%} {r['all']:8.0%}"
+            )
 
 
 if __name__ == "__main__":

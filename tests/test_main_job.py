@@ -13,8 +13,13 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     results = json.loads((out / "results.json").read_text())
-    assert set(results["methods"]) == {"SAC + MA", "SAC + FPA", "planner + MA", "planner + FPA",
-                                       "nearest neighbour + MA"}
+    assert set(results["methods"]) == {
+        "SAC + MA",
+        "SAC + FPA",
+        "planner + MA",
+        "planner + FPA",
+        "nearest neighbour + MA",
+    }
     assert results["methods"]["planner + MA"]["all_read"]
     for name in ("REPORT.md", "trajectories.png", "trajectories.pdf", "sac-ma/checkpoint.msgpack"):
         assert (out / name).is_file()

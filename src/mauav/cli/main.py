@@ -5,6 +5,7 @@ import click
 from mauav import __version__
 from mauav.cli.link_budget import link_budget_command
 from mauav.cli.plan import plan_command
+from mauav.cli.reproduce import figures_command, reproduce_command
 from mauav.cli.run import run_command
 from mauav.cli.simulate import simulate_command
 from mauav.cli.train import evaluate_command, train_command
@@ -22,6 +23,8 @@ main.add_command(simulate_command)
 main.add_command(plan_command)
 main.add_command(train_command)
 main.add_command(evaluate_command)
+main.add_command(reproduce_command)
+main.add_command(figures_command)
 
 if __name__ == "__main__":
     main()

@@ -38,8 +38,13 @@ def _train_or_resume(spec: RunSpec, out: Path, progress: bool) -> None:
 
 
 def run_main_job(
-    out_dir: str | Path, config: Config, layout_seed: int = 0, sac_steps: int | None = None,
-    seeds: int = 1, progress: bool = True, echo=print,
+    out_dir: str | Path,
+    config: Config,
+    layout_seed: int = 0,
+    sac_steps: int | None = None,
+    seeds: int = 1,
+    progress: bool = True,
+    echo=print,
 ) -> dict[str, Any]:
     """Run (or resume) the main job into ``out_dir``; returns the results."""
     out = Path(out_dir)
@@ -49,17 +54,27 @@ def run_main_job(
     methods: dict[str, dict[str, Any]] = {}
     trajectories: dict[str, dict] = {}
     for antenna in ("ma", "fpa"):
-        spec = RunSpec(algo="sac", antenna=antenna, agent=agent_config_dict(agent), scenario=config.to_dict(),
-                       layout_seed=layout_seed, seeds=seeds)
+        spec = RunSpec(
+            algo="sac",
+            antenna=antenna,
+            agent=agent_config_dict(agent),
+            scenario=config.to_dict(),
+            layout_seed=layout_seed,
+            seeds=seeds,
+        )
         sub = out / f"sac-{antenna}"
         echo(f"training SAC + {antenna.upper()} ({agent.total_steps} steps, {seeds} seed(s)) -> {sub}")
         _train_or_resume(spec, sub, progress)
         results = evaluate_run(sub, layout)
-        best = min(range(len(results)), key=lambda i: results[i][1].mission_time_s if results[i][1].all_read else 1e9)
+        best = min(
+            range(len(results)), key=lambda i: results[i][1].mission_time_s if results[i][1].all_read else 1e9
+        )
         traj, summary = results[best]
         name = f"SAC + {antenna.upper()}"
         methods[name] = summary.to_dict() | {"seed": best, "seeds": [r[1].mission_time_s for r in results]}
-        trajectories[name] = traj.to_dict() | {"label": f"{name}: {summary.distance_m:.0f} m, {summary.mission_time_s:.1f} s"}
+        trajectories[name] = traj.to_dict() | {
+            "label": f"{name}: {summary.distance_m:.0f} m, {summary.mission_time_s:.1f} s"
+        }
     for antenna in ("ma", "fpa"):
         env = DataCollectionEnv(config.scenario.num_bds, antenna)
         params = env.make_params(config, layout=layout)
@@ -72,7 +87,9 @@ def run_main_job(
             traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
             name = f"{label} + {antenna.upper()}"
             methods[name] = summary.to_dict() | {"planning_time_s": plan.planning_time_s}
-            trajectories[name] = traj.to_dict() | {"label": f"{name}: {summary.distance_m:.0f} m, {summary.mission_time_s:.1f} s"}
+            trajectories[name] = traj.to_dict() | {
+                "label": f"{name}: {summary.distance_m:.0f} m, {summary.mission_time_s:.1f} s"
+            }
     bounds = {}
     for antenna in ("ma", "fpa"):
         bound = lower_bound(config, layout, antenna)
@@ -87,8 +104,10 @@ def run_main_job(
         "sac": agent_config_dict(agent),
         "methods": methods,
         "lower_bound": bounds,
-        "paper": {"SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
-                  "AC + MA": {"distance_m": 447.89, "mission_time_s": 63.69}},
+        "paper": {
+            "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
+            "AC + MA": {"distance_m": 447.89, "mission_time_s": 63.69},
+        },
     }
     write_json_atomic(out / "results.json", results)
     write_json_atomic(out / "trajectories.json", trajectories)
@@ -99,8 +118,10 @@ def run_main_job(
 
 def results_table(results: dict[str, Any]) -> str:
     """The comparison table (Markdown)."""
-    head = ("| method | all read | mission time [s] | flying [s] | MA [s] | reading [s] | energy [J] | "
-            "flight / hover / comm / MA [J] | distance [m] | hover points | gap to bound |")
+    head = (
+        "| method | all read | mission time [s] | flying [s] | MA [s] | reading [s] | energy [J] | "
+        "flight / hover / comm / MA [J] | distance [m] | hover points | gap to bound |"
+    )
     lines = [head, "|" + "---|" * 11]
     for name, m in results["methods"].items():
         e = m["energy_j"]
@@ -112,25 +133,29 @@ def results_table(results: dict[str, Any]) -> str:
             f"{e['comm']:.2f} / {e['ma']:.1f} | {m['distance_m']:.1f} | {m['hover_points']} | {gap} |"
         )
     for ant, b in results["lower_bound"].items():
-        lines.append(f"| lower bound ({ant.upper()}) | – | {b['mission_time_s']:.2f} | {b['fly_time_s']:.2f} | 0 | "
-                     f"{b['read_time_s']:.3f} | – | – | {b['distance_m']:.1f} | – | – |")
+        lines.append(
+            f"| lower bound ({ant.upper()}) | – | {b['mission_time_s']:.2f} | {b['fly_time_s']:.2f} | 0 | "
+            f"{b['read_time_s']:.3f} | – | – | {b['distance_m']:.1f} | – | – |"
+        )
     return "\n".join(lines)
 
 
 def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
     paper = results["paper"]
-    return "\n".join([
-        "# mauav main job",
-        "",
-        f"Paper scenario (K = {results['config']['scenario']['num_bds']}, L = {results['config']['scenario']['side_m']:g} m), "
-        f"layout seed {results['layout_seed']}, mauav {results['mauav_version']}. SAC: "
-        f"{results['sac']['total_steps']} env steps per seed; learned policies evaluated deterministically.",
-        "",
-        results_table(results),
-        "",
-        f"Paper (its own layout): SAC + MA {paper['SAC + MA']['distance_m']} m / {paper['SAC + MA']['mission_time_s']} s; "
-        f"AC + MA {paper['AC + MA']['distance_m']} m / {paper['AC + MA']['mission_time_s']} s.",
-        "",
-        f"![trajectories]({figures[0]})",
-        "",
-    ])
+    return "\n".join(
+        [
+            "# mauav main job",
+            "",
+            f"Paper scenario (K = {results['config']['scenario']['num_bds']}, L = {results['config']['scenario']['side_m']:g} m), "
+            f"layout seed {results['layout_seed']}, mauav {results['mauav_version']}. SAC: "
+            f"{results['sac']['total_steps']} env steps per seed; learned policies evaluated deterministically.",
+            "",
+            results_table(results),
+            "",
+            f"Paper (its own layout): SAC + MA {paper['SAC + MA']['distance_m']} m / {paper['SAC + MA']['mission_time_s']} s; "
+            f"AC + MA {paper['AC + MA']['distance_m']} m / {paper['AC + MA']['mission_time_s']} s.",
+            "",
+            f"![trajectories]({figures[0]})",
+            "",
+        ]
+    )

@@ -6,10 +6,10 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from mauav.fileio import write_bytes_atomic  # noqa: E402
+from mauav.fileio import write_bytes_atomic
 
 
 def save_figure(fig: Any, path_stem: Path) -> list[Path]:
@@ -51,8 +51,15 @@ def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: P
         ax.scatter(bd[:, 0], bd[:, 1], c=colours, s=22, zorder=2, label="BD (colour: where read)")
         unread = read_at < 0
         if unread.any():
-            ax.scatter(bd[unread, 0], bd[unread, 1], facecolors="none", edgecolors="r", s=60, zorder=4,
-                       label="never read")
+            ax.scatter(
+                bd[unread, 0],
+                bd[unread, 1],
+                facecolors="none",
+                edgecolors="r",
+                s=60,
+                zorder=4,
+                label="never read",
+            )
         ax.plot(pos[0, 0], pos[0, 1], "s", color="tab:orange", zorder=4, label="start")
         ax.set_xlim(-5, side_m + 5)
         ax.set_ylim(-5, side_m + 5)
@@ -60,7 +67,7 @@ def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: P
         ax.set_title(t.get("label", name), fontsize=9)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-    for ax in list(axes.flat)[len(names):]:
+    for ax in list(axes.flat)[len(names) :]:
         ax.axis("off")
     handles, labels = axes.flat[0].get_legend_handles_labels()
     fig.tight_layout(rect=(0, 0.05, 1, 1))

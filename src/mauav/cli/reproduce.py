@@ -1,0 +1,66 @@
+"""``mauav reproduce`` and ``mauav figures``."""
+
+import click
+
+from mauav.cli.common import Config, UserError, config_options, friendly_errors
+from mauav.experiments.figures import draw_all
+from mauav.experiments.paper import EXPERIMENTS
+from mauav.experiments.reproduce import reproduce
+
+
+@click.command("reproduce")
+@config_options
+@click.argument("experiments", nargs=-1, type=click.Choice(EXPERIMENTS))
+@click.option(
+    "--quick", "budget", flag_value="quick", help="Small budgets, 2 seeds (under 15 minutes on 2 cores)."
+)
+@click.option("--full", "budget", flag_value="full", help="The published budget: 5 seeds, full training.")
+@click.option("--default-budget", "budget", flag_value="default", default=True, hidden=True)
+@click.option("--tiny", "budget", flag_value="tiny", hidden=True, help="Smoke-test budget.")
+@click.option("--seeds", type=int, default=None, help="Seeds per point (overrides the budget's).")
+@click.option("--engine", type=click.Choice(["local", "ray"]), default="local", show_default=True)
+@click.option(
+    "--ray-address", default=None, help="Address of a running Ray cluster (default: a local instance)."
+)
+@click.option("--out", type=click.Path(file_okay=False), default="runs/reproduce", show_default=True)
+@click.option("--quiet", is_flag=True)
+@friendly_errors
+def reproduce_command(
+    config: Config,
+    experiments: tuple[str, ...],
+    budget: str,
+    seeds: int | None,
+    engine: str,
+    ray_address: str | None,
+    out: str,
+    quiet: bool,
+) -> None:
+    """Run the paper's experiments (all by default) as independent jobs and write REPORT.md.
+
+    Finished jobs are skipped on rerun; a failed job is reported and does not stop the others.
+    """
+    echo = (lambda *_: None) if quiet else click.echo
+    try:
+        result = reproduce(
+            out, list(experiments), budget, seeds, engine, ray_address, config, echo, not quiet
+        )
+    except KeyboardInterrupt:
+        raise UserError(
+            f"interrupted; rerun the same command to resume (finished jobs in {out} are kept)"
+        ) from None
+    except RuntimeError as err:
+        raise UserError(str(err)) from None
+    click.echo(
+        f"{result['ran']} job(s) run in {result['wall_s']:.0f} s, {len(result['failures'])} failed; "
+        f"report -> {result['report']}"
+    )
+
+
+@click.command("figures")
+@click.option(
+    "--from", "source", required=True, type=click.Path(file_okay=False), help="A reproduction's --out."
+)
+@friendly_errors
+def figures_command(source: str) -> None:
+    """Redraw every figure and REPORT.md from saved data (never trains)."""
+    click.echo(f"report -> {draw_all(source)}")

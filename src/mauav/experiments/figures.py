@@ -1,0 +1,313 @@
+"""``mauav figures``: the paper's figures and the headline table from a reproduction's data.
+
+Only reads ``manifest.json`` and the jobs' ``result.json`` files; never trains.
+Methods that failed to read every BD are drawn hollow and named in the table;
+jobs that failed or have not run are listed, never dropped silently.
+"""
+
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from mauav.experiments.jobs import Job, load_result
+from mauav.experiments.plots import plot_trajectories, save_figure
+from mauav.experiments.stats import summarize
+from mauav.fileio import write_json_atomic, write_text_atomic
+
+PAPER = {"SAC + MA": (365.01, 49.00), "AC + MA": (447.89, 63.69)}
+STYLE = {
+    "SAC + MA": ("tab:blue", "o"),
+    "SAC + FPA": ("tab:cyan", "s"),
+    "AC + MA": ("tab:red", "^"),
+    "AC + FPA": ("tab:orange", "v"),
+    "planner + MA": ("k", "D"),
+    "planner + FPA": ("0.5", "P"),
+}
+
+
+def method_name(job: Job) -> str:
+    head = job.algo.upper() if job.kind == "learn" else "planner"
+    return f"{head} + {job.antenna.upper()}"
+
+
+def _evaluations(result: dict[str, Any]) -> list[dict[str, Any]]:
+    return result.get("evaluations", [])
+
+
+def _point_stats(result: dict[str, Any] | None) -> dict[str, Any]:
+    """Mission time and energy over the seeds that read every BD."""
+    if result is None:
+        return {"status": "missing"}
+    evals = _evaluations(result)
+    ok = [e for e in evals if e["all_read"]]
+    out: dict[str, Any] = {
+        "status": "ok" if len(ok) == len(evals) else ("partial" if ok else "failed"),
+        "finished": len(ok),
+        "seeds": len(evals),
+    }
+    if ok:
+        out["mission_time_s"] = summarize([e["mission_time_s"] for e in ok])
+        out["energy_j"] = summarize([e["total_energy_j"] for e in ok])
+        out["distance_m"] = summarize([e["distance_m"] for e in ok])
+    return out
+
+
+def _load(manifest: dict[str, Any], root: Path, experiment: str) -> dict[str, dict[str, tuple[Job, Any]]]:
+    points = {}
+    for point, jobs in manifest["experiments"].get(experiment, {}).items():
+        points[point] = {}
+        for job_dict in jobs:
+            job = Job(**job_dict)
+            points[point][method_name(job)] = (job, load_result(root, job))
+    return points
+
+
+def figure_curves(manifest, root: Path, figdir: Path) -> list[str]:
+    points = _load(manifest, root, "curves")
+    if not points:
+        return []
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    notes = []
+    for name, (job, result) in next(iter(points.values())).items():
+        if job.kind != "learn":
+            continue
+        if result is None:
+            notes.append(f"{name}: no result")
+            continue
+        rows = result["metrics"]
+        steps = sorted({r["env_steps"] for r in rows})
+        mid, lo, hi = [], [], []
+        for s in steps:
+            vals = [r["mean_return"] for r in rows if r["env_steps"] == s and r["mean_return"] is not None]
+            st = summarize(vals) if vals else {"iqm": np.nan, "ci_low": np.nan, "ci_high": np.nan}
+            mid.append(st["iqm"])
+            lo.append(st["ci_low"])
+            hi.append(st["ci_high"])
+        colour, _marker = STYLE[name]
+        ax.plot(steps, mid, color=colour, label=name)
+        ax.fill_between(steps, lo, hi, color=colour, alpha=0.2)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("mean episode return")
+    ax.set_title("Training curves (IQM and 95% bootstrap interval over seeds)", fontsize=9)
+    ax.legend(fontsize=8)
+    paths = save_figure(fig, figdir / "fig2_training_curves")
+    return [p.name for p in paths] + notes
+
+
+def figure_sweep(
+    manifest, root: Path, figdir: Path, experiment: str, xlabel: str, stem: str
+) -> tuple[list[str], dict]:
+    points = _load(manifest, root, experiment)
+    if not points:
+        return [], {}
+    xs = [float(p.split("=")[1]) for p in points]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    table: dict[str, dict] = {}
+    for name in STYLE:
+        colour, marker = STYLE[name]
+        for ax, metric in zip(axes, ("mission_time_s", "energy_j"), strict=True):
+            x_ok, y, err_lo, err_hi, x_bad = [], [], [], [], []
+            for x, point in zip(xs, points.values(), strict=True):
+                if name not in point:
+                    continue
+                st = _point_stats(point[name][1])
+                table.setdefault(name, {})[x] = st
+                if metric in st:
+                    x_ok.append(x)
+                    y.append(st[metric]["iqm"])
+                    err_lo.append(st[metric]["iqm"] - st[metric]["ci_low"])
+                    err_hi.append(st[metric]["ci_high"] - st[metric]["iqm"])
+                    if st["status"] == "partial":
+                        x_bad.append(x)
+                else:
+                    x_bad.append(x)
+            if x_ok:
+                ax.errorbar(
+                    x_ok, y, yerr=[err_lo, err_hi], color=colour, marker=marker, capsize=3, label=name
+                )
+            for xb in x_bad:  # failed to read every BD (all or some seeds): hollow marker on the axis
+                ax.scatter(
+                    [xb],
+                    [ax.get_ylim()[0] if not x_ok else min(y)],
+                    facecolors="none",
+                    edgecolors=colour,
+                    marker=marker,
+                    s=80,
+                )
+    axes[0].set_ylabel("mission time [s]")
+    axes[1].set_ylabel("energy [J]")
+    for ax in axes:
+        ax.set_xlabel(xlabel)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(
+        "IQM and 95% interval over seeds of runs that read every BD; hollow: some or all seeds did not",
+        fontsize=8,
+    )
+    paths = save_figure(fig, figdir / stem)
+    return [p.name for p in paths], table
+
+
+def figure_trajectories(manifest, root: Path, figdir: Path) -> list[str]:
+    points = _load(manifest, root, "trajectories")
+    if not points:
+        return []
+    trajs = {}
+    side = 200.0
+    for name, (job, result) in next(iter(points.values())).items():
+        side = float(job.scenario["scenario"]["side_m"])
+        if result is None:
+            continue
+        evals = result["evaluations"]
+        best = min(range(len(evals)), key=lambda i: (not evals[i]["all_read"], evals[i]["mission_time_s"]))
+        e = evals[best]
+        status = "" if e["all_read"] else f", only {e['bds_read']}/{e['num_bds']} read"
+        trajs[name] = result["trajectories"][best] | {
+            "label": f"{name}: {e['distance_m']:.0f} m, {e['mission_time_s']:.1f} s{status}"
+        }
+    paths = plot_trajectories(trajs, side, figdir / "fig5_trajectories")
+    return [p.name for p in paths]
+
+
+def headline(manifest, root: Path) -> tuple[str, dict]:
+    points = _load(manifest, root, "headline")
+    if not points:
+        return "", {}
+    fig5 = f"layout={manifest['fig5_layout']}"
+    rows, data = [], {}
+    for name in STYLE:
+        per_layout, bounds, failed = [], [], 0
+        here = None
+        for point, methods in points.items():
+            if name not in methods or methods[name][1] is None:
+                failed += 1
+                continue
+            result = methods[name][1]
+            evals = result["evaluations"]
+            ok = [e for e in evals if e["all_read"]]
+            failed += len(evals) - len(ok)
+            planner = methods.get(f"planner + {name.split(' + ')[1]}")
+            bound = planner[1]["lower_bound_s"] if planner and planner[1] else None
+            for e in ok:
+                per_layout.append((e["distance_m"], e["mission_time_s"]))
+                if bound:
+                    bounds.append((e["mission_time_s"] - bound) / bound)
+            if point == fig5:
+                here = (
+                    summarize([e["distance_m"] for e in ok]) if ok else None,
+                    summarize([e["mission_time_s"] for e in ok]) if ok else None,
+                    len(ok),
+                    len(evals),
+                )
+        dist = summarize([d for d, _ in per_layout]) if per_layout else None
+        time = summarize([t for _, t in per_layout]) if per_layout else None
+        gap = summarize(bounds) if bounds else None
+        data[name] = {
+            "fig5": here,
+            "held_out_distance_m": dist,
+            "held_out_mission_time_s": time,
+            "gap_to_bound": gap,
+            "runs_not_reading_all": failed,
+        }
+
+        def fmt(st, unit=""):
+            return "–" if st is None else f"{st['iqm']:.1f}{unit} [{st['ci_low']:.1f}, {st['ci_high']:.1f}]"
+
+        fig5_txt = (
+            "no run read every BD"
+            if here is None or here[0] is None
+            else f"{here[0]['iqm']:.1f} m / {here[1]['iqm']:.2f} s ({here[2]}/{here[3]} seeds read all)"
+        )
+        paper = PAPER.get(name)
+        paper_txt = f"{paper[0]} m / {paper[1]} s" if paper else "–"
+        gap_txt = "–" if gap is None else f"{gap['iqm']:.0%} [{gap['ci_low']:.0%}, {gap['ci_high']:.0%}]"
+        rows.append(
+            f"| {name} | {fig5_txt} | {fmt(dist, ' m')} | {fmt(time, ' s')} | {gap_txt} | {failed} | {paper_txt} |"
+        )
+    table = "\n".join(
+        [
+            "| method | Fig. 5 layout: distance / mission time (IQM over seeds) | all layouts: distance, IQM [95% CI] "
+            "| all layouts: mission time | gap to lower bound | runs not reading all BDs | paper (its own layout) |",
+            "|---|---|---|---|---|---|---|",
+            *rows,
+        ]
+    )
+    return table, data
+
+
+def _sweep_table(title: str, table: dict) -> str:
+    if not table:
+        return ""
+    xs = sorted({x for v in table.values() for x in v})
+    lines = [f"| {title} | " + " | ".join(f"{x:g}" for x in xs) + " |", "|---|" + "---|" * len(xs)]
+    for name, per_x in table.items():
+        cells = []
+        for x in xs:
+            st = per_x.get(x, {"status": "missing"})
+            if "mission_time_s" in st:
+                cell = f"{st['mission_time_s']['iqm']:.1f} s / {st['energy_j']['iqm']:.0f} J"
+                if st["status"] == "partial":
+                    cell += f" ({st['finished']}/{st['seeds']} read all)"
+            else:
+                cell = {"missing": "not run", "failed": "did not read all BDs"}.get(
+                    st["status"], st["status"]
+                )
+            cells.append(cell)
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def draw_all(root: str | Path) -> Path:
+    """Draw every figure and write ``REPORT.md`` from the data in ``root``."""
+    root = Path(root)
+    manifest_path = root / "manifest.json"
+    if not manifest_path.is_file():
+        raise FileNotFoundError(f"{str(root)!r} holds no reproduction (no manifest.json)")
+    manifest = json.loads(manifest_path.read_text())
+    figdir = root / "figures"
+    figdir.mkdir(exist_ok=True)
+    sections = [
+        f"# Reproduction report\n\nmauav {manifest['mauav_version']}, budget `{manifest['budget']['name']}` "
+        f"(SAC {manifest['budget']['sac_steps']} steps, AC {manifest['budget']['ac_steps']} steps, "
+        f"{manifest['budget']['seeds']} seeds per point, {manifest['budget']['held_out_layouts']} held-out "
+        "layouts). Learned policies are evaluated deterministically on the layout they trained on. "
+        "Statistics: interquartile mean (IQM) with 95% percentile-bootstrap intervals over seeds "
+        "(and layouts for the held-out columns).\n"
+    ]
+    summary: dict[str, Any] = {}
+    curves = figure_curves(manifest, root, figdir)
+    if curves:
+        sections.append(f"## Fig. 2: training curves\n\n![curves](figures/{curves[0]})\n")
+    for exp, label, stem, title in (
+        ("vs-k", "number of BDs K (L = 200 m)", "fig3_vs_num_bds", "K"),
+        ("vs-l", "area side L [m] (K = 20)", "fig4_vs_side", "L [m]"),
+    ):
+        names, table = figure_sweep(manifest, root, figdir, exp, label, stem)
+        if names:
+            summary[exp] = table
+            sections.append(
+                f"## {'Fig. 3' if exp == 'vs-k' else 'Fig. 4'}: mission time and energy against "
+                f"{label}\n\n![{exp}](figures/{names[0]})\n\nIQM mission time / energy:\n\n"
+                f"{_sweep_table(title, table)}\n"
+            )
+    traj = figure_trajectories(manifest, root, figdir)
+    if traj:
+        sections.append(f"## Fig. 5: trajectories (K = 20, L = 200)\n\n![trajectories](figures/{traj[0]})\n")
+    table, data = headline(manifest, root)
+    if table:
+        summary["headline"] = data
+        sections.append(f"## Headline table\n\n{table}\n")
+    failures = manifest.get("failures", [])
+    if failures:
+        sections.append(
+            "## Failed jobs\n\n" + "\n".join(f"- {f['label']}: {f['error']}" for f in failures) + "\n"
+        )
+    write_json_atomic(root / "summary.json", summary)
+    report = root / "REPORT.md"
+    write_text_atomic(report, "\n".join(sections))
+    return report

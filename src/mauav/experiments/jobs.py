@@ -1,0 +1,225 @@
+"""Independent sweep jobs, keyed by their resolved configuration, and the engines that run them.
+
+A :class:`Job` is plain data (JSON-able): train-and-evaluate a learner, or
+plan with the classical planner, on one scenario and layout. Its key is a hash
+of its resolved content, so a job shared by several experiments runs once,
+and a finished job (``jobs/<key>/result.json`` exists) is skipped on rerun.
+``run_job`` writes its result atomically; a failed job records its error in
+``jobs/<key>/error.txt`` and does not stop the others.
+
+Engines: ``local`` runs the jobs in a process pool, one process per core, each
+pinned to its core and single-threaded (on CPU that measured faster than
+vmapping seeds, see docs/agents.md); ``ray`` submits the same function as Ray
+tasks to a cluster at an address or to a local Ray instance.
+"""
+
+import dataclasses
+import hashlib
+import json
+import os
+import traceback
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+from mauav import __version__
+from mauav.fileio import write_json_atomic, write_text_atomic
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One unit of a sweep."""
+
+    kind: str  # "learn" or "plan"
+    antenna: str
+    scenario: dict[str, Any]  # Config.to_dict()
+    layout_seed: int
+    algo: str | None = None  # "sac" / "ac" for learn jobs
+    agent: dict[str, Any] | None = None  # agent hyperparameters
+    seeds: int = 1  # seeds trained together (vmapped) in one learn job
+    log_interval_steps: int = 5_000
+
+    def key(self) -> str:
+        text = json.dumps(dataclasses.asdict(self), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def label(self) -> str:
+        name = f"{self.algo.upper()}" if self.kind == "learn" else "planner"
+        sc = self.scenario["scenario"]
+        return f"{name}+{self.antenna.upper()} K={sc['num_bds']} L={sc['side_m']:g} layout={self.layout_seed}"
+
+
+def job_dir(root: Path, job: Job) -> Path:
+    return root / "jobs" / job.key()
+
+
+def result_path(root: Path, job: Job) -> Path:
+    return job_dir(root, job) / "result.json"
+
+
+def run_job(job_dict: dict[str, Any], root: str) -> dict[str, Any]:
+    """Run one job (in any process); returns ``{"key", "ok", "error"}``. Never raises."""
+    job = Job(**job_dict)
+    out = job_dir(Path(root), job)
+    try:
+        if (out / "result.json").is_file():
+            return {"key": job.key(), "ok": True, "error": None, "skipped": True}
+        out.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(out / "job.json", dataclasses.asdict(job))
+        result = _learn(job, out) if job.kind == "learn" else _plan(job)
+        result |= {"job": dataclasses.asdict(job), "mauav_version": __version__}
+        write_json_atomic(out / "result.json", result)
+        (out / "error.txt").unlink(missing_ok=True)
+        return {"key": job.key(), "ok": True, "error": None, "skipped": False}
+    except Exception as err:  # a failed job is reported, never fatal to the sweep
+        write_text_atomic(out / "error.txt", traceback.format_exc())
+        return {"key": job.key(), "ok": False, "error": f"{type(err).__name__}: {err}", "skipped": False}
+
+
+def _learn(job: Job, out: Path) -> dict[str, Any]:
+    from mauav.agents.runner import CHECKPOINT, RunSpec, evaluate_run, read_metrics, train_run
+
+    spec = RunSpec(
+        algo=job.algo,
+        antenna=job.antenna,
+        agent=job.agent,
+        scenario=job.scenario,
+        layout_seed=job.layout_seed,
+        seeds=job.seeds,
+        log_interval_steps=job.log_interval_steps,
+    )
+    run = out / "run"
+    resume = (run / CHECKPOINT).is_file()
+    summary = train_run(None if resume else spec, run, resume=resume, progress=False)
+    evaluations = evaluate_run(run)
+    return {
+        "metrics": read_metrics(run),
+        "wall_s": summary["wall_s"],
+        "evaluations": [s.to_dict() for _, s in evaluations],
+        "trajectories": [t.to_dict() for t, _ in evaluations],
+    }
+
+
+def _plan(job: Job) -> dict[str, Any]:
+    import jax
+
+    from mauav.config import Config
+    from mauav.env import DataCollectionEnv, layout_from_seed
+    from mauav.planners import lower_bound, plan_actions, plan_mission
+    from mauav.policy import PlanPolicy
+
+    config = Config.from_dict(job.scenario)
+    layout = layout_from_seed(job.layout_seed, config.scenario)
+    plan = plan_mission(config, layout, job.antenna)
+    env = DataCollectionEnv(config.scenario.num_bds, job.antenna)
+    params = env.make_params(config, layout=layout)
+    traj, summary = PlanPolicy("planner", plan_actions(config, layout, job.antenna, plan)).rollout(
+        env, params, jax.random.PRNGKey(0)
+    )
+    bound = lower_bound(config, layout, job.antenna)
+    return {
+        "evaluations": [summary.to_dict()],
+        "trajectories": [traj.to_dict()],
+        "planning_time_s": plan.planning_time_s,
+        "lower_bound_s": bound.mission_time_s,
+        "lower_bound_distance_m": bound.distance_m,
+    }
+
+
+# ---------------------------------------------------------------- engines
+def _pin_worker(counter: Any, cores: list[int]) -> None:
+    with counter.get_lock():
+        index = counter.value
+        counter.value += 1
+    if hasattr(os, "sched_setaffinity") and cores:
+        os.sched_setaffinity(0, {cores[index % len(cores)]})
+
+
+def run_local(
+    jobs: list[Job],
+    root: Path,
+    workers: int | None = None,
+    on_done: Callable[[Job, dict], None] | None = None,
+) -> list[dict]:
+    """Run ``jobs`` in a process pool, one single-threaded process per core."""
+    import concurrent.futures
+    import multiprocessing
+
+    cores = (
+        sorted(os.sched_getaffinity(0))
+        if hasattr(os, "sched_getaffinity")
+        else list(range(os.cpu_count() or 1))
+    )
+    workers = workers or len(cores)
+    # children read these when they start JAX: one thread each, no oversubscription
+    os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
+    ctx = multiprocessing.get_context("spawn")
+    counter = ctx.Value("i", 0)
+    outcomes = []
+    with concurrent.futures.ProcessPoolExecutor(
+        workers, mp_context=ctx, initializer=_pin_worker, initargs=(counter, cores)
+    ) as pool:
+        futures = {pool.submit(run_job, dataclasses.asdict(j), str(root)): j for j in jobs}
+        for fut in concurrent.futures.as_completed(futures):
+            outcome = fut.result()
+            outcomes.append(outcome)
+            if on_done:
+                on_done(futures[fut], outcome)
+    return outcomes
+
+
+def run_ray(
+    jobs: list[Job],
+    root: Path,
+    address: str | None = None,
+    on_done: Callable[[Job, dict], None] | None = None,
+) -> list[dict]:
+    """Run ``jobs`` as Ray tasks (a cluster at ``address``, or a local instance)."""
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("the ray engine needs Ray: pip install 'mauav[ray]'") from None
+    started = False
+    if not ray.is_initialized():
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            flags = {"XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"}
+            ray.init(
+                num_cpus=os.cpu_count(),
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env={"env_vars": flags},
+            )
+        started = True
+    try:
+        task = ray.remote(num_cpus=1)(run_job)
+        refs = {task.remote(dataclasses.asdict(j), str(root.resolve())): j for j in jobs}
+        outcomes = []
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            outcome = ray.get(done[0])
+            outcomes.append(outcome)
+            if on_done:
+                on_done(refs[done[0]], outcome)
+        return outcomes
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def pending_jobs(jobs: Iterable[Job], root: Path) -> list[Job]:
+    """Unique jobs whose result is not on disk yet."""
+    seen, out = set(), []
+    for job in jobs:
+        key = job.key()
+        if key not in seen and not result_path(root, job).is_file():
+            seen.add(key)
+            out.append(job)
+    return out
+
+
+def load_result(root: Path, job: Job) -> dict[str, Any] | None:
+    path = result_path(root, job)
+    return json.loads(path.read_text()) if path.is_file() else None

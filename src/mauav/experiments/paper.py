@@ -1,0 +1,110 @@
+"""The paper's experiments as lists of jobs (data only; ``figures.py`` draws them).
+
+| experiment | paper | jobs |
+|---|---|---|
+| curves | Fig. 2 | SAC and AC x MA and FPA on the fixed layout (K = 20, L = 200) |
+| vs-k | Fig. 3 | K in {10, 15, 20, 25, 30}, L = 200: every method |
+| vs-l | Fig. 4 | K = 20, L in {100, 150, 200, 250, 300}: every method |
+| trajectories | Fig. 5 | K = 20, L = 200: every method (shares the curves' runs) |
+| headline | text | every method on the Fig. 5 layout and on held-out layouts |
+
+Methods: SAC and AC with the MA and the FPA (learned, several seeds vmapped
+per job), and the planner with the MA and the FPA.
+"""
+
+import dataclasses
+from typing import Any
+
+from mauav.agents.ac import ACConfig
+from mauav.agents.runner import agent_config_dict
+from mauav.agents.sac import SACConfig
+from mauav.config import Config, ConfigError, preset
+from mauav.experiments.jobs import Job
+
+EXPERIMENTS = ("curves", "vs-k", "vs-l", "trajectories", "headline")
+K_VALUES = (10, 15, 20, 25, 30)
+L_VALUES = (100.0, 150.0, 200.0, 250.0, 300.0)
+LEARNED = (("sac", "ma"), ("sac", "fpa"), ("ac", "ma"), ("ac", "fpa"))
+PLANNED = ("ma", "fpa")
+FIG5_LAYOUT = 0
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """Training budget of a reproduction."""
+
+    name: str
+    sac_steps: int
+    ac_steps: int
+    seeds: int
+    held_out_layouts: int
+
+
+BUDGETS = {
+    "tiny": Budget("tiny", sac_steps=1_500, ac_steps=16_000, seeds=1, held_out_layouts=1),  # smoke tests
+    "quick": Budget("quick", sac_steps=20_000, ac_steps=300_000, seeds=2, held_out_layouts=2),
+    "default": Budget("default", sac_steps=100_000, ac_steps=2_000_000, seeds=3, held_out_layouts=3),
+    "full": Budget("full", sac_steps=250_000, ac_steps=5_000_000, seeds=5, held_out_layouts=5),
+}
+
+
+def _scenario(k: int = 20, side: float = 200.0, base: Config | None = None) -> dict[str, Any]:
+    base = base or preset("paper")
+    return base.with_overrides({"scenario.num_bds": k, "scenario.side_m": side}).to_dict()
+
+
+def _agent(algo: str, budget: Budget) -> dict[str, Any]:
+    if algo == "sac":
+        return agent_config_dict(
+            SACConfig(total_steps=budget.sac_steps, learning_starts=min(5_000, budget.sac_steps // 4))
+        )
+    return agent_config_dict(ACConfig(total_steps=budget.ac_steps))
+
+
+def method_jobs(scenario: dict[str, Any], layout_seed: int, budget: Budget) -> list[Job]:
+    """Every method on one scenario and layout."""
+    jobs = []
+    for algo, antenna in LEARNED:
+        log = max(1_000, (budget.sac_steps if algo == "sac" else budget.ac_steps) // 20)
+        jobs.append(
+            Job(
+                kind="learn",
+                antenna=antenna,
+                scenario=scenario,
+                layout_seed=layout_seed,
+                algo=algo,
+                agent=_agent(algo, budget),
+                seeds=budget.seeds,
+                log_interval_steps=log,
+            )
+        )
+    jobs += [Job(kind="plan", antenna=a, scenario=scenario, layout_seed=layout_seed) for a in PLANNED]
+    return jobs
+
+
+def experiment_jobs(name: str, budget: Budget, base: Config | None = None) -> dict[str, list[Job]]:
+    """The jobs of experiment ``name``, grouped by point (``"K=10"``, ``"layout=3"``, ...)."""
+    if name in ("curves", "trajectories"):
+        return {"K=20 L=200": method_jobs(_scenario(base=base), FIG5_LAYOUT, budget)}
+    if name == "vs-k":
+        return {f"K={k}": method_jobs(_scenario(k, base=base), FIG5_LAYOUT, budget) for k in K_VALUES}
+    if name == "vs-l":
+        return {
+            f"L={side:g}": method_jobs(_scenario(side=side, base=base), FIG5_LAYOUT, budget)
+            for side in L_VALUES
+        }
+    if name == "headline":
+        seeds = [FIG5_LAYOUT, *range(100, 100 + budget.held_out_layouts)]
+        return {f"layout={s}": method_jobs(_scenario(base=base), s, budget) for s in seeds}
+    raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS)}")
+
+
+def budget_for(name: str, seeds: int | None = None) -> Budget:
+    if name not in BUDGETS:
+        raise ConfigError(f"unknown budget {name!r}; allowed: {', '.join(BUDGETS)}")
+    budget = BUDGETS[name]
+    if seeds is not None:
+        if seeds < 1:
+            raise ConfigError(f"--seeds = {seeds} is invalid: allowed is an integer >= 1")
+        budget = dataclasses.replace(budget, seeds=seeds)
+    return budget

@@ -1,0 +1,91 @@
+"""``mauav reproduce``: build the experiments' jobs, run the missing ones, draw the report."""
+
+import dataclasses
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from mauav import __version__
+from mauav.config import Config, ConfigError
+from mauav.experiments.figures import draw_all
+from mauav.experiments.jobs import pending_jobs, run_local, run_ray
+from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
+from mauav.fileio import write_json_atomic
+
+
+def reproduce(
+    out_dir: str | Path,
+    experiments: list[str],
+    budget_name: str = "quick",
+    seeds: int | None = None,
+    engine: str = "local",
+    address: str | None = None,
+    base: Config | None = None,
+    echo: Callable[[str], Any] = print,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the experiments into ``out_dir`` (skipping finished jobs) and write REPORT.md."""
+    root = Path(out_dir)
+    names = list(experiments) or list(EXPERIMENTS)
+    for name in names:
+        if name not in EXPERIMENTS:
+            raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS)}")
+    if engine not in ("local", "ray"):
+        raise ConfigError(f"--engine {engine!r} is invalid: allowed is local or ray")
+    budget = budget_for(budget_name, seeds)
+    grouped = {name: experiment_jobs(name, budget, base) for name in names}
+    all_jobs = [job for points in grouped.values() for jobs in points.values() for job in jobs]
+    manifest = {
+        "mauav_version": __version__,
+        "budget": dataclasses.asdict(budget),
+        "fig5_layout": FIG5_LAYOUT,
+        "experiments": {
+            n: {p: [dataclasses.asdict(j) for j in jobs] for p, jobs in pts.items()}
+            for n, pts in grouped.items()
+        },
+        "failures": [],
+    }
+    root.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(root / "manifest.json", manifest)
+    todo = pending_jobs(all_jobs, root)
+    unique = len({j.key() for j in all_jobs})
+    echo(
+        f"{len(names)} experiment(s), {unique} unique jobs, {unique - len(todo)} already done, "
+        f"{len(todo)} to run on the {engine} engine"
+    )
+    bar = None
+    if progress and todo:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(todo), unit="job", desc="reproduce")
+    failures = []
+
+    def done(job, outcome):
+        if not outcome["ok"]:
+            failures.append({"label": job.label(), "key": job.key(), "error": outcome["error"]})
+            echo(f"job failed: {job.label()}: {outcome['error']}")
+        if bar is not None:
+            bar.update(1)
+
+    t0 = time.perf_counter()
+    try:
+        if todo:
+            if engine == "local":
+                run_local(todo, root, on_done=done)
+            else:
+                run_ray(todo, root, address, on_done=done)
+    finally:
+        if bar is not None:
+            bar.close()
+    manifest["failures"] = failures
+    manifest["wall_s"] = time.perf_counter() - t0
+    write_json_atomic(root / "manifest.json", manifest)
+    report = draw_all(root)
+    return {
+        "report": str(report),
+        "jobs": unique,
+        "ran": len(todo),
+        "failures": failures,
+        "wall_s": manifest["wall_s"],
+    }

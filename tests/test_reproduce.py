@@ -1,0 +1,74 @@
+"""Sweeps: a tiny-budget reproduction through the local engine and Ray, skipping, failures, figures."""
+
+import dataclasses
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from mauav.cli import main
+from mauav.experiments.jobs import Job, result_path, run_local
+from mauav.experiments.paper import BUDGETS, experiment_jobs
+from mauav.experiments.stats import bootstrap_interval, iqm
+
+
+def test_iqm_and_bootstrap():
+    assert iqm([1, 2, 3, 4, 5, 6, 7, 100]) == pytest.approx(4.5)  # middle half: 3, 4, 5, 6
+    assert iqm([2.0, 4.0]) == 3.0
+    lo, hi = bootstrap_interval([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    assert 1.0 <= lo < iqm([1, 2, 3, 4, 5, 6]) < hi <= 6.0
+
+
+def test_jobs_are_keyed_by_their_resolved_config():
+    a = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"]
+    b = experiment_jobs("curves", BUDGETS["tiny"])["K=20 L=200"]
+    assert [j.key() for j in a] == [j.key() for j in b]  # shared jobs run once
+    k20 = experiment_jobs("vs-k", BUDGETS["tiny"])["K=20"]
+    assert {j.key() for j in k20} == {j.key() for j in a}
+    assert (
+        len({j.key() for j in experiment_jobs("vs-k", BUDGETS["tiny"])["K=10"]} & {j.key() for j in a}) == 0
+    )
+
+
+def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
+    out = tmp_path / "rep"
+    result = CliRunner().invoke(main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert "6 job(s) run" in result.output and "0 failed" in result.output
+    report = (out / "REPORT.md").read_text()
+    assert "Fig. 5" in report
+    assert (out / "figures" / "fig5_trajectories.png").is_file() and (
+        out / "figures" / "fig5_trajectories.pdf"
+    ).is_file()
+    # a rerun skips every finished job
+    again = CliRunner().invoke(main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet"])
+    assert "0 job(s) run" in again.output
+    # drop two results (an interrupted sweep) and let Ray (a local instance) finish them
+    manifest = json.loads((out / "manifest.json").read_text())
+    jobs = [Job(**j) for j in manifest["experiments"]["trajectories"]["K=20 L=200"]]
+    for job in (jobs[0], jobs[-1]):  # SAC + MA and the FPA planner
+        result_path(out, job).unlink()
+    ray_run = CliRunner().invoke(
+        main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet", "--engine", "ray"]
+    )
+    assert ray_run.exit_code == 0, ray_run.output
+    assert "2 job(s) run" in ray_run.output and "0 failed" in ray_run.output
+    assert all(result_path(out, j).is_file() for j in jobs)
+    # figures are redrawn from data alone
+    (out / "REPORT.md").unlink()
+    redraw = CliRunner().invoke(main, ["figures", "--from", str(out)])
+    assert redraw.exit_code == 0 and (out / "REPORT.md").is_file()
+
+
+def test_a_failed_job_is_reported_and_does_not_stop_the_others(tmp_path):
+    good = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]  # a planner job
+    bad = dataclasses.replace(good, antenna="laser")
+    outcomes = {o["key"]: o for o in run_local([bad, good], tmp_path, workers=2)}
+    assert outcomes[good.key()]["ok"] and result_path(tmp_path, good).is_file()
+    assert not outcomes[bad.key()]["ok"] and "laser" in outcomes[bad.key()]["error"]
+    assert (tmp_path / "jobs" / bad.key() / "error.txt").is_file()
+
+
+def test_figures_from_a_missing_directory_is_one_line(tmp_path):
+    result = CliRunner().invoke(main, ["figures", "--from", str(tmp_path / "none")])
+    assert result.exit_code != 0 and "no manifest.json" in result.output
