@@ -149,9 +149,12 @@ def _refine(
     """One pass: move each hover point towards the segment joining its neighbours (close-enough TSP)."""
     hover = hover.copy()
     fractions = np.linspace(0.0, 1.0, 41)
+    # Computed once per pass: each point keeps every BD it was first to read readable, so
+    # every BD stays covered whatever the other points do.
+    firsts = _first_reads(readable_matrix(hover, bd_xy, config, antenna))
     for h in range(len(hover)):
         prev = start if h == 0 else hover[h - 1]
-        first = _first_reads(readable_matrix(hover, bd_xy, config, antenna))[h]
+        first = firsts[h]
         if not first.any():
             continue
         if h + 1 < len(hover):

@@ -125,7 +125,9 @@ def open_tour(
         raise ValueError(f"solver = {solver!r} is invalid: allowed is 'auto', 'pyvrp' or 'local'")
     if solver == "pyvrp" and not pyvrp_available():
         raise ValueError("solver 'pyvrp' requested but PyVRP is not installed (pip install pyvrp)")
-    local = local_search_order(start, points) if solver != "pyvrp" or len(points) <= 60 else None
+    # the pure-Python local search is O(n^3) per pass: with PyVRP at hand, only for small sets
+    use_local = solver == "local" or not pyvrp_available() or (solver == "auto" and len(points) <= 60)
+    local = local_search_order(start, points) if use_local else None
     if solver == "local" or not pyvrp_available():
         return local
     vrp = _pyvrp_order(start, points, time_limit_s, seed)
