@@ -53,7 +53,7 @@ def _pyvrp_order(start: np.ndarray, points: np.ndarray, time_limit_s: float, see
                 model.add_edge(a, b, distance=0 if j == 0 else round(dist[i, j] * _SCALE))
     result = model.solve(stop=MaxRuntime(time_limit_s), seed=seed, display=False, collect_stats=False)
     route = result.best.routes()[0]
-    return np.asarray([act.idx for act in route if act.is_client], dtype=int)
+    return np.asarray([act.idx for act in route if act.is_client()], dtype=int)
 
 
 def _nearest_neighbour(dist: np.ndarray) -> list[int]:
