@@ -34,6 +34,21 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
+def read_document(path: str | os.PathLike[str], what: str, error: type[Exception], fmt: str = "json") -> Any:
+    """Parse a JSON or TOML file; a missing or unparsable file raises ``error`` with one line."""
+    import tomllib
+
+    file = Path(path)
+    source = f"{what} {str(file)!r}"
+    if not file.is_file():
+        raise error(f"{source} does not exist")
+    try:
+        text = file.read_text()
+        return json.loads(text) if fmt == "json" else tomllib.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise error(f"{source} is not valid {fmt.upper()}: {err}") from None
+
+
 def write_json_atomic(path: str | os.PathLike[str], data: Any) -> None:
     """Write ``data`` as indented JSON to ``path`` atomically."""
     write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False) + "\n")

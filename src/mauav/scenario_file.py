@@ -14,14 +14,12 @@ Overrides are ``section.field=value`` strings (``--set scenario.side_m=300``).
 """
 
 import os
-import tomllib
 from collections.abc import Iterable
-from pathlib import Path
 
 import tomli_w
 
 from mauav.config import Config, ConfigError, preset
-from mauav.fileio import write_text_atomic
+from mauav.fileio import read_document, write_text_atomic
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, str]:
@@ -44,15 +42,7 @@ def load_config(
 
     ``preset_name`` (from the command line) wins over the file's ``preset``.
     """
-    data: dict = {}
-    if path is not None:
-        file = Path(path)
-        if not file.is_file():
-            raise ConfigError(f"scenario file {str(file)!r} does not exist")
-        try:
-            data = tomllib.loads(file.read_text())
-        except tomllib.TOMLDecodeError as err:
-            raise ConfigError(f"scenario file {str(file)!r} is not valid TOML: {err}") from None
+    data: dict = {} if path is None else read_document(path, "scenario file", ConfigError, "toml")
     if preset_name is not None:
         data["preset"] = preset_name
     config = Config.from_dict(data) if data else preset()

@@ -24,7 +24,7 @@ import numpy as np
 
 from mauav import __version__
 from mauav.agents.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
-from mauav.agents.train import Trainer, config_class, make_train
+from mauav.agents.train import Trainer, make_agent_config, make_train
 from mauav.config import Config, ConfigError
 from mauav.env import DataCollectionEnv, EnvParams, Layout, layout_from_seed, load_layout, save_layout
 from mauav.fileio import write_json_atomic, write_text_atomic
@@ -48,14 +48,7 @@ class RunSpec:
     log_interval_steps: int = 5_000
 
     def agent_config(self) -> Any:
-        cls = config_class(self.algo)
-        values = dict(self.agent)
-        if "hidden" in values:
-            values["hidden"] = tuple(values["hidden"])
-        try:
-            return cls(**values)
-        except TypeError as err:
-            raise ConfigError(f"agent configuration: {err}") from None
+        return make_agent_config(self.algo, self.agent)
 
     def config(self) -> Config:
         return Config.from_dict(self.scenario)

@@ -26,6 +26,28 @@ def config_class(algo: str) -> type:
     raise ValueError(f"algo = {algo!r} is invalid: allowed is 'sac' or 'ac'")
 
 
+def make_agent_config(algo: str, values: dict[str, Any]) -> Any:
+    """The SACConfig or ACConfig of ``values``; unknown fields name the closest valid one."""
+    import difflib
+
+    from mauav.config import ConfigError
+
+    cls = config_class(algo)
+    names = sorted(f.name for f in dataclasses.fields(cls))
+    for key in values:
+        if key not in names:
+            close = difflib.get_close_matches(key, names, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ConfigError(f"unknown {algo} hyperparameter {key!r}{hint}")
+    values = dict(values)
+    if "hidden" in values:
+        values["hidden"] = tuple(values["hidden"])
+    try:
+        return cls(**values)
+    except TypeError as err:
+        raise ConfigError(f"{algo} hyperparameters: {err}") from None
+
+
 def steps_per_iteration(config: Any) -> int:
     """Environment steps (all parallel envs) taken by one agent iteration."""
     if isinstance(config, sac.SACConfig):

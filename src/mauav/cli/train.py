@@ -1,32 +1,23 @@
 """``mauav train`` and ``mauav evaluate``."""
 
-import dataclasses
 import json
-import tomllib
 from pathlib import Path
 
 import click
 
 from mauav.agents.runner import RunSpec, agent_config_dict, evaluate_run, train_run
-from mauav.agents.train import config_class
+from mauav.agents.train import make_agent_config
 from mauav.cli.common import Config, UserError, config_options, echo_json, friendly_errors
 from mauav.cli.simulate import format_summary, layout_options, resolve_layout, trajectory_report
 from mauav.config import ConfigError
-from mauav.fileio import write_json_atomic
+from mauav.fileio import read_document, write_json_atomic
 
 
 def agent_config(algo: str, path: str | None, steps: int | None, overrides: tuple[str, ...]):
     """Agent hyperparameters: defaults, then an [agent] table of a TOML file, then --agent-set."""
-    cls = config_class(algo)
     values: dict = {}
     if path is not None:
-        file = Path(path)
-        if not file.is_file():
-            raise ConfigError(f"agent config file {path!r} does not exist")
-        try:
-            doc = tomllib.loads(file.read_text())
-        except tomllib.TOMLDecodeError as err:
-            raise ConfigError(f"agent config file {path!r} is not valid TOML: {err}") from None
+        doc = read_document(path, "agent config file", ConfigError, "toml")
         values.update(doc.get(algo, doc.get("agent", {})))
     for item in overrides:
         key, sep, value = item.partition("=")
@@ -35,20 +26,7 @@ def agent_config(algo: str, path: str | None, steps: int | None, overrides: tupl
         values[key.strip()] = json.loads(value) if value.strip()[:1] in "[0123456789-.tfn" else value
     if steps is not None:
         values["total_steps"] = steps
-    names = {f.name for f in dataclasses.fields(cls)}
-    for key in values:
-        if key not in names:
-            import difflib
-
-            close = difflib.get_close_matches(key, sorted(names), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(f"unknown {algo} hyperparameter {key!r}{hint}")
-    if "hidden" in values:
-        values["hidden"] = tuple(values["hidden"])
-    try:
-        return cls(**values)
-    except TypeError as err:
-        raise ConfigError(f"{algo} hyperparameters: {err}") from None
+    return make_agent_config(algo, values)
 
 
 @click.command("train")

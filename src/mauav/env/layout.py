@@ -15,7 +15,6 @@ Layout JSON schema (``mauav`` reads and writes exactly this)::
     }
 """
 
-import json
 import math
 import os
 from pathlib import Path
@@ -26,7 +25,7 @@ import numpy as np
 from flax import struct
 
 from mauav.config import ConfigError, ScenarioParams
-from mauav.fileio import write_json_atomic
+from mauav.fileio import read_document, write_json_atomic
 from mauav.units import BITS_PER_MBIT
 
 
@@ -104,14 +103,8 @@ def save_layout(layout: Layout, path: str | os.PathLike[str], side_m: float) -> 
 
 def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layout:
     """Read and validate a layout file; any problem is one :class:`LayoutError` line."""
-    file = Path(path)
-    source = f"layout file {str(file)!r}"
-    if not file.is_file():
-        raise LayoutError(f"{source} does not exist")
-    try:
-        doc = json.loads(file.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise LayoutError(f"{source} is not valid JSON: {err}") from None
+    source = f"layout file {str(Path(path))!r}"
+    doc = read_document(path, "layout file", LayoutError)
     if not isinstance(doc, dict) or not isinstance(doc.get("bds"), list):
         raise LayoutError(f"{source}: missing field 'bds' (a list of {{x_m, y_m, data_mbit}})")
     side = doc.get("side_m")

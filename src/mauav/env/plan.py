@@ -13,7 +13,6 @@ metadata, as ``mauav plan`` writes). Each step is either
 Targets must lie inside the square [0, L]^2.
 """
 
-import json
 import math
 import os
 from pathlib import Path
@@ -25,6 +24,7 @@ import numpy as np
 
 from mauav.config import ConfigError
 from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
+from mauav.fileio import read_document
 
 
 class PlanError(ConfigError):
@@ -36,14 +36,8 @@ _ACTION_KEYS = ("a_f", "a_r", "theta_init", "phi_init")
 
 def load_plan(path: str | os.PathLike[str]) -> list[dict[str, float]]:
     """Read a plan file into a list of step dicts; problems raise :class:`PlanError`."""
-    file = Path(path)
-    source = f"plan file {str(file)!r}"
-    if not file.is_file():
-        raise PlanError(f"{source} does not exist")
-    try:
-        doc = json.loads(file.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise PlanError(f"{source} is not valid JSON: {err}") from None
+    source = f"plan file {str(Path(path))!r}"
+    doc = read_document(path, "plan file", PlanError)
     steps = doc.get("steps") if isinstance(doc, dict) else doc
     if not isinstance(steps, list) or not steps:
         raise PlanError(f"{source}: expected a non-empty list of steps")

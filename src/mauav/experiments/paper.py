@@ -42,7 +42,7 @@ class Budget:
 
 BUDGETS = {
     "tiny": Budget("tiny", sac_steps=1_500, ac_steps=16_000, seeds=1, held_out_layouts=1),  # smoke tests
-    "quick": Budget("quick", sac_steps=20_000, ac_steps=300_000, seeds=2, held_out_layouts=2),
+    "quick": Budget("quick", sac_steps=40_000, ac_steps=1_000_000, seeds=2, held_out_layouts=2),
     "default": Budget("default", sac_steps=100_000, ac_steps=2_000_000, seeds=3, held_out_layouts=3),
     "full": Budget("full", sac_steps=250_000, ac_steps=5_000_000, seeds=5, held_out_layouts=5),
 }
