@@ -92,7 +92,8 @@ def figure_curves(manifest, root: Path, figdir: Path) -> list[str]:
         colour, _marker = STYLE[name]
         ax.plot(steps, mid, color=colour, label=name)
         ax.fill_between(steps, lo, hi, color=colour, alpha=0.2)
-    ax.set_xlabel("environment steps")
+    ax.set_xscale("log")
+    ax.set_xlabel("environment steps (log scale)")
     ax.set_ylabel("mean episode return")
     ax.set_title("Training curves (IQM and 95% bootstrap interval over seeds)", fontsize=9)
     ax.legend(fontsize=8)
@@ -131,14 +132,20 @@ def figure_sweep(
                 ax.errorbar(
                     x_ok, y, yerr=[err_lo, err_hi], color=colour, marker=marker, capsize=3, label=name
                 )
-            for xb in x_bad:  # failed to read every BD (all or some seeds): hollow marker on the axis
+            if x_bad:
+                # some or all seeds did not read every BD: hollow markers in a band above the panel,
+                # one row per method, so they are never read as values
+                row = list(STYLE).index(name)
                 ax.scatter(
-                    [xb],
-                    [ax.get_ylim()[0] if not x_ok else min(y)],
+                    x_bad,
+                    [1.02 + 0.035 * row] * len(x_bad),
+                    transform=ax.get_xaxis_transform(),
                     facecolors="none",
                     edgecolors=colour,
                     marker=marker,
-                    s=80,
+                    s=36,
+                    clip_on=False,
+                    label=None if x_ok else f"{name} (no run read all)",
                 )
     axes[0].set_ylabel("mission time [s]")
     axes[1].set_ylabel("energy [J]")
@@ -146,8 +153,10 @@ def figure_sweep(
         ax.set_xlabel(xlabel)
     axes[0].legend(fontsize=7)
     fig.suptitle(
-        "IQM and 95% interval over seeds of runs that read every BD; hollow: some or all seeds did not",
+        "IQM and 95% interval over the seeds that read every BD; hollow markers above a panel: "
+        "some or all seeds of that method did not read every BD there",
         fontsize=8,
+        y=1.1,
     )
     paths = save_figure(fig, figdir / stem)
     return [p.name for p in paths], table
