@@ -139,6 +139,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=4000)
     parser.add_argument("--skip-sb3", action="store_true")
     parser.add_argument("--skip-default-run", action="store_true")
+    parser.add_argument("--skip-pinned", action="store_true")
+    parser.add_argument("--sb3-repeats", type=int, default=2, help="SB3 is timed this many times; best kept.")
     args = parser.parse_args()
     print(
         f"jax {jax.__version__} on {jax.devices()[0].platform}, {os.cpu_count()} cores; "
@@ -150,12 +152,13 @@ def main() -> None:
         print(f"mauav SAC {hidden[0]}-{hidden[1]}: {ours[hidden]:8.0f} env steps/s per seed")
     vmapped = our_sac_steps_per_s((64, 64), args.steps, seeds=4)
     print(f"mauav SAC 64-64, 4 seeds vmapped in one process: {vmapped:8.0f} env steps/s in total")
-    if shutil.which("taskset"):
+    if shutil.which("taskset") and not args.skip_pinned:
         pinned = pinned_processes_steps_per_s(args.steps)
         print(f"mauav SAC 64-64, one pinned process per core:   {pinned:8.0f} env steps/s in total")
     if not args.skip_sb3:
         for hidden in ((64, 64), (256, 256)):
-            sb3 = sb3_steps_per_s(hidden, max(args.steps // 4, 500))
+            runs = [sb3_steps_per_s(hidden, max(args.steps // 2, 1000)) for _ in range(args.sb3_repeats)]
+            sb3 = None if runs[0] is None else max(runs)
             if sb3 is None:
                 print(
                     "Stable-Baselines3 not installed (pip install torch==2.13.0 stable-baselines3): skipped"
