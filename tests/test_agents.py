@@ -264,3 +264,28 @@ def test_train_cli_bad_input(tmp_path):
     (tmp_path / "bad" / "checkpoint.msgpack").write_bytes(b"broken")
     result = CliRunner().invoke(main, ["train", "--resume", "--out", str(tmp_path / "bad")])
     assert result.exit_code != 0 and "corrupt" in result.output and "Traceback" not in result.output
+
+
+def test_one_toml_file_for_scenario_and_agent(tmp_path):
+    cfg = tmp_path / "exp.toml"
+    cfg.write_text(
+        "[scenario]\nnum_bds = 4\n[sac]\nlearning_starts = 300\nbuffer_size = 2000\nhidden = [16, 16]\n"
+    )
+    out = tmp_path / "run"
+    args = [
+        "train",
+        "--config",
+        str(cfg),
+        "--steps",
+        "1000",
+        "--quiet",
+        "--out",
+        str(out),
+        "--log-interval",
+        "500",
+    ]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    spec = json.loads((out / "run.json").read_text())
+    assert spec["agent"]["hidden"] == [16, 16] and spec["agent"]["learning_starts"] == 300
+    assert spec["scenario"]["scenario"]["num_bds"] == 4

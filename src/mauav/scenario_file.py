@@ -11,6 +11,8 @@ configuration section::
     azimuth_wrap = true
 
 Overrides are ``section.field=value`` strings (``--set scenario.side_m=300``).
+The same file may carry ``[sac]`` or ``[ac]`` tables of agent hyperparameters
+for ``mauav train``; the scenario loader leaves them alone.
 """
 
 import os
@@ -20,6 +22,10 @@ import tomli_w
 
 from mauav.config import Config, ConfigError, preset
 from mauav.fileio import read_document, write_text_atomic
+
+
+AGENT_TABLES = ("sac", "ac", "agent")
+"""Tables of a scenario file that hold agent hyperparameters, not scenario fields."""
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, str]:
@@ -43,6 +49,8 @@ def load_config(
     ``preset_name`` (from the command line) wins over the file's ``preset``.
     """
     data: dict = {} if path is None else read_document(path, "scenario file", ConfigError, "toml")
+    # agent hyperparameter tables may share the file (read by `mauav train`)
+    data = {k: v for k, v in data.items() if k not in AGENT_TABLES}
     if preset_name is not None:
         data["preset"] = preset_name
     config = Config.from_dict(data) if data else preset()

@@ -44,7 +44,7 @@ def agent_config(algo: str, path: str | None, steps: int | None, overrides: tupl
     "--agent-config",
     type=click.Path(dir_okay=False),
     default=None,
-    help="TOML file with a [sac] or [ac] table of hyperparameters.",
+    help="TOML file with a [sac] or [ac] table of hyperparameters (default: such tables in --config).",
 )
 @click.option("--agent-set", multiple=True, metavar="FIELD=VALUE", help="Override one hyperparameter.")
 @click.option("--out", type=click.Path(file_okay=False), default="runs/train", show_default=True)
@@ -74,7 +74,9 @@ def train_command(
     if not resume:
         if seeds < 1:
             raise UserError(f"--seeds = {seeds} is invalid: allowed is an integer >= 1")
-        agent = agent_config_fn(algo, agent_config, steps, agent_set)
+        # hyperparameters from --agent-config, or else from [sac]/[ac] tables of --config
+        agent_file = agent_config or click.get_current_context().params.get("config_file")
+        agent = agent_config_fn(algo, agent_file, steps, agent_set)
         if not random_layouts:
             layout = resolve_layout(config, layout_file, layout_seed, default_seed=0)
         spec = RunSpec(
