@@ -23,7 +23,6 @@ import tomli_w
 from mauav.config import Config, ConfigError, preset
 from mauav.fileio import read_document, write_text_atomic
 
-
 AGENT_TABLES = ("sac", "ac", "agent")
 """Tables of a scenario file that hold agent hyperparameters, not scenario fields."""
 
