@@ -13,7 +13,7 @@ from mauav.config import ConfigError
 from mauav.fileio import read_document, write_json_atomic
 
 
-def agent_config(algo: str, path: str | None, steps: int | None, overrides: tuple[str, ...]):
+def build_agent_config(algo: str, path: str | None, steps: int | None, overrides: tuple[str, ...]):
     """Agent hyperparameters: defaults, then an [agent] table of a TOML file, then --agent-set."""
     values: dict = {}
     if path is not None:
@@ -76,7 +76,7 @@ def train_command(
             raise UserError(f"--seeds = {seeds} is invalid: allowed is an integer >= 1")
         # hyperparameters from --agent-config, or else from [sac]/[ac] tables of --config
         agent_file = agent_config or click.get_current_context().params.get("config_file")
-        agent = agent_config_fn(algo, agent_file, steps, agent_set)
+        agent = build_agent_config(algo, agent_file, steps, agent_set)
         if not random_layouts:
             layout = resolve_layout(config, layout_file, layout_seed, default_seed=0)
         spec = RunSpec(
@@ -106,8 +106,6 @@ def train_command(
         )
     click.echo(f"{summary['env_steps']} env steps per seed in {summary['wall_s']:.1f} s -> {out}")
 
-
-agent_config_fn = agent_config
 
 
 @click.command("evaluate")
