@@ -205,8 +205,9 @@ def train_run(
             raise CheckpointError(f"nothing to resume in {str(out)!r}: no {CHECKPOINT}")
         spec = load_spec(out)
         layout = run_layout(out, spec)
-    elif ckpt.is_file() or (out / "run.json").is_file():
+    elif ckpt.is_file():
         raise ConfigError(f"{str(out)!r} already holds a run: pass --resume, or choose another --out")
+    # (a run.json without a checkpoint is a run interrupted before its first checkpoint: start over)
     _env, params, trainer = build(spec, layout)
     if not resume:
         out.mkdir(parents=True, exist_ok=True)
