@@ -216,6 +216,18 @@ def train_run(
         if not spec.random_layouts:
             save_layout(params.layout, out / "layout.json", float(spec.config().scenario.side_m))
 
+    if resume:
+        meta = read_meta(ckpt)
+        if int(meta["windows_done"]) >= trainer.total_windows:
+            # finished: report from the metadata without loading the (large) state
+            rows = [r for r in read_metrics(out) if r["window"] < trainer.total_windows]
+            done = trainer.total_windows
+            return {
+                "out": str(out),
+                "env_steps": done * trainer.steps_per_window,
+                "wall_s": float(meta.get("wall_s", 0.0)),
+                "final": [r for r in rows if r["window"] == done - 1],
+            }
     run_chunk = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None, None)), static_argnums=1)
     if resume:
         state, meta = load_run_state(out, spec, trainer)
@@ -265,8 +277,10 @@ def train_run(
     }
 
 
-def checkpoint_meta(out_dir: str | Path) -> dict:
-    return read_meta(Path(out_dir) / CHECKPOINT)
+def train_or_resume(spec: RunSpec, out_dir: str | Path, progress: bool = True) -> dict[str, Any]:
+    """Train ``spec`` into ``out_dir``, or continue it from its checkpoint if there is one."""
+    resume = (Path(out_dir) / CHECKPOINT).is_file()
+    return train_run(spec, out_dir, resume=resume, progress=progress)
 
 
 def evaluate_run(out_dir: str | Path, layout: Layout | None = None) -> list[tuple[Any, Any]]:

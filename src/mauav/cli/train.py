@@ -107,7 +107,6 @@ def train_command(
     click.echo(f"{summary['env_steps']} env steps per seed in {summary['wall_s']:.1f} s -> {out}")
 
 
-
 @click.command("evaluate")
 @click.option("--run", "run_dir", required=True, type=click.Path(file_okay=False), help="Run directory.")
 @layout_options

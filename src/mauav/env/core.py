@@ -34,6 +34,7 @@ from mauav.physics.backscatter import data_rate_bps, meets_sensitivity, read_tim
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.energy import mission_energy
 from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
+from mauav.physics.link import antenna_gain_dbi
 from mauav.physics.turn_order import serve
 
 ANTENNAS = ("ma", "fpa")
@@ -264,7 +265,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         d_h = horizontal_distance_m(xy_m, layout.bd_xy_m)  # [K]
         theta = elevation_rad(d_h, sc.altitude_m)
         phi = azimuth_rad(xy_m, layout.bd_xy_m)
-        gain = cfg.radio.gain_ma_dbi if self.antenna == "ma" else cfg.radio.gain_fpa_dbi
+        gain = antenna_gain_dbi(cfg, self.antenna)
         loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
         served = meets_sensitivity(loss_db, cfg.radio) & ~state.read
         t_read = jnp.where(served, read_time_s(layout.data_bits, data_rate_bps(loss_db, cfg.radio)), 0.0)

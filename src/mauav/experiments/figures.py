@@ -36,15 +36,11 @@ def method_name(job: Job) -> str:
     return f"{head} + {job.antenna.upper()}"
 
 
-def _evaluations(result: dict[str, Any]) -> list[dict[str, Any]]:
-    return result.get("evaluations", [])
-
-
 def _point_stats(result: dict[str, Any] | None) -> dict[str, Any]:
     """Mission time and energy over the seeds that read every BD."""
     if result is None:
         return {"status": "missing"}
-    evals = _evaluations(result)
+    evals = result.get("evaluations", [])
     ok = [e for e in evals if e["all_read"]]
     out: dict[str, Any] = {
         "status": "ok" if len(ok) == len(evals) else ("partial" if ok else "failed"),

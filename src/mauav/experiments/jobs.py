@@ -77,7 +77,7 @@ def run_job(job_dict: dict[str, Any], root: str) -> dict[str, Any]:
 
 
 def _learn(job: Job, out: Path) -> dict[str, Any]:
-    from mauav.agents.runner import CHECKPOINT, RunSpec, evaluate_run, read_metrics, train_run
+    from mauav.agents.runner import RunSpec, evaluate_run, read_metrics, train_or_resume
 
     spec = RunSpec(
         algo=job.algo,
@@ -89,8 +89,7 @@ def _learn(job: Job, out: Path) -> dict[str, Any]:
         log_interval_steps=job.log_interval_steps,
     )
     run = out / "run"
-    resume = (run / CHECKPOINT).is_file()
-    summary = train_run(None if resume else spec, run, resume=resume, progress=False)
+    summary = train_or_resume(spec, run, progress=False)
     evaluations = evaluate_run(run)
     return {
         "metrics": read_metrics(run),

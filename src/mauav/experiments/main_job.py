@@ -15,8 +15,7 @@ from typing import Any
 import jax
 
 from mauav import __version__
-from mauav.agents.checkpoint import read_meta
-from mauav.agents.runner import CHECKPOINT, RunSpec, agent_config_dict, build, evaluate_run, train_run
+from mauav.agents.runner import RunSpec, agent_config_dict, evaluate_run, train_or_resume
 from mauav.agents.sac import SACConfig
 from mauav.config import Config
 from mauav.env import DataCollectionEnv, layout_from_seed
@@ -24,17 +23,6 @@ from mauav.experiments.plots import plot_trajectories
 from mauav.fileio import write_json_atomic, write_text_atomic
 from mauav.planners import lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
 from mauav.policy import PlanPolicy
-
-
-def _train_or_resume(spec: RunSpec, out: Path, progress: bool) -> None:
-    ckpt = out / CHECKPOINT
-    if ckpt.is_file():
-        _, _, trainer = build(spec)
-        if int(read_meta(ckpt)["windows_done"]) >= trainer.total_windows:
-            return
-        train_run(spec, out, resume=True, progress=progress)
-    else:
-        train_run(spec, out, progress=progress)
 
 
 def run_main_job(
@@ -64,7 +52,7 @@ def run_main_job(
         )
         sub = out / f"sac-{antenna}"
         echo(f"training SAC + {antenna.upper()} ({agent.total_steps} steps, {seeds} seed(s)) -> {sub}")
-        _train_or_resume(spec, sub, progress)
+        train_or_resume(spec, sub, progress)
         results = evaluate_run(sub, layout)
         best = min(
             range(len(results)), key=lambda i: results[i][1].mission_time_s if results[i][1].all_read else 1e9

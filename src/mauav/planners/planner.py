@@ -22,7 +22,6 @@ from the environment.
 
 import dataclasses
 import time
-from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -280,11 +279,3 @@ def plan_actions(config: Config, layout: Layout, antenna: str, plan: PlanResult)
     env = DataCollectionEnv(config.scenario.num_bds, antenna)
     params = env.make_params(config, layout=layout)
     return plan_to_actions(env, params, plan.steps())
-
-
-def describe(plan: PlanResult) -> dict[str, Any]:
-    return {
-        "hover_points": len(plan.hover_xy_m),
-        "tour_length_m": plan.tour_length_m,
-        "planning_time_s": plan.planning_time_s,
-    }
