@@ -1,6 +1,21 @@
 """A provable lower bound on the mission time of a layout (derivation in docs/planner.md).
 
-mission time = T_fly + T_MA + T_BC >= LB_fly + LB_MA + LB_BC, with
+mission time = T_fly + T_MA + T_BC >= LB_fly + LB_MA + LB_BC. The flight
+term is the larger of a branch-and-bound on the close-enough tour and the
+closed-form bounds below:
+
+- **close-enough branch-and-bound** (:func:`close_enough_bound`): any
+  mission reads BD k at some point within r_max of it, so the distance flown
+  is at least the shortest open path from the start through all K discs of
+  radius r_max, in the best order. A node is an order of a subset of the
+  BDs; its bound is the dual certificate of its exact placement
+  (``cetsp.dual_lower_bound``: valid whatever the solver's accuracy), a valid
+  bound for every complete order that contains it (dropping visits only
+  shortens a path). A node is branched on the disc farthest from its path,
+  inserted at every position (the children partition the orders). Best
+  first; when time is up, the least bound over the frontier is a lower bound
+  on every order. A node whose path touches every disc is a complete
+  solution and is not branched;
 
 - **reading**: every BD is read once at a rate of at most R_max, the rate
   straight below the UAV (the largest over all horizontal distances, as the
@@ -25,6 +40,8 @@ mission time = T_fly + T_MA + T_BC >= LB_fly + LB_MA + LB_BC, with
 """
 
 import dataclasses
+import heapq
+import time
 
 import jax.numpy as jnp
 import numpy as np
@@ -35,6 +52,7 @@ from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.geometry import distance_3d_m, elevation_rad
 from mauav.physics.link import antenna_gain_dbi, coverage_radius_m
+from mauav.planners.cetsp import dual_lower_bound, place_batches, segment_distances
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,6 +65,12 @@ class LowerBound:
     distance_m: float
     read_radius_m: float
     max_rate_bps: float
+    branch_and_bound_m: float = 0.0
+    """The close-enough branch-and-bound's flight-distance bound [m] (0 when not run)."""
+    nodes: int = 0
+    """Branch-and-bound nodes evaluated."""
+    proved_optimal: bool = False
+    """True when the branch-and-bound closed every node: its bound is the shortest close-enough tour."""
 
     @property
     def mission_time_s(self) -> float:
@@ -89,8 +113,103 @@ def _max_rate_and_radius(config: Config, antenna: str) -> tuple[float, float]:
     return float(rates[ok].max()) * (1 + 1e-6), r_max
 
 
-def lower_bound(config: Config, layout: Layout, antenna: str = "ma") -> LowerBound:
-    """The lower bound on the mission time of ``layout`` with ``antenna``."""
+@dataclasses.dataclass(frozen=True)
+class BranchAndBound:
+    """Outcome of :func:`close_enough_bound`."""
+
+    lower_m: float
+    """Lower bound [m] on the shortest open close-enough path."""
+    nodes: int
+    proved_optimal: bool
+    best_sequence: tuple[int, ...] | None
+    """The shortest complete solution found: an order of a subset of BDs whose path touches every disc."""
+    best_visits_xy_m: np.ndarray | None  # [len(best_sequence), 2]
+    best_length_m: float
+
+
+def close_enough_bound(
+    bd_xy: np.ndarray, start: np.ndarray, radius: float, time_limit_s: float, upper_m: float = np.inf
+) -> BranchAndBound:
+    """Best-first branch-and-bound on the shortest open close-enough path (lower bound and incumbent).
+
+    Discs of ``radius`` [m] around ``bd_xy`` [K, 2], from ``start``; best-first
+    branch-and-bound for ``time_limit_s`` [s] (see the module docstring).
+    ``upper_m`` (any feasible path length) only prunes. The square is left
+    out: a relaxation.
+    """
+    bd = np.asarray(bd_xy, np.float64)
+    k = len(bd)
+    start = np.asarray(start, np.float64)
+    if k == 0:
+        return BranchAndBound(0.0, 0, True, (), np.zeros((0, 2)), 0.0)
+    deadline = time.perf_counter() + time_limit_s
+    first = int(np.argmax(np.linalg.norm(bd - start, axis=1)))
+    root_bound = max(float(np.linalg.norm(bd[first] - start)) - radius, 0.0)
+    # frontier entries: (bound, tie, sequence, visit points)
+    frontier: list[tuple[float, int, tuple[int, ...], np.ndarray]] = []
+    heapq.heappush(frontier, (root_bound, 0, (first,), bd[first][None]))
+    closed = np.inf
+    upper = float(upper_m)
+    best: tuple[float, tuple[int, ...] | None, np.ndarray | None] = (np.inf, None, None)
+    tie, nodes = 1, 1
+    while frontier and time.perf_counter() < deadline:
+        if frontier[0][0] >= min(upper, closed) - 1e-9:
+            break
+        popped = [heapq.heappop(frontier) for _ in range(min(32, len(frontier)))]
+        children: list[tuple[int, ...]] = []
+        warm: list[np.ndarray] = []
+        for bound, _, seq, q in popped:
+            dist = segment_distances(start, q, bd)
+            dist[list(seq)] = -np.inf
+            far = int(np.argmax(dist))
+            if dist[far] <= radius:  # the path touches every disc: a complete solution
+                closed = min(closed, bound)
+                length = float(np.sum(np.linalg.norm(np.diff(np.vstack([start, q]), axis=0), axis=1)))
+                upper = min(upper, length)
+                if length < best[0]:
+                    best = (length, seq, q)
+                continue
+            for pos in range(len(seq) + 1):
+                children.append((*seq[:pos], far, *seq[pos:]))
+                warm.append(np.vstack([q[:pos], bd[far][None], q[pos:]]))
+        if not children:
+            continue
+        n = len(children)
+        lengths = np.array([len(c) for c in children])
+        centres = np.zeros((n, k, 2))
+        q0 = np.zeros((n, k, 2))
+        for i, (c, w) in enumerate(zip(children, warm, strict=True)):
+            centres[i, : len(c)] = bd[list(c)]
+            q0[i, : len(c)] = w
+        q, y = place_batches(
+            centres, np.repeat(start[None], n, 0), np.full((n, k), radius), np.inf, lengths, q0, iters=200
+        )
+        bounds = dual_lower_bound(start, centres, radius, y, lengths)
+        q = np.asarray(q, np.float64)
+        nodes += n
+        for i, c in enumerate(children):
+            b = max(float(bounds[i]), 0.0)
+            if b < upper:
+                heapq.heappush(frontier, (b, tie, c, q[i, : len(c)]))
+                tie += 1
+    best_open = frontier[0][0] if frontier else np.inf
+    lb = min(best_open, closed, upper)
+    optimal = not frontier or best_open >= min(upper, closed) - 1e-9
+    return BranchAndBound(float(max(lb, 0.0)), nodes, optimal, best[1], best[2], best[0])
+
+
+def lower_bound(
+    config: Config,
+    layout: Layout,
+    antenna: str = "ma",
+    time_limit_s: float = 2.0,
+    upper_m: float = np.inf,
+) -> LowerBound:
+    """The lower bound on the mission time of ``layout`` with ``antenna``.
+
+    time_limit_s: branch-and-bound time [s] (0: closed-form bounds only);
+    upper_m: the length [m] of any complete mission's path, to prune (optional).
+    """
     sc = config.scenario
     rate, r_max = _max_rate_and_radius(config, antenna)
     bd = np.asarray(layout.bd_xy_m, dtype=np.float64)
@@ -111,6 +230,11 @@ def lower_bound(config: Config, layout: Layout, antenna: str = "ma") -> LowerBou
         float(np.max(np.minimum(to_start[:, None], to_start[None]) + between - 3.0 * r_max)),
         0.0,
     )
+    bnb, nodes, optimal = 0.0, 0, False
+    if time_limit_s > 0:
+        result = close_enough_bound(bd, start, r_max, time_limit_s, upper_m)
+        bnb, nodes, optimal = result.lower_m, result.nodes, result.proved_optimal
+        length = max(length, bnb)
     read = float(np.sum(np.asarray(layout.data_bits, dtype=np.float64)) / rate)
     return LowerBound(
         fly_time_s=length / float(sc.speed_m_s),
@@ -119,4 +243,7 @@ def lower_bound(config: Config, layout: Layout, antenna: str = "ma") -> LowerBou
         distance_m=length,
         read_radius_m=r_max,
         max_rate_bps=rate,
+        branch_and_bound_m=bnb,
+        nodes=nodes,
+        proved_optimal=optimal,
     )

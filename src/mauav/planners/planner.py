@@ -1,23 +1,29 @@
-"""A model-based planner: hover points that cover every BD, a short open tour, refinement.
+"""The model-based planner: a close-enough tour that minimises the mission time itself.
 
-1. **Candidates**: a grid of spacing r/2 over the square, every BD position,
-   and for each pair of BDs closer than 2r the two points where their
-   radius-0.98 r circles cross (r: the antenna's coverage radius from the link
-   budget, used only to place candidates).
-2. **Cover**: who is readable from where is decided by the physics (C4 and C5,
-   MA pointed at the BD or the omni FPA) on the candidate x BD matrix; a
-   greedy set cover, then redundant points removed.
-3. **Tour**: an open tour from the start over the hover points (PyVRP, or the
-   built-in 2-opt/Or-opt; see ``tour.py``).
-4. **Refinement** (close-enough TSP): each hover point in turn moves towards
-   the straight line between its neighbours as far as every BD it is the
-   first to read stays readable; points that end up reading nothing are
-   dropped; the tour is re-optimised; repeated while it improves.
-5. **MA angles**: at each hover point the initial pointing is the BD that
+The mission time is T_fly + T_MA + T_BC (eq. (15)): flying dominates, so the
+plan is first a shortest close-enough tour (a close-enough travelling
+salesman path): BD k can be read from any point of the disc of radius r
+around it, r the largest horizontal distance at which C4 and C5 hold
+(docs/planner.md "Method"). Then
+
+1. **Tour search** (``search.py``): an order of the BDs and, for each, the
+   visit point in its disc, placed exactly for that order (``cetsp.py``), the
+   order improved by windowed Or-opt / 2-opt and re-sequencing until the time
+   limit. Consecutive visits may share a point: one hover point then serves
+   several BDs.
+2. **Hover points**: the visit points in order; at each, the physics (C4 and
+   C5, ``readability.py``) says which unread BDs are read there, as in the
+   environment; a visit whose BD is already read is dropped (the path only
+   gets shorter).
+3. **Choice by mission time**: the few shortest tours found are flown
+   through the environment and the one with the least mission time (turning
+   and reading included) is kept.
+4. **MA angles**: at each hover point the initial pointing is the BD that
    gives the least turning time under the configured serving order.
 
-The output is a plan in ``mauav simulate``'s format; its metrics always come
-from the environment.
+Configurations whose readable region is not a disc (a non-monotone LoS
+model) use the cover planner (``cover.py``), which needs no radius. The output is a plan in
+``mauav simulate``'s format; its metrics always come from the environment.
 """
 
 import dataclasses
@@ -30,25 +36,42 @@ import numpy as np
 from mauav.config import Config
 from mauav.env import DataCollectionEnv, Layout
 from mauav.env.plan import plan_to_actions
-from mauav.physics.backscatter import meets_sensitivity
-from mauav.physics.channel import mean_path_loss_db
-from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
-from mauav.physics.link import antenna_gain_dbi, coverage_radius_m
+from mauav.env.rollout import rollout_actions
+from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m
+from mauav.physics.link import coverage_radius_m
 from mauav.physics.turn_order import serve
-from mauav.planners.tour import open_tour, path_length
+from mauav.planners.cover import cover_hover_points
+from mauav.planners.mission import MissionModel
+from mauav.planners.readability import readable_matrix
+from mauav.planners.search import TourSearch
+from mauav.planners.tour import path_length
+
+METHODS = ("cetsp", "cover")
+
+_MARGIN_M = 2e-3
+"""Visit points stay this far [m] inside the readable radius, so float32 arrival errors never lose a read."""
 
 
 @dataclasses.dataclass(frozen=True)
 class PlannerOptions:
     """Planner settings."""
 
-    time_limit_s: float = 1.0
-    """Time given to the tour solver per call [s]."""
+    time_limit_s: float | None = None
+    """Search time [s]; None: 1 + 0.1 K (3 s at K = 20, 21 s at K = 200). More time, better tours."""
+    method: str = "cetsp"
+    """'cetsp' (close-enough tour, the default) or 'cover' (the first planner: fewest hover points)."""
     solver: str = "auto"
-    """'auto' (PyVRP if installed), 'pyvrp' or 'local' (built-in 2-opt/Or-opt)."""
+    """Open-tour solver: 'auto' (PyVRP if installed), 'pyvrp' or 'local' (built-in 2-opt/Or-opt)."""
     refine_passes: int = 6
-    """Refinement passes at most (each: move points, drop empty ones, re-tour)."""
+    """Cover method: refinement passes at most."""
+    window: int = 7
+    """Close-enough search: visits per local-search window."""
+    keep: int = 6
+    """Close-enough search: shortest tours flown through the environment to choose by mission time."""
     seed: int = 0
+
+    def resolved_time_limit(self, num_bds: int) -> float:
+        return float(self.time_limit_s) if self.time_limit_s is not None else 1.0 + 0.1 * num_bds
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,6 +83,7 @@ class PlanResult:
     phi_init: np.ndarray  # [H]
     tour_length_m: float
     planning_time_s: float
+    method: str = "cetsp"
 
     def steps(self) -> list[dict[str, float]]:
         """The plan in ``mauav simulate``'s format (target hover points with MA angles)."""
@@ -67,113 +91,6 @@ class PlanResult:
             {"x_m": float(x), "y_m": float(y), "theta_init": float(t), "phi_init": float(p)}
             for (x, y), t, p in zip(self.hover_xy_m, self.theta_init, self.phi_init, strict=True)
         ]
-
-
-@jax.jit
-def _readable_rows(points: jax.Array, bd_xy: jax.Array, gain_dbi: jax.Array, config: Config) -> jax.Array:
-    h = config.scenario.altitude_m
-    d = horizontal_distance_m(points[:, None, :], bd_xy[None])
-    loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
-    return meets_sensitivity(loss, config.radio)
-
-
-def readable_matrix(points: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str) -> np.ndarray:
-    """[P, K] bool: BD k meets C4 and C5 from hover point p (physics, not a radius)."""
-    points = np.asarray(points, dtype=np.float32).reshape(-1, 2)
-    gain = jnp.float32(antenna_gain_dbi(config, antenna))
-    bd = jnp.asarray(bd_xy, jnp.float32)
-    out = []
-    for i in range(0, len(points), 4096):
-        block = points[i : i + 4096]
-        size = 64 if len(block) <= 64 else 4096  # two padded shapes: no recompilation per call
-        padded = np.zeros((size, 2), np.float32)
-        padded[: len(block)] = block
-        out.append(np.asarray(_readable_rows(jnp.asarray(padded), bd, gain, config))[: len(block)])
-    return np.concatenate(out) if out else np.zeros((0, len(bd_xy)), bool)
-
-
-def candidate_points(bd_xy: np.ndarray, radius: float, side: float) -> np.ndarray:
-    """Grid, BD positions and pairwise circle crossings, inside the square."""
-    step = max(radius / 2.0, side / 200.0)
-    g = np.arange(0.0, side + 1e-9, step)
-    grid = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
-    pts = [grid, bd_xy]
-    r = 0.98 * radius
-    diff = bd_xy[None] - bd_xy[:, None]
-    dist = np.linalg.norm(diff, axis=-1)
-    i, j = np.nonzero(np.triu((dist < 2 * r) & (dist > 1e-9), 1))
-    if len(i):
-        mid = 0.5 * (bd_xy[i] + bd_xy[j])
-        half = np.sqrt(np.maximum(r * r - (dist[i, j] / 2) ** 2, 0.0))[:, None]
-        normal = np.stack([-diff[i, j, 1], diff[i, j, 0]], -1) / dist[i, j][:, None]
-        pts += [mid + half * normal, mid - half * normal, mid]
-    return np.clip(np.vstack(pts), 0.0, side)
-
-
-def greedy_cover(readable: np.ndarray, points: np.ndarray, start: np.ndarray) -> list[int]:
-    """Greedy set cover (most new BDs; ties: nearest to the start), then redundant points removed."""
-    k = readable.shape[1]
-    if not readable.any(axis=0).all():
-        missing = np.flatnonzero(~readable.any(axis=0))
-        raise ValueError(f"BD {int(missing[0])} cannot be read from anywhere in the square with this antenna")
-    covered = np.zeros(k, bool)
-    chosen: list[int] = []
-    near = np.linalg.norm(points - start, axis=1)
-    while not covered.all():
-        gain = (readable & ~covered).sum(axis=1)
-        best = np.flatnonzero(gain == gain.max())
-        pick = int(best[np.argmin(near[best])])
-        chosen.append(pick)
-        covered |= readable[pick]
-    for c in sorted(chosen, key=lambda c: readable[c].sum()):
-        rest = [x for x in chosen if x != c]
-        if rest and readable[rest].any(axis=0).all():
-            chosen = rest
-    return chosen
-
-
-def _first_reads(readable_rows: np.ndarray) -> np.ndarray:
-    """[H, K] bool: the BDs each hover point is the first (in tour order) to read."""
-    seen = np.zeros(readable_rows.shape[1], bool)
-    out = np.zeros_like(readable_rows)
-    for h, row in enumerate(readable_rows):
-        out[h] = row & ~seen
-        seen |= row
-    return out
-
-
-def _refine(
-    hover: np.ndarray, start: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str
-) -> np.ndarray:
-    """One pass: move each hover point towards the segment joining its neighbours (close-enough TSP)."""
-    hover = hover.copy()
-    fractions = np.linspace(0.0, 1.0, 41)
-    # Computed once per pass: each point keeps every BD it was first to read readable, so
-    # every BD stays covered whatever the other points do.
-    firsts = _first_reads(readable_matrix(hover, bd_xy, config, antenna))
-    for h in range(len(hover)):
-        prev = start if h == 0 else hover[h - 1]
-        first = firsts[h]
-        if not first.any():
-            continue
-        if h + 1 < len(hover):
-            nxt = hover[h + 1]
-            seg = nxt - prev
-            t = np.clip(np.dot(hover[h] - prev, seg) / max(np.dot(seg, seg), 1e-12), 0.0, 1.0)
-            goal = prev + t * seg
-        else:
-            goal = prev  # the last point only has a predecessor
-        trials = hover[h] + fractions[:, None] * (goal - hover[h])
-        ok = readable_matrix(trials, bd_xy, config, antenna)[:, first].all(axis=1)
-        # the farthest trial before the first infeasible one (trial 0 is the current point)
-        stop = len(ok) if ok.all() else int(np.argmin(ok))
-        hover[h] = trials[max(stop - 1, 0)]
-    return hover
-
-
-def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str) -> np.ndarray:
-    first = _first_reads(readable_matrix(hover, bd_xy, config, antenna))
-    return hover[first.any(axis=1)]
 
 
 @jax.jit
@@ -207,47 +124,92 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
     return np.asarray(thetas), np.asarray(phis)
 
 
+def _verified_hover_points(
+    env: DataCollectionEnv, params, model: MissionModel, order: np.ndarray, visits: np.ndarray
+) -> np.ndarray:
+    """Hover points of a visit sequence, checked in the environment.
+
+    A BD that the model counts as read on the way but that the environment
+    does not read (a distance within float32 rounding of the radius) keeps
+    its own visit: the sequence is rebuilt with it until every BD is read.
+    """
+    keep_own = np.zeros(model.k, bool)
+    for _ in range(model.k + 1):
+        readable, _ = model.links(visits)
+        readable = readable & ~keep_own[None] | np.eye(model.k, dtype=bool)[order] & keep_own[order][:, None]
+        kept, _ = model.walk(order, visits, readable)
+        hover = visits[kept]
+        theta, phi = _initial_angles(env, params, hover)
+        steps = [
+            {"x_m": float(x), "y_m": float(y), "theta_init": float(t), "phi_init": float(p)}
+            for (x, y), t, p in zip(hover, theta, phi, strict=True)
+        ]
+        traj, summary = rollout_actions(env, params, plan_to_actions(env, params, steps))
+        if summary.all_read:
+            return hover
+        missed = ~traj.served.any(axis=0)
+        if not missed.any() or keep_own[missed].all():
+            return hover
+        keep_own |= missed
+    return hover
+
+
 def plan_mission(
     config: Config, layout: Layout, antenna: str = "ma", options: PlannerOptions | None = None
 ) -> PlanResult:
     """Plan hover points, tour and MA angles for ``layout`` (see the module docstring)."""
     options = options or PlannerOptions()
+    if options.method not in METHODS:
+        raise ValueError(f"method = {options.method!r} is invalid: allowed is one of {', '.join(METHODS)}")
     t0 = time.perf_counter()
     sc = config.scenario
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
-    radius, _, _ = coverage_radius_m(config, antenna)
+    radius, _, contiguous = coverage_radius_m(config, antenna)
     if radius is None:
         raise ValueError(
             f"the {antenna.upper()} can read no BD at all under this configuration (see mauav link-budget)"
         )
-    points = candidate_points(bd_xy, radius, float(sc.side_m))
-    readable = readable_matrix(points, bd_xy, config, antenna)
-    chosen = points[greedy_cover(readable, points, start)]
-
-    def tour(hover, first=False):
-        # refinement re-tours small sets with the fast local search; PyVRP gets the first
-        # tour (and larger sets) with the full time limit
-        solver = options.solver
-        if not first and solver == "auto" and len(hover) <= 60:
-            solver = "local"
-        order = open_tour(start, hover, options.time_limit_s, solver, options.seed)
-        return hover[order]
-
-    hover = tour(chosen, first=True)
-    best_len = path_length(start, hover, np.arange(len(hover)))
-    for _ in range(options.refine_passes):
-        moved = _drop_empty(_refine(hover, start, bd_xy, config, antenna), bd_xy, config, antenna)
-        moved = tour(moved)
-        length = path_length(start, moved, np.arange(len(moved)))
-        if length >= best_len - 1e-3:
-            break
-        hover, best_len = moved, length
-
+    limit = options.resolved_time_limit(sc.num_bds)
+    started = t0
     env = DataCollectionEnv(sc.num_bds, antenna)
     params = env.make_params(config, layout=layout)
-    theta, phi = _initial_angles(env, params, hover)
-    return PlanResult(hover, theta, phi, best_len, time.perf_counter() - t0)
+    method = options.method if contiguous else "cover"
+    if method == "cover":
+        hover = cover_hover_points(
+            config, layout, antenna, min(limit, 1.0), options.solver, options.seed, options.refine_passes
+        )
+        theta, phi = _initial_angles(env, params, hover)
+    else:
+        search = TourSearch(
+            bd_xy,
+            start,
+            radius - _MARGIN_M,
+            float(sc.side_m),
+            options.window,
+            seed=options.seed,
+            tour_solver=options.solver,
+        )
+        model = MissionModel(config, bd_xy, np.asarray(layout.data_bits), start, antenna)
+        search.warm_up()
+        model.mission_time(np.arange(sc.num_bds), bd_xy)
+        t0 = time.perf_counter()  # the time limit is search time; compiling came before
+        tours = search.run(0.7 * limit, keep=options.keep)
+        # the shortest tours, refined for the mission time in the time left, best first
+        ranked = sorted(tours, key=lambda t: model.mission_time(t.order, t.visits_xy_m))
+        refine_until = t0 + limit
+        candidates = []
+        for n, tour in enumerate(ranked[:3]):
+            share = (refine_until - time.perf_counter()) / max(3 - n, 1)
+            visits = model.refine(
+                tour.order, tour.visits_xy_m, radius - _MARGIN_M, time.perf_counter() + share
+            )
+            candidates.append((model.mission_time(tour.order, visits), tour.order, visits))
+        _, order, visits = min(candidates, key=lambda c: c[0])
+        hover = _verified_hover_points(env, params, model, order, visits)
+        theta, phi = _initial_angles(env, params, hover)
+    length = path_length(start, hover, np.arange(len(hover)))
+    return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
 
 
 def nearest_neighbour_plan(config: Config, layout: Layout, antenna: str = "ma") -> PlanResult:

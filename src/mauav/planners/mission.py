@@ -1,0 +1,182 @@
+"""The mission time of a visit sequence, and a local search on the visit points that lowers it.
+
+A plan is an order of the BDs with one visit point each. Flown in order, a
+visit whose BD an earlier hover point already read is skipped; every other
+visit is a hover point, where every unread BD that meets C4 and C5 is read
+(as in the environment, docs/environment.md). Its mission time is eq. (15):
+
+    T = distance / v_u + sum over hover points of (T_MA + T_BC),
+
+T_MA the least turning time over the initial pointings (the configured
+serving order, ``physics.turn_order``), T_BC = sum S_k / R_k. The shortest
+tour is not always the quickest mission: a hover point that reads several
+BDs turns between them. :meth:`MissionModel.refine` moves one hover point at
+a time (along the chord between its neighbours, towards its BD, around its
+BD's disc) while its BD stays readable, keeping a move when the mission time
+falls.
+"""
+
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav.config import Config
+from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
+from mauav.physics.channel import mean_path_loss_db
+from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
+from mauav.physics.link import antenna_gain_dbi
+from mauav.physics.turn_order import serve
+
+
+@jax.jit
+def _links(points: jax.Array, bd: jax.Array, gain_dbi: jax.Array, config: Config):
+    """[P, K] readable (C4 and C5) and rate R_k [bit/s] from each point."""
+    h = config.scenario.altitude_m
+    d = horizontal_distance_m(points[:, None, :], bd[None])
+    loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
+    return meets_sensitivity(loss, config.radio), data_rate_bps(loss, config.radio)
+
+
+@jax.jit
+def _turning(points: jax.Array, masks: jax.Array, bd: jax.Array, config: Config) -> jax.Array:
+    """[H] least turning time [s] of serving ``masks`` [H, K] from ``points`` [H, 2]."""
+
+    def one(xy, mask):
+        d = horizontal_distance_m(xy, bd)
+        theta = elevation_rad(d, config.scenario.altitude_m)
+        phi = azimuth_rad(xy, bd)
+        t = jax.vmap(lambda t0, p0: serve(theta, phi, mask, t0, p0, config.ma)[1])(theta, phi)
+        return jnp.where(jnp.sum(mask) > 1, jnp.min(jnp.where(mask, t, jnp.inf)), 0.0)
+
+    return jax.vmap(one)(points, masks)
+
+
+class MissionModel:
+    """Mission time of visit sequences on one layout, with one antenna (see the module docstring)."""
+
+    def __init__(
+        self, config: Config, bd_xy: np.ndarray, data_bits: np.ndarray, start: np.ndarray, antenna: str
+    ) -> None:
+        self.config = config
+        self.bd = np.asarray(bd_xy, np.float64)
+        self.bits = np.asarray(data_bits, np.float64)
+        self.start = np.asarray(start, np.float64)
+        self.k = len(self.bd)
+        self.speed = float(config.scenario.speed_m_s)
+        self.turns = antenna != "fpa"
+        self.gain = jnp.float32(antenna_gain_dbi(config, antenna))
+        self._bd32 = jnp.asarray(self.bd, jnp.float32)
+        self._turn_cache: dict[tuple[bytes, bytes], float] = {}
+
+    def links(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """[P, K] readable and [P, K] read time S_k / R_k [s] (inf where unreadable)."""
+        pts = np.asarray(points, np.float32).reshape(-1, 2)
+        size = max(8, 1 << (len(pts) - 1).bit_length())
+        padded = np.zeros((size, 2), np.float32)
+        padded[: len(pts)] = pts
+        ok, rate = _links(jnp.asarray(padded), self._bd32, self.gain, self.config)
+        ok = np.asarray(ok)[: len(pts)]
+        rate = np.asarray(rate, np.float64)[: len(pts)]
+        return ok, np.where(ok, self.bits[None] / np.maximum(rate, 1e-30), np.inf)
+
+    def _turning(self, points: np.ndarray, masks: np.ndarray) -> np.ndarray:
+        if not self.turns:
+            return np.zeros(len(points))
+        out = np.zeros(len(points))
+        todo = []
+        for i, (p, m) in enumerate(zip(points, masks, strict=True)):
+            if m.sum() <= 1:
+                continue
+            key = (np.asarray(p, np.float32).tobytes(), m.tobytes())
+            if key in self._turn_cache:
+                out[i] = self._turn_cache[key]
+            else:
+                todo.append((i, key))
+        if todo:
+            idx = [i for i, _ in todo]
+            size = max(8, 1 << (len(idx) - 1).bit_length())
+            pts = np.zeros((size, 2), np.float32)
+            msk = np.zeros((size, self.k), bool)
+            pts[: len(idx)] = points[idx]
+            msk[: len(idx)] = masks[idx]
+            t = np.asarray(_turning(jnp.asarray(pts), jnp.asarray(msk), self._bd32, self.config))[: len(idx)]
+            for (i, key), v in zip(todo, t, strict=True):
+                self._turn_cache[key] = float(v)
+                out[i] = float(v)
+        return out
+
+    def walk(self, order: np.ndarray, visits: np.ndarray, readable: np.ndarray):
+        """(kept visit positions, masks [H, K] of BDs read at each): skip visits already read."""
+        read = np.zeros(self.k, bool)
+        kept, masks = [], []
+        for i, k in enumerate(order):
+            if read[k]:
+                continue
+            mask = readable[i] & ~read
+            mask[k] = True  # the visit is placed to read its BD; the caller checks readability
+            kept.append(i)
+            masks.append(mask)
+            read |= mask
+        return np.asarray(kept, int), np.asarray(masks).reshape(-1, self.k)
+
+    def mission_time(self, order: np.ndarray, visits: np.ndarray, links=None) -> float:
+        """Mission time [s] of flying ``visits`` [K, 2] (visit i reads BD order[i])."""
+        readable, read_time = self.links(visits) if links is None else links
+        kept, masks = self.walk(order, visits, readable)
+        pts = visits[kept]
+        path = np.vstack([self.start[None], pts])
+        fly = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) / self.speed
+        reading = float(np.sum(np.where(masks, read_time[kept], 0.0)))
+        return fly + reading + float(np.sum(self._turning(pts, masks)))
+
+    def refine(self, order: np.ndarray, visits: np.ndarray, radius: float, deadline: float) -> np.ndarray:
+        """Move hover points one at a time while the mission time falls (visits [K, 2] -> improved)."""
+        visits = np.asarray(visits, np.float64).copy()
+        links = self.links(visits)
+        best = self.mission_time(order, visits, links)
+        improved = True
+        while improved and time.perf_counter() < deadline:
+            improved = False
+            kept, _ = self.walk(order, visits, links[0])
+            for n, i in enumerate(kept):
+                if time.perf_counter() >= deadline:
+                    break
+                own = self.bd[order[i]]
+                prev = self.start if n == 0 else visits[kept[n - 1]]
+                nxt = visits[kept[n + 1]] if n + 1 < len(kept) else None
+                cands = _candidates(visits[i], own, prev, nxt, radius)
+                if not len(cands):
+                    continue
+                c_ok, c_time = self.links(cands)
+                for c, ok_row, t_row in zip(cands, c_ok, c_time, strict=True):
+                    if not ok_row[order[i]]:
+                        continue
+                    trial = visits.copy()
+                    trial[i] = c
+                    trial_links = (links[0].copy(), links[1].copy())
+                    trial_links[0][i], trial_links[1][i] = ok_row, t_row
+                    value = self.mission_time(order, trial, trial_links)
+                    if value < best - 1e-6:
+                        best, visits, links, improved = value, trial, trial_links, True
+        return visits
+
+
+def _candidates(q: np.ndarray, own: np.ndarray, prev: np.ndarray, nxt, radius: float) -> np.ndarray:
+    """Trial positions for one hover point, all within ``radius`` of its BD and in the same square."""
+    out = [q + f * (own - q) for f in (0.15, 0.4, 1.0)]
+    offset = q - own
+    ang = np.arctan2(offset[1], offset[0])
+    rad = min(float(np.linalg.norm(offset)), radius)
+    for d in (-0.3, -0.1, 0.1, 0.3):
+        out.append(own + rad * np.array([np.cos(ang + d), np.sin(ang + d)]))
+    if nxt is not None:
+        seg = nxt - prev
+        ts = np.linspace(0.0, 1.0, 25)
+        pts = prev[None] + ts[:, None] * seg[None]
+        inside = pts[np.linalg.norm(pts - own, axis=1) <= radius]
+        if len(inside):
+            out += list(inside[np.linspace(0, len(inside) - 1, min(5, len(inside))).astype(int)])
+    pts = np.asarray(out)
+    return pts[np.linalg.norm(pts - own, axis=1) <= radius]
