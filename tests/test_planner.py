@@ -24,6 +24,9 @@ def config_for(k, **over):
     return preset("paper").with_overrides({"scenario.num_bds": k, **over})
 
 
+QUICK = PlannerOptions(time_limit_s=0.5)
+
+
 def fly(config, layout, antenna, plan):
     env = DataCollectionEnv(config.scenario.num_bds, antenna)
     params = env.make_params(config, layout=layout)
@@ -31,16 +34,21 @@ def fly(config, layout, antenna, plan):
     return evaluate(policy, env, [params])[0][1]
 
 
-def test_one_hover_point_when_all_bds_are_readable_from_one_place():
+def test_cluster_readable_from_one_place_is_read_without_detour():
     xy = [[100, 100], [105, 100], [100, 106], [96, 97]]
     config, layout = config_for(4), layout_of(xy)
-    plan = plan_mission(config, layout, "ma")
+    plan = plan_mission(config, layout, "ma", QUICK)
     s = fly(config, layout, "ma", plan)
-    assert s.all_read and len(plan.hover_xy_m) == 1 and s.hover_points == 1
-    # tour = distance to the single hover point, which refinement pulls towards the start:
-    # at most |centre| - r + the cluster's spread (36.06 m radius), at least the bound
+    assert s.all_read
+    # the cover planner reads all four from one hover point (and turns between them); the
+    # mission-time planner may stop several times on the same straight line and turn less
+    cover = fly(config, layout, "ma", plan_mission(config, layout, "ma", PlannerOptions(method="cover")))
+    assert cover.hover_points == 1 and s.mission_time_s <= cover.mission_time_s + 1e-4
+    # the tour is at most |centre| - r + the cluster's spread (36.06 m radius), at least the bound
     centre = math.hypot(100, 100)
-    assert s.distance_m == pytest.approx(float(np.linalg.norm(plan.hover_xy_m[0])), rel=1e-5)
+    assert s.distance_m == pytest.approx(
+        path_length(np.zeros(2), plan.hover_xy_m, np.arange(len(plan.hover_xy_m))), rel=1e-5
+    )
     assert lower_bound(config, layout, "ma").distance_m - 1e-6 <= s.distance_m <= centre - 36.06 + 8.0
 
 
@@ -49,10 +57,10 @@ def test_fpa_on_a_line_reaches_the_optimum():
     # 7.17 m (the FPA's radius) short of the last BD: 180 - 7.17 = 172.83 m
     xy = [[20, 0], [60, 0], [100, 0], [140, 0], [180, 0]]
     config, layout = config_for(5), layout_of(xy)
-    plan = plan_mission(config, layout, "fpa")
+    plan = plan_mission(config, layout, "fpa", QUICK)
     s = fly(config, layout, "fpa", plan)
     assert s.all_read and s.hover_points == 5
-    assert s.distance_m == pytest.approx(172.83, abs=1.5)
+    assert s.distance_m == pytest.approx(172.83, abs=0.05)
     bound = lower_bound(config, layout, "fpa")
     assert bound.distance_m <= s.distance_m + 1e-6
 
@@ -60,7 +68,7 @@ def test_fpa_on_a_line_reaches_the_optimum():
 def test_fpa_visits_every_separated_bd():
     xy = [[30, 40], [150, 20], [90, 170], [180, 180], [20, 120]]
     config, layout = config_for(5), layout_of(xy)
-    plan = plan_mission(config, layout, "fpa")
+    plan = plan_mission(config, layout, "fpa", QUICK)
     s = fly(config, layout, "fpa", plan)
     assert s.all_read and s.hover_points == 5 and len(plan.hover_xy_m) == 5
     # every hover point lies within the FPA radius of its BD
@@ -74,10 +82,10 @@ def test_random_layouts_feasible_bound_below_and_better_than_nearest_neighbour(a
     plans, nns = [], []
     for seed in range(4):
         layout = layout_from_seed(seed, config.scenario)
-        s = fly(config, layout, antenna, plan_mission(config, layout, antenna))
+        s = fly(config, layout, antenna, plan_mission(config, layout, antenna, QUICK))
         n = fly(config, layout, antenna, nearest_neighbour_plan(config, layout, antenna))
         assert s.all_read and n.all_read
-        bound = lower_bound(config, layout, antenna)
+        bound = lower_bound(config, layout, antenna, time_limit_s=0.5, upper_m=s.distance_m)
         assert bound.mission_time_s <= s.mission_time_s and bound.mission_time_s <= n.mission_time_s
         plans.append(s.mission_time_s)
         nns.append(n.mission_time_s)
@@ -102,7 +110,7 @@ def test_built_in_tour_fallback_matches_brute_force():
 def test_planner_without_pyvrp_still_reads_everything():
     config = preset("paper")
     layout = layout_from_seed(5, config.scenario)
-    plan = plan_mission(config, layout, "ma", PlannerOptions(solver="local"))
+    plan = plan_mission(config, layout, "ma", PlannerOptions(solver="local", time_limit_s=0.5))
     assert fly(config, layout, "ma", plan).all_read
 
 
@@ -118,12 +126,26 @@ def test_unreadable_configuration_is_a_clear_error():
     config = preset("linear-griffin")
     layout = layout_from_seed(0, config.scenario)
     with pytest.raises(ValueError, match="can read no BD"):
-        plan_mission(config, layout, "fpa")
+        plan_mission(config, layout, "fpa", QUICK)
 
 
 def test_plan_cli(tmp_path):
     out = tmp_path / "plan.json"
-    result = CliRunner().invoke(main, ["plan", "--layout-seed", "0", "--json", "--save-plan", str(out)])
+    result = CliRunner().invoke(
+        main,
+        [
+            "plan",
+            "--layout-seed",
+            "0",
+            "--json",
+            "--save-plan",
+            str(out),
+            "--time-limit",
+            "1",
+            "--bound-time",
+            "1",
+        ],
+    )
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
     assert data["summary"]["all_read"] and 0 <= data["gap"] < 2
@@ -132,5 +154,15 @@ def test_plan_cli(tmp_path):
     assert json.loads(sim.output)["mission_time_s"] == pytest.approx(
         data["summary"]["mission_time_s"], rel=1e-5
     )
-    bad = CliRunner().invoke(main, ["plan", "--layout-seed", "0", "--time-limit", "0"])
-    assert bad.exit_code != 0 and "--time-limit" in bad.output
+    for value in ("0", "nan", "inf", "-1"):
+        bad = CliRunner().invoke(main, ["plan", "--layout-seed", "0", "--time-limit", value])
+        assert bad.exit_code != 0 and "--time-limit" in bad.output, value
+
+
+def test_cover_method_still_plans():
+    config = preset("paper")
+    layout = layout_from_seed(2, config.scenario)
+    plan = plan_mission(config, layout, "ma", PlannerOptions(method="cover", time_limit_s=0.5))
+    assert plan.method == "cover" and fly(config, layout, "ma", plan).all_read
+    with pytest.raises(ValueError, match="method"):
+        plan_mission(config, layout, "ma", PlannerOptions(method="nope"))

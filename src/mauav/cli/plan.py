@@ -1,5 +1,7 @@
 """``mauav plan``: the classical planner and the lower bound for one layout."""
 
+import math
+
 import click
 import jax
 
@@ -16,9 +18,28 @@ from mauav.policy import PlanPolicy
 @layout_options
 @click.option("--antenna", type=click.Choice(["ma", "fpa"]), default="ma", show_default=True)
 @click.option(
-    "--time-limit", type=float, default=1.0, show_default=True, help="Tour solver time per call [s]."
+    "--time-limit",
+    type=float,
+    default=None,
+    help="Planner search time [s] (default 1 + 0.1 K; compiling comes before it). More time, better plans.",
 )
-@click.option("--solver", type=click.Choice(["auto", "pyvrp", "local"]), default="auto", show_default=True)
+@click.option(
+    "--bound-time", type=float, default=2.0, show_default=True, help="Lower-bound branch-and-bound time [s]."
+)
+@click.option(
+    "--method",
+    type=click.Choice(["cetsp", "cover"]),
+    default="cetsp",
+    show_default=True,
+    help="cetsp: close-enough tour for the mission time; cover: the first planner (fewest hover points).",
+)
+@click.option(
+    "--solver",
+    type=click.Choice(["auto", "pyvrp", "local"]),
+    default="auto",
+    show_default=True,
+    help="Open-tour solver inside the planner.",
+)
 @click.option(
     "--save-plan", type=click.Path(dir_okay=False), default=None, help="Write the plan (simulate's format)."
 )
@@ -29,21 +50,30 @@ def plan_command(
     layout_file: str | None,
     layout_seed: int | None,
     antenna: str,
-    time_limit: float,
+    time_limit: float | None,
+    bound_time: float,
+    method: str,
     solver: str,
     save_plan: str | None,
     as_json: bool,
 ) -> None:
     """Plan hover points and a tour; report the mission, the lower bound and the gap."""
-    if time_limit <= 0:
-        raise ValueError(f"--time-limit = {time_limit} is invalid: allowed is a number > 0")
+    if time_limit is not None and not (math.isfinite(time_limit) and 0 < time_limit <= 86400):
+        raise click.UsageError(
+            f"--time-limit = {time_limit} is invalid: allowed is a number of seconds in (0, 86400]"
+        )
+    if not (math.isfinite(bound_time) and 0 <= bound_time <= 86400):
+        raise click.UsageError(
+            f"--bound-time = {bound_time} is invalid: allowed is a number of seconds in [0, 86400]"
+        )
     layout = resolve_layout(config, layout_file, layout_seed)
-    plan = plan_mission(config, layout, antenna, PlannerOptions(time_limit_s=time_limit, solver=solver))
+    options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
+    plan = plan_mission(config, layout, antenna, options)
     env = DataCollectionEnv(config.scenario.num_bds, antenna)
     params = env.make_params(config, layout=layout)
     policy = PlanPolicy(f"planner-{antenna}", plan_actions(config, layout, antenna, plan))
     _, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
-    bound = lower_bound(config, layout, antenna)
+    bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=summary.distance_m)
     if save_plan:
         write_json_atomic(save_plan, {"antenna": antenna, "steps": plan.steps()})
     report = {
@@ -51,7 +81,9 @@ def plan_command(
         "lower_bound_s": bound.mission_time_s,
         "lower_bound_parts_s": {"fly": bound.fly_time_s, "read": bound.read_time_s, "ma": bound.ma_time_s},
         "gap": bound.gap(summary.mission_time_s),
+        "bound_proved_shortest_tour": bound.proved_optimal,
         "planning_time_s": plan.planning_time_s,
+        "method": plan.method,
     }
     if as_json:
         echo_json(report)
@@ -63,6 +95,8 @@ def plan_command(
         f"  lower bound       {bound.mission_time_s:10.2f} s  (fly {bound.fly_time_s:.2f}, "
         f"read {bound.read_time_s:.4f}, MA {bound.ma_time_s:.2f})"
     )
+    proved = " (the shortest close-enough tour, proved)" if bound.proved_optimal else ""
+    click.echo(f"  bound's tour      {bound.distance_m:10.1f} m{proved}")
     click.echo(f"  gap to the bound  {report['gap']:10.1%}")
     if save_plan:
         click.echo(f"plan -> {save_plan}")

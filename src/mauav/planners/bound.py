@@ -193,7 +193,8 @@ def close_enough_bound(
                 heapq.heappush(frontier, (b, tie, c, q[i, : len(c)]))
                 tie += 1
     best_open = frontier[0][0] if frontier else np.inf
-    lb = min(best_open, closed, upper)
+    # float32 visit points may sit ~1e-5 m outside their discs: a relative 1e-6 covers that
+    lb = min(best_open, closed, upper) * (1.0 - 1e-6)
     optimal = not frontier or best_open >= min(upper, closed) - 1e-9
     return BranchAndBound(float(max(lb, 0.0)), nodes, optimal, best[1], best[2], best[0])
 

@@ -153,11 +153,17 @@ def dual_lower_bound(
     b, m, _ = centres.shape
     used = np.arange(m)[None] < np.asarray(length)[:, None]
     y = np.where(used[..., None], y / np.maximum(np.linalg.norm(y, axis=-1, keepdims=True), 1.0), 0.0)
-    c = y - np.concatenate([y[:, 1:], np.zeros((b, 1, 2))], axis=1)
     radius = np.broadcast_to(np.asarray(radius, np.float64), (b, m))
-    terms = np.sum(c * centres, -1) - radius * np.linalg.norm(c, axis=-1)
     start = np.broadcast_to(np.asarray(start, np.float64), (b, 2))
-    return -np.sum(y[:, 0] * start, axis=-1) + np.where(used, terms, 0.0).sum(axis=1)
+
+    def value(y):
+        c = y - np.concatenate([y[:, 1:], np.zeros((b, 1, 2))], axis=1)
+        terms = np.sum(c * centres, -1) - radius * np.linalg.norm(c, axis=-1)
+        return -np.sum(y[:, 0] * start, axis=-1) + np.where(used, terms, 0.0).sum(axis=1)
+
+    # every scaling of valid duals is valid: y = 0 gives 0, which helps where the solver's
+    # duals are still far off (a start inside a disc, where they barely move)
+    return np.max([value(a * y) for a in (1.0, 0.5, 0.0)], axis=0)
 
 
 def segment_distances(start: np.ndarray, q: np.ndarray, points: np.ndarray) -> np.ndarray:

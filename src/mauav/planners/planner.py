@@ -43,7 +43,7 @@ from mauav.physics.turn_order import serve
 from mauav.planners.cover import cover_hover_points
 from mauav.planners.mission import MissionModel
 from mauav.planners.readability import readable_matrix
-from mauav.planners.search import TourSearch
+from mauav.planners.search import EXHAUSTIVE_MAX, TourSearch
 from mauav.planners.tour import path_length
 
 METHODS = ("cetsp", "cover")
@@ -66,8 +66,8 @@ class PlannerOptions:
     """Cover method: refinement passes at most."""
     window: int = 7
     """Close-enough search: visits per local-search window."""
-    keep: int = 6
-    """Close-enough search: shortest tours flown through the environment to choose by mission time."""
+    keep: int = 24
+    """Close-enough search: shortest distinct tours ranked by mission time (the best 3 are refined)."""
     seed: int = 0
 
     def resolved_time_limit(self, num_bds: int) -> float:
@@ -194,7 +194,7 @@ def plan_mission(
         search.warm_up()
         model.mission_time(np.arange(sc.num_bds), bd_xy)
         t0 = time.perf_counter()  # the time limit is search time; compiling came before
-        tours = search.run(0.7 * limit, keep=options.keep)
+        tours = search.run(0.7 * limit, keep=options.keep if sc.num_bds > EXHAUSTIVE_MAX else 10**6)
         # the shortest tours, refined for the mission time in the time left, best first
         ranked = sorted(tours, key=lambda t: model.mission_time(t.order, t.visits_xy_m))
         refine_until = t0 + limit

@@ -16,7 +16,8 @@ open path from the start through their discs in that order
    by up to the disc radius after the first time) gives a new order, placed
    and improved by (2); kept when shorter (iterated local search, with a
    double-bridge kick of the best order every other round).
-4. Repeated until the time limit; the few best distinct orders are returned
+   With at most ``EXHAUSTIVE_MAX`` BDs every order is placed instead.
+4. Repeated until the time limit; the best distinct orders are returned
    so that the caller can choose by mission time (turning and reading
    included), not by length alone.
 """
@@ -54,6 +55,10 @@ def window_moves(width: int) -> np.ndarray:
         moves.add(tuple(base[:i] + base[i : j + 1][::-1] + base[j + 1 :]))
     ordered = [tuple(base), *sorted(m for m in moves if m != tuple(base))]
     return np.asarray(ordered, dtype=np.int64)
+
+
+EXHAUSTIVE_MAX = 6
+"""Up to this many BDs every order is placed (720 at most): the search is exact."""
 
 
 class TourSearch:
@@ -210,6 +215,8 @@ class TourSearch:
         from mauav.planners.bound import close_enough_bound
 
         t0 = time.perf_counter()
+        if self.k <= EXHAUSTIVE_MAX:
+            return self.exhaustive()
         pool = self._iterated_local_search(time_limit_s * (1.0 - exact_share))
         best = min(pool.values(), key=lambda t: t.length_m)
         remaining = t0 + time_limit_s - time.perf_counter()
@@ -220,6 +227,18 @@ class TourSearch:
                 tour = self.improve(tour, time.perf_counter() + 0.2 * time_limit_s)
                 pool.setdefault(tuple(tour.order), tour)
         return sorted(pool.values(), key=lambda t: t.length_m)[:keep]
+
+    def exhaustive(self) -> list[Tour]:
+        """Every order, placed exactly, shortest first (for K <= EXHAUSTIVE_MAX)."""
+        orders = np.array(list(itertools.permutations(range(self.k))), dtype=int).reshape(-1, self.k)
+        n = len(orders)
+        q, lengths = self._place_batch(
+            self.bd[orders],
+            np.repeat(self.start[None], n, 0),
+            np.full((n, self.k), self.radius),
+            np.full(n, self.k),
+        )
+        return [Tour(orders[i], q[i], float(lengths[i])) for i in np.argsort(lengths)]
 
     def _iterated_local_search(self, time_limit_s: float) -> dict[tuple[int, ...], Tour]:
         t0 = time.perf_counter()
