@@ -1,11 +1,14 @@
-"""Planner speed and quality against the nearest-neighbour baseline and the lower bound.
+"""Planner speed and quality: the close-enough planner beside the first (cover) planner, the bound and its gap.
 
-Usage: python benchmarks/planner.py [--layouts 20] [--sizes 20,50,200]
+Usage: python benchmarks/planner.py [--layouts 10,3,1] [--sizes 20,50,200] [--bound-time 2]
 
-For each K (L scaled to keep the paper's density, L = 200 sqrt(K / 20)), the
-mean over ``--layouts`` layouts of the planning time and the mission time of
-the planner, of nearest neighbour and of the bound, for the MA and the FPA.
-Every mission time comes from the environment.
+For each K (L scaled to keep the paper's density, L = 200 sqrt(K / 20);
+``mdp.max_steps`` = max(50, 3 K)) and each antenna, the mean over the first
+layout seeds of: planning time (after compilation, which the first call of a
+process pays once), mission time, tour, hover points of the new planner and
+of the cover planner, nearest neighbour, the lower bound, the gap
+(plan - bound) / bound and how often the branch-and-bound proved the
+shortest close-enough tour. Every mission time comes from the environment.
 """
 
 import argparse
@@ -18,55 +21,74 @@ import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts
 from mauav.config import preset
 from mauav.env import DataCollectionEnv, layout_from_seed
 from mauav.env.rollout import rollout_actions
-from mauav.planners import lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
+from mauav.planners import PlannerOptions, lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
 from mauav.planners.tour import pyvrp_available
 
 
-def run(k: int, antenna: str, layouts: int) -> dict[str, float]:
+def fly(env, params, config, layout, antenna, plan):
+    return rollout_actions(env, params, plan_actions(config, layout, antenna, plan))[1]
+
+
+def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, float]:
     side = 200.0 * math.sqrt(k / 20.0)
     config = preset("paper").with_overrides(
         {"scenario.num_bds": k, "scenario.side_m": side, "mdp.max_steps": max(50, 3 * k)}
     )
     env = DataCollectionEnv(k, antenna)
     warm = layout_from_seed(10_000, config.scenario)
-    plan_mission(config, warm, antenna)  # compile once, outside the timing
-    out: dict[str, list[float]] = {key: [] for key in ("t_plan", "plan", "nn", "bound", "dist", "all")}
+    plan_mission(config, warm, antenna, PlannerOptions(time_limit_s=0.2))  # compile outside the timing
+    keys = ("t_plan", "plan", "dist", "hover", "t_cover", "cover", "cover_dist", "nn", "bound", "proved", "all")
+    out: dict[str, list[float]] = {key: [] for key in keys}
     for seed in range(layouts):
         layout = layout_from_seed(seed, config.scenario)
         params = env.make_params(config, layout=layout)
         t0 = time.perf_counter()
         plan = plan_mission(config, layout, antenna)
         out["t_plan"].append(time.perf_counter() - t0)
-        _, s = rollout_actions(env, params, plan_actions(config, layout, antenna, plan))
-        _, n = rollout_actions(
-            env,
-            params,
-            plan_actions(config, layout, antenna, nearest_neighbour_plan(config, layout, antenna)),
-        )
+        s = fly(env, params, config, layout, antenna, plan)
+        t0 = time.perf_counter()
+        old = plan_mission(config, layout, antenna, PlannerOptions(method="cover"))
+        out["t_cover"].append(time.perf_counter() - t0)
+        c = fly(env, params, config, layout, antenna, old)
+        n = fly(env, params, config, layout, antenna, nearest_neighbour_plan(config, layout, antenna))
+        bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=s.distance_m)
         out["plan"].append(s.mission_time_s)
         out["dist"].append(s.distance_m)
-        out["all"].append(float(s.all_read and n.all_read))
+        out["hover"].append(s.hover_points)
+        out["cover"].append(c.mission_time_s)
+        out["cover_dist"].append(c.distance_m)
         out["nn"].append(n.mission_time_s)
-        out["bound"].append(lower_bound(config, layout, antenna).mission_time_s)
-    return {key: float(np.mean(v)) for key, v in out.items()} | {"side": side}
+        out["bound"].append(bound.mission_time_s)
+        out["proved"].append(float(bound.proved_optimal))
+        out["all"].append(float(s.all_read and c.all_read and n.all_read))
+    gaps = [(p - b) / b for p, b in zip(out["plan"], out["bound"], strict=True)]
+    return {key: float(np.mean(v)) for key, v in out.items()} | {"side": side, "gap": float(np.mean(gaps))}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--layouts", type=int, default=20)
+    parser.add_argument("--layouts", default="10,3,1", help="layouts per size, in the order of --sizes")
     parser.add_argument("--sizes", default="20,50,200")
+    parser.add_argument("--bound-time", type=float, default=2.0)
     args = parser.parse_args()
-    print(f"PyVRP installed: {pyvrp_available()}; {args.layouts} layouts per row; means")
-    print(
-        f"{'K':>4} {'L [m]':>6} {'ant':>4} {'plan time':>10} {'planner':>9} {'tour':>8} {'NN':>8} {'bound':>8} {'gap':>6} {'all read':>8}"
+    sizes = [int(x) for x in args.sizes.split(",")]
+    counts = [int(x) for x in args.layouts.split(",")]
+    counts += [counts[-1]] * (len(sizes) - len(counts))
+    print(f"PyVRP installed: {pyvrp_available()}; means over the first layout seeds")
+    head = (
+        f"{'K':>4} {'L':>5} {'ant':>4} {'n':>3} | {'time':>6} {'mission':>8} {'tour':>7} {'hover':>5} | "
+        f"{'cover t':>7} {'mission':>8} {'tour':>7} | {'NN':>7} | {'bound':>7} {'gap':>6} {'proved':>6} {'all':>4}"
     )
-    for k in (int(x) for x in args.sizes.split(",")):
+    print(head)
+    for k, count in zip(sizes, counts, strict=True):
         for antenna in ("ma", "fpa"):
-            r = run(k, antenna, args.layouts)
-            gap = (r["plan"] - r["bound"]) / r["bound"]
+            r = run(k, antenna, count, args.bound_time)
             print(
-                f"{k:4d} {r['side']:6.0f} {antenna:>4} {r['t_plan']:9.2f}s {r['plan']:8.2f}s {r['dist']:7.1f}m "
-                f"{r['nn']:7.2f}s {r['bound']:7.2f}s {gap:6.1%} {r['all']:8.0%}"
+                f"{k:4d} {r['side']:5.0f} {antenna:>4} {count:3d} | {r['t_plan']:5.2f}s {r['plan']:7.2f}s "
+                f"{r['dist']:6.1f}m {r['hover']:5.1f} | {r['t_cover']:6.2f}s {r['cover']:7.2f}s "
+                f"{r['cover_dist']:6.1f}m | {r['nn']:6.2f}s | {r['bound']:6.2f}s {r['gap']:6.1%} "
+                f"{r['proved']:6.0%} {r['all']:4.0%}",
+                flush=True,
             )
 
 

@@ -115,7 +115,7 @@ def _plan(job: Job) -> dict[str, Any]:
     traj, summary = PlanPolicy("planner", plan_actions(config, layout, job.antenna, plan)).rollout(
         env, params, jax.random.PRNGKey(0)
     )
-    bound = lower_bound(config, layout, job.antenna)
+    bound = lower_bound(config, layout, job.antenna, upper_m=summary.distance_m)
     return {
         "evaluations": [summary.to_dict()],
         "trajectories": [traj.to_dict()],

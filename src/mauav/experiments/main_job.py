@@ -80,7 +80,8 @@ def run_main_job(
             }
     bounds = {}
     for antenna in ("ma", "fpa"):
-        bound = lower_bound(config, layout, antenna)
+        upper = methods[f"planner + {antenna.upper()}"]["distance_m"]
+        bound = lower_bound(config, layout, antenna, upper_m=upper)
         bounds[antenna] = dataclasses.asdict(bound) | {"mission_time_s": bound.mission_time_s}
     for name, m in methods.items():
         bound_s = bounds["fpa" if name.endswith("FPA") else "ma"]["mission_time_s"]
