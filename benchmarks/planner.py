@@ -37,7 +37,19 @@ def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, floa
     env = DataCollectionEnv(k, antenna)
     warm = layout_from_seed(10_000, config.scenario)
     plan_mission(config, warm, antenna, PlannerOptions(time_limit_s=0.2))  # compile outside the timing
-    keys = ("t_plan", "plan", "dist", "hover", "t_cover", "cover", "cover_dist", "nn", "bound", "proved", "all")
+    keys = (
+        "t_plan",
+        "plan",
+        "dist",
+        "hover",
+        "t_cover",
+        "cover",
+        "cover_dist",
+        "nn",
+        "bound",
+        "proved",
+        "all",
+    )
     out: dict[str, list[float]] = {key: [] for key in keys}
     for seed in range(layouts):
         layout = layout_from_seed(seed, config.scenario)

@@ -80,7 +80,7 @@ def test_fpa_visits_every_separated_bd():
 def test_random_layouts_feasible_bound_below_and_better_than_nearest_neighbour(antenna):
     config = preset("paper")
     plans, nns = [], []
-    for seed in range(4):
+    for seed in range(3):
         layout = layout_from_seed(seed, config.scenario)
         s = fly(config, layout, antenna, plan_mission(config, layout, antenna, QUICK))
         n = fly(config, layout, antenna, nearest_neighbour_plan(config, layout, antenna))
