@@ -23,7 +23,6 @@ import numpy as np
 
 from mauav.config import Config
 from mauav.env import Layout
-from mauav.physics.link import coverage_radius_m
 from mauav.planners.readability import readable_matrix
 from mauav.planners.tour import open_tour, path_length
 
@@ -113,17 +112,22 @@ def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: s
 
 
 def cover_hover_points(
-    config: Config, layout: Layout, antenna: str, time_limit_s: float, solver: str, seed: int, passes: int
+    config: Config,
+    layout: Layout,
+    antenna: str,
+    radius: float,
+    time_limit_s: float,
+    solver: str,
+    seed: int,
+    passes: int,
 ) -> np.ndarray:
-    """Hover points [H, 2] in visiting order: cover, tour, refinement (see the module docstring)."""
+    """Hover points [H, 2] in visiting order: cover, tour, refinement (see the module docstring).
+
+    radius: the antenna's coverage radius [m] (places candidates only).
+    """
     sc = config.scenario
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
-    radius, _, _ = coverage_radius_m(config, antenna)
-    if radius is None:
-        raise ValueError(
-            f"the {antenna.upper()} can read no BD at all under this configuration (see mauav link-budget)"
-        )
     points = candidate_points(bd_xy, radius, float(sc.side_m))
     readable = readable_matrix(points, bd_xy, config, antenna)
     chosen = points[greedy_cover(readable, points, start)]

@@ -177,7 +177,14 @@ def plan_mission(
     method = options.method if contiguous else "cover"
     if method == "cover":
         hover = cover_hover_points(
-            config, layout, antenna, min(limit, 1.0), options.solver, options.seed, options.refine_passes
+            config,
+            layout,
+            antenna,
+            radius,
+            min(limit, 1.0),
+            options.solver,
+            options.seed,
+            options.refine_passes,
         )
         theta, phi = _initial_angles(env, params, hover)
     else:
