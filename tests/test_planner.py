@@ -166,3 +166,11 @@ def test_cover_method_still_plans():
     assert plan.method == "cover" and fly(config, layout, "ma", plan).all_read
     with pytest.raises(ValueError, match="method"):
         plan_mission(config, layout, "ma", PlannerOptions(method="nope"))
+
+
+def test_more_hover_points_than_the_step_limit_falls_back_to_the_cover_plan():
+    xy = [[20, 0], [60, 0], [100, 0], [140, 0], [180, 0]]
+    config, layout = config_for(5, **{"mdp.max_steps": 4}), layout_of(xy)
+    plan = plan_mission(config, layout, "ma", QUICK)
+    assert len(plan.hover_xy_m) <= 4 and plan.method == "cover"
+    assert fly(config, layout, "ma", plan).all_read

@@ -22,7 +22,9 @@ around it, r the largest horizontal distance at which C4 and C5 hold
    gives the least turning time under the configured serving order.
 
 Configurations whose readable region is not a disc (a non-monotone LoS
-model) use the cover planner (``cover.py``), which needs no radius. The output is a plan in
+model), and missions that would need more hover points than ``mdp.max_steps``,
+use the cover planner (``cover.py``), which needs no radius and has the fewest
+hover points. The output is a plan in
 ``mauav simulate``'s format; its metrics always come from the environment.
 """
 
@@ -214,6 +216,12 @@ def plan_mission(
             candidates.append((model.mission_time(tour.order, visits), tour.order, visits))
         _, order, visits = min(candidates, key=lambda c: c[0])
         hover = _verified_hover_points(env, params, model, order, visits)
+        if len(hover) > config.mdp.max_steps:
+            # more hover points than the episode allows: the cover plan has the fewest
+            method = "cover"
+            hover = cover_hover_points(
+                config, layout, antenna, radius, 1.0, options.solver, options.seed, options.refine_passes
+            )
         theta, phi = _initial_angles(env, params, hover)
     length = path_length(start, hover, np.arange(len(hover)))
     return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
