@@ -52,7 +52,7 @@ from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.geometry import distance_3d_m, elevation_rad
 from mauav.physics.link import antenna_gain_dbi, coverage_radius_m
-from mauav.planners.cetsp import dual_lower_bound, place_batches, segment_distances
+from mauav.planners.cetsp import dual_lower_bound, path_lengths, place_batches, segment_distances
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,7 +164,7 @@ def close_enough_bound(
             far = int(np.argmax(dist))
             if dist[far] <= radius:  # the path touches every disc: a complete solution
                 closed = min(closed, bound)
-                length = float(np.sum(np.linalg.norm(np.diff(np.vstack([start, q]), axis=0), axis=1)))
+                length = float(path_lengths(start, q[None])[0])
                 upper = min(upper, length)
                 if length < best[0]:
                     best = (length, seq, q)
@@ -185,7 +185,6 @@ def close_enough_bound(
             centres, np.repeat(start[None], n, 0), np.full((n, k), radius), np.inf, lengths, q0, iters=200
         )
         bounds = dual_lower_bound(start, centres, radius, y, lengths)
-        q = np.asarray(q, np.float64)
         nodes += n
         for i, c in enumerate(children):
             b = max(float(bounds[i]), 0.0)

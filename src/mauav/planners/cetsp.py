@@ -166,13 +166,22 @@ def dual_lower_bound(
     return np.max([value(a * y) for a in (1.0, 0.5, 0.0)], axis=0)
 
 
+def segment_projections(start: np.ndarray, q: np.ndarray, points: np.ndarray):
+    """Projections of ``points`` [P, 2] onto each segment of the open polyline start -> q[0] -> ... (q: [m, 2]).
+
+    Returns (t [P, m] position along each segment in [0, 1], closest [P, m, 2]
+    points [m], dist [P, m] distances [m]).
+    """
+    poly = np.vstack([np.asarray(start, np.float64)[None], np.asarray(q, np.float64).reshape(-1, 2)])
+    a, ab = poly[:-1], np.diff(poly, axis=0)
+    t = np.einsum("sd,psd->ps", ab, points[:, None] - a[None]) / np.maximum(np.sum(ab * ab, 1), 1e-12)
+    t = np.clip(t, 0.0, 1.0)
+    closest = a[None] + t[..., None] * ab[None]
+    return t, closest, np.linalg.norm(points[:, None] - closest, axis=-1)
+
+
 def segment_distances(start: np.ndarray, q: np.ndarray, points: np.ndarray) -> np.ndarray:
     """[P] distance [m] from each point to the open polyline start -> q[0] -> ... (q: [m, 2])."""
-    poly = np.vstack([np.asarray(start, np.float64)[None], np.asarray(q, np.float64)])
-    a, b = poly[:-1], poly[1:]
-    if len(a) == 0:
-        return np.linalg.norm(points - poly[0], axis=1)
-    ab = b - a
-    t = np.einsum("sd,psd->ps", ab, points[:, None] - a[None]) / np.maximum(np.sum(ab * ab, 1), 1e-12)
-    closest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
-    return np.min(np.linalg.norm(points[:, None] - closest, axis=-1), axis=1)
+    if len(q) == 0:
+        return np.linalg.norm(points - np.asarray(start, np.float64), axis=1)
+    return segment_projections(start, q, points)[2].min(axis=1)

@@ -23,20 +23,20 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
-from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
-from mauav.physics.channel import mean_path_loss_db
-from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
-from mauav.physics.link import antenna_gain_dbi
+from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m
 from mauav.physics.turn_order import serve
+from mauav.planners.readability import link_matrix
 
 
 @jax.jit
-def _links(points: jax.Array, bd: jax.Array, gain_dbi: jax.Array, config: Config):
-    """[P, K] readable (C4 and C5) and rate R_k [bit/s] from each point."""
-    h = config.scenario.altitude_m
-    d = horizontal_distance_m(points[:, None, :], bd[None])
-    loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
-    return meets_sensitivity(loss, config.radio), data_rate_bps(loss, config.radio)
+def start_turn_times(xy: jax.Array, mask: jax.Array, bd: jax.Array, config: Config):
+    """(theta [K], phi [K] of each BD from ``xy`` [rad], [K] turning time [s] of serving ``mask``
+    when starting pointed at each BD, inf for BDs outside ``mask``)."""
+    d = horizontal_distance_m(xy, bd)
+    theta = elevation_rad(d, config.scenario.altitude_m)
+    phi = azimuth_rad(xy, bd)
+    t = jax.vmap(lambda t0, p0: serve(theta, phi, mask, t0, p0, config.ma)[1])(theta, phi)
+    return theta, phi, jnp.where(mask, t, jnp.inf)
 
 
 @jax.jit
@@ -44,11 +44,8 @@ def _turning(points: jax.Array, masks: jax.Array, bd: jax.Array, config: Config)
     """[H] least turning time [s] of serving ``masks`` [H, K] from ``points`` [H, 2]."""
 
     def one(xy, mask):
-        d = horizontal_distance_m(xy, bd)
-        theta = elevation_rad(d, config.scenario.altitude_m)
-        phi = azimuth_rad(xy, bd)
-        t = jax.vmap(lambda t0, p0: serve(theta, phi, mask, t0, p0, config.ma)[1])(theta, phi)
-        return jnp.where(jnp.sum(mask) > 1, jnp.min(jnp.where(mask, t, jnp.inf)), 0.0)
+        t = start_turn_times(xy, mask, bd, config)[2]
+        return jnp.where(jnp.sum(mask) > 1, jnp.min(t), 0.0)
 
     return jax.vmap(one)(points, masks)
 
@@ -65,20 +62,14 @@ class MissionModel:
         self.start = np.asarray(start, np.float64)
         self.k = len(self.bd)
         self.speed = float(config.scenario.speed_m_s)
+        self.antenna = antenna
         self.turns = antenna != "fpa"
-        self.gain = jnp.float32(antenna_gain_dbi(config, antenna))
         self._bd32 = jnp.asarray(self.bd, jnp.float32)
         self._turn_cache: dict[tuple[bytes, bytes], float] = {}
 
     def links(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """[P, K] readable and [P, K] read time S_k / R_k [s] (inf where unreadable)."""
-        pts = np.asarray(points, np.float32).reshape(-1, 2)
-        size = max(8, 1 << (len(pts) - 1).bit_length())
-        padded = np.zeros((size, 2), np.float32)
-        padded[: len(pts)] = pts
-        ok, rate = _links(jnp.asarray(padded), self._bd32, self.gain, self.config)
-        ok = np.asarray(ok)[: len(pts)]
-        rate = np.asarray(rate, np.float64)[: len(pts)]
+        ok, rate = link_matrix(points, self.bd, self.config, self.antenna)
         return ok, np.where(ok, self.bits[None] / np.maximum(rate, 1e-30), np.inf)
 
     def _turning(self, points: np.ndarray, masks: np.ndarray) -> np.ndarray:

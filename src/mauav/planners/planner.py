@@ -15,9 +15,10 @@ around it, r the largest horizontal distance at which C4 and C5 hold
    C5, ``readability.py``) says which unread BDs are read there, as in the
    environment; a visit whose BD is already read is dropped (the path only
    gets shorter).
-3. **Choice by mission time**: the few shortest tours found are flown
-   through the environment and the one with the least mission time (turning
-   and reading included) is kept.
+3. **Choice by mission time** (``mission.py``): the shortest tours found are
+   ranked by their mission time (turning and reading included); the best
+   three are refined by moving hover points while the mission time falls,
+   and the quickest is kept, its reads checked in the environment.
 4. **MA angles**: at each hover point the initial pointing is the BD that
    gives the least turning time under the configured serving order.
 
@@ -31,7 +32,6 @@ hover points. The output is a plan in
 import dataclasses
 import time
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -39,11 +39,9 @@ from mauav.config import Config
 from mauav.env import DataCollectionEnv, Layout
 from mauav.env.plan import plan_to_actions
 from mauav.env.rollout import rollout_actions
-from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m
 from mauav.physics.link import coverage_radius_m
-from mauav.physics.turn_order import serve
 from mauav.planners.cover import cover_hover_points
-from mauav.planners.mission import MissionModel
+from mauav.planners.mission import MissionModel, start_turn_times
 from mauav.planners.readability import readable_matrix
 from mauav.planners.search import EXHAUSTIVE_MAX, TourSearch
 from mauav.planners.tour import path_length
@@ -89,20 +87,15 @@ class PlanResult:
 
     def steps(self) -> list[dict[str, float]]:
         """The plan in ``mauav simulate``'s format (target hover points with MA angles)."""
-        return [
-            {"x_m": float(x), "y_m": float(y), "theta_init": float(t), "phi_init": float(p)}
-            for (x, y), t, p in zip(self.hover_xy_m, self.theta_init, self.phi_init, strict=True)
-        ]
+        return plan_steps(self.hover_xy_m, self.theta_init, self.phi_init)
 
 
-@jax.jit
-def _start_costs(xy: jax.Array, mask: jax.Array, bd: jax.Array, config: Config):
-    """Turning time of serving ``mask`` from ``xy`` when starting pointed at each BD."""
-    d = horizontal_distance_m(xy, bd)
-    theta = elevation_rad(d, config.scenario.altitude_m)
-    phi = azimuth_rad(xy, bd)
-    t = jax.vmap(lambda t0, p0: serve(theta, phi, mask, t0, p0, config.ma)[1])(theta, phi)
-    return theta, phi, jnp.where(mask, t, jnp.inf)
+def plan_steps(hover_xy: np.ndarray, theta: np.ndarray, phi: np.ndarray) -> list[dict[str, float]]:
+    """Target hover points [H, 2] with MA angles [H] in ``mauav simulate``'s step format."""
+    return [
+        {"x_m": float(x), "y_m": float(y), "theta_init": float(t), "phi_init": float(p)}
+        for (x, y), t, p in zip(hover_xy, theta, phi, strict=True)
+    ]
 
 
 def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -117,7 +110,7 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
     for h, xy in enumerate(hover):
         mask = readable[h] & ~read
         theta, phi, t = (
-            np.asarray(x) for x in _start_costs(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg)
+            np.asarray(x) for x in start_turn_times(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg)
         )
         best = int(np.argmin(t)) if mask.any() else None
         thetas.append(float(theta[best]) if best is not None else 0.0)
@@ -136,16 +129,13 @@ def _verified_hover_points(
     its own visit: the sequence is rebuilt with it until every BD is read.
     """
     keep_own = np.zeros(model.k, bool)
+    readable, _ = model.links(visits)
+    own_visit = np.eye(model.k, dtype=bool)[order]  # [K, K]: visit i is BD order[i]'s own
     for _ in range(model.k + 1):
-        readable, _ = model.links(visits)
-        readable = readable & ~keep_own[None] | np.eye(model.k, dtype=bool)[order] & keep_own[order][:, None]
-        kept, _ = model.walk(order, visits, readable)
+        # a BD that keeps its own visit counts as readable only there
+        kept, _ = model.walk(order, visits, readable & ~keep_own[None] | own_visit & keep_own[None])
         hover = visits[kept]
-        theta, phi = _initial_angles(env, params, hover)
-        steps = [
-            {"x_m": float(x), "y_m": float(y), "theta_init": float(t), "phi_init": float(p)}
-            for (x, y), t, p in zip(hover, theta, phi, strict=True)
-        ]
+        steps = plan_steps(hover, *_initial_angles(env, params, hover))
         traj, summary = rollout_actions(env, params, plan_to_actions(env, params, steps))
         if summary.all_read:
             return hover
@@ -163,7 +153,7 @@ def plan_mission(
     options = options or PlannerOptions()
     if options.method not in METHODS:
         raise ValueError(f"method = {options.method!r} is invalid: allowed is one of {', '.join(METHODS)}")
-    t0 = time.perf_counter()
+    started = time.perf_counter()
     sc = config.scenario
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
@@ -173,12 +163,11 @@ def plan_mission(
             f"the {antenna.upper()} can read no BD at all under this configuration (see mauav link-budget)"
         )
     limit = options.resolved_time_limit(sc.num_bds)
-    started = t0
     env = DataCollectionEnv(sc.num_bds, antenna)
     params = env.make_params(config, layout=layout)
-    method = options.method if contiguous else "cover"
-    if method == "cover":
-        hover = cover_hover_points(
+
+    def cover() -> np.ndarray:
+        return cover_hover_points(
             config,
             layout,
             antenna,
@@ -188,7 +177,10 @@ def plan_mission(
             options.seed,
             options.refine_passes,
         )
-        theta, phi = _initial_angles(env, params, hover)
+
+    method = options.method if contiguous else "cover"
+    if method == "cover":
+        hover = cover()
     else:
         search = TourSearch(
             bd_xy,
@@ -202,11 +194,11 @@ def plan_mission(
         model = MissionModel(config, bd_xy, np.asarray(layout.data_bits), start, antenna)
         search.warm_up()
         model.mission_time(np.arange(sc.num_bds), bd_xy)
-        t0 = time.perf_counter()  # the time limit is search time; compiling came before
+        search_start = time.perf_counter()  # the time limit is search time; compiling came before
         tours = search.run(0.7 * limit, keep=options.keep if sc.num_bds > EXHAUSTIVE_MAX else 10**6)
         # the shortest tours, refined for the mission time in the time left, best first
         ranked = sorted(tours, key=lambda t: model.mission_time(t.order, t.visits_xy_m))
-        refine_until = t0 + limit
+        refine_until = search_start + limit
         candidates = []
         for n, tour in enumerate(ranked[:3]):
             share = (refine_until - time.perf_counter()) / max(3 - n, 1)
@@ -219,10 +211,8 @@ def plan_mission(
         if len(hover) > config.mdp.max_steps:
             # more hover points than the episode allows: the cover plan has the fewest
             method = "cover"
-            hover = cover_hover_points(
-                config, layout, antenna, radius, 1.0, options.solver, options.seed, options.refine_passes
-            )
-        theta, phi = _initial_angles(env, params, hover)
+            hover = cover()
+    theta, phi = _initial_angles(env, params, hover)
     length = path_length(start, hover, np.arange(len(hover)))
     return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
 

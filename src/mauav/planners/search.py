@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from mauav.planners.cetsp import path_lengths, place_batches, warm_up
+from mauav.planners.cetsp import path_lengths, place_batches, segment_projections, warm_up
 from mauav.planners.tour import open_tour
 
 
@@ -84,7 +84,6 @@ class TourSearch:
         self.moves = window_moves(self.width)
         self.iters = iters
         self.rng = np.random.default_rng(seed)
-        self.seed = seed
         self.tour_solver = tour_solver
 
     def warm_up(self) -> None:
@@ -118,18 +117,14 @@ class TourSearch:
         the whole order is placed again.
         """
         poly = np.vstack([self.start[None], np.asarray(visits_xy, np.float64)])
-        a, ab = poly[:-1], np.diff(poly, axis=0)
-        inserted: dict[int, list[tuple[float, int, np.ndarray]]] = {i: [] for i in range(len(sequence))}
         members = set(sequence)
-        for k in range(self.k):
-            if k in members:
-                continue
-            t = np.clip(np.sum((self.bd[k] - a) * ab, 1) / np.maximum(np.sum(ab * ab, 1), 1e-12), 0.0, 1.0)
-            closest = a + t[:, None] * ab
-            dist = np.linalg.norm(closest - self.bd[k], axis=1)
-            touching = np.flatnonzero(dist <= self.radius + 1e-6)
-            seg = int(touching[0]) if len(touching) else int(np.argmin(dist))
-            inserted[seg].append((float(t[seg]), k, closest[seg]))
+        others = [k for k in range(self.k) if k not in members]
+        t, closest, dist = segment_projections(self.start, visits_xy, self.bd[others])
+        inserted: dict[int, list[tuple[float, int, np.ndarray]]] = {i: [] for i in range(len(sequence))}
+        for row, k in enumerate(others):
+            touching = np.flatnonzero(dist[row] <= self.radius + 1e-6)
+            seg = int(touching[0]) if len(touching) else int(np.argmin(dist[row]))
+            inserted[seg].append((float(t[row, seg]), k, closest[row, seg]))
         order, q0 = [], []
         for i, k in enumerate(sequence):
             for _, j, point in sorted(inserted[i], key=lambda e: e[0]):
