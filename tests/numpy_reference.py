@@ -1,6 +1,6 @@
 """An independent NumPy re-implementation of the paper's formulas (float64).
 
-Written from the paper and MODEL.md, not from the package, so that the JAX
+Written from the paper and docs/physics.md, not from the package, so that the JAX
 functions are checked against a second reading of the same equations.
 Numbers are the Table I defaults unless passed in.
 """

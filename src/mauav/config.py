@@ -1,10 +1,10 @@
 """Scenario configuration: frozen, validated dataclasses that are also JAX pytrees.
 
-One configuration mechanism serves the whole package (STYLE.md rule 4): the
+One configuration mechanism serves the whole package: the
 presets, the TOML scenario files and the command-line overrides all build the
 same :class:`Config`. Every Table I value is a field with its unit and source;
-every reading of ``shared/MODEL.md`` is a named option (a *meta* field, static
-under ``jax.jit``) with the default MODEL.md gives.
+every reading of the paper (docs/physics.md, "Readings of the paper") is a named
+option (a *meta* field, static under ``jax.jit``) with the default given there.
 
 Numeric fields are pytree leaves, so a jitted function can take a ``Config``
 as an ordinary argument and a change of a number does not recompile; option
@@ -112,7 +112,7 @@ OPTION_VALUES: dict[str, dict[str, tuple[Any, ...]]] = {
     "rotor": {"p0_includes_solidity": (True, False)},
     "mdp": {"move_mode": ("clip", "reject")},
 }
-"""Allowed values of every option (MODEL.md readings), by section and field."""
+"""Allowed values of every option (the readings of docs/physics.md), by section and field."""
 
 
 @_pytree_config
@@ -139,7 +139,7 @@ class ScenarioParams(_Section):
     data_max_mbit: float = 0.5
     """Upper bound of S_k [Mbit] (Sec. IV)."""
     battery_j: float | None = None
-    """E_tot [J] of constraint C6; None = unlimited (the paper gives no value, MODEL.md 13)."""
+    """E_tot [J] of constraint C6; None = unlimited (the paper gives no value, docs/physics.md reading 13)."""
 
     def _validate(self) -> None:
         if not isinstance(self.num_bds, int) or isinstance(self.num_bds, bool) or self.num_bds < 1:
@@ -206,7 +206,7 @@ class RadioParams(_Section):
     on_object_penalty: float = 0.0
     """Theta (Table I): a penalty in dB under 'db-losses', linear (>0) under 'linear'."""
     xi_db: float = -1.5
-    """xi [dB]: backscatter efficiency used when xi_model='given' (MODEL.md 4)."""
+    """xi [dB]: backscatter efficiency used when xi_model='given' (docs/physics.md reading 4)."""
     los_model: str = "al-hourani"
     """LoS probability: 'al-hourani' (elevation in degrees, default) or 'paper-literal'."""
     xi_model: str = "given"
@@ -249,7 +249,7 @@ class MAParams(_Section):
     azim_speed_rad_s: float = math.pi
     """v_phi [rad/s]: maximum azimuth angular speed (Table I)."""
     azimuth_wrap: bool = False
-    """Turn the short way round (|dphi| <= pi) if True; default as printed (MODEL.md 6)."""
+    """Turn the short way round (|dphi| <= pi) if True; default as printed (docs/physics.md reading 6)."""
     turn_order: str = "greedy"
     """Order of the BDs served at a hover point: 'greedy' (default), 'index' or 'optimal'."""
     optimal_order_max: int = 8
@@ -310,7 +310,7 @@ class RotorParams(_Section):
 
 @_pytree_config
 class MDPParams(_Section):
-    """Reward and episode settings of the MDP (Sec. III-B, Table I, MODEL.md 9-11)."""
+    """Reward and episode settings of the MDP (Sec. III-B, Table I, docs/physics.md readings 9-11)."""
 
     _SECTION = "mdp"
     _META = ("move_mode", "max_steps")
@@ -322,9 +322,9 @@ class MDPParams(_Section):
     gamma: float = 0.99
     """Discount factor [-] (Table I)."""
     max_steps: int = 50
-    """Step limit after which an episode is truncated (MODEL.md 11). Static: it sets scan lengths."""
+    """Step limit after which an episode is truncated (docs/physics.md reading 11). Static: it sets scan lengths."""
     move_mode: str = "clip"
-    """'clip' the new position to the square (default) or 'reject' the move (MODEL.md 9)."""
+    """'clip' the new position to the square (default) or 'reject' the move (docs/physics.md reading 9)."""
 
     def _validate(self) -> None:
         self._finite("reward_per_bd", "reward_finish")

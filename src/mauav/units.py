@@ -12,7 +12,7 @@ import jax.numpy as jnp
 from jax.typing import ArrayLike
 
 SPEED_OF_LIGHT_M_S = 3.0e8
-"""Speed of light [m/s], rounded as in the paper's setting (MODEL.md)."""
+"""Speed of light [m/s], rounded as in the paper's setting (docs/physics.md, Table I)."""
 
 BITS_PER_MBIT = 1.0e6
 """Bits in one megabit (data volumes S_k are given in Mbit, Table I)."""

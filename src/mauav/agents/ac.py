@@ -1,4 +1,4 @@
-"""The paper's "AC" baseline: a plain on-policy advantage actor-critic (MODEL.md 14).
+"""The paper's "AC" baseline: a plain on-policy advantage actor-critic (docs/physics.md reading 14).
 
 A2C-like: parallel environments, n-step returns, a Gaussian policy with a
 state-independent log standard deviation, a separate value network, one

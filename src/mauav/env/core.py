@@ -1,6 +1,6 @@
 """The data-collection MDP (paper Sec. III-B) as a gymnax environment.
 
-One step (MODEL.md 6-13):
+One step (docs/physics.md readings 6-13):
 
 1. the action in [-1, 1]^d is clipped and mapped to physical units:
    a_f in [0, 1], a_r in [0, 2 pi], and for the MA theta_init in [0, pi/2],
@@ -172,7 +172,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         """One transition from a physical action (no auto-reset); returns obs, state, reward, terminated, info."""
         cfg = params.config
         sc = cfg.scenario
-        # -- move (MODEL.md 9)
+        # -- move (docs/physics.md reading 9)
         d_u = jnp.clip(act.a_f, 0.0, 1.0) * sc.max_move_m
         target = state.uav_xy_m + d_u * jnp.stack([jnp.cos(act.a_r), jnp.sin(act.a_r)])
         inside = jnp.all((target >= 0.0) & (target <= sc.side_m))
@@ -183,12 +183,12 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         flown_m = horizontal_distance_m(state.uav_xy_m, new_xy)
         fly_time_s = flown_m / sc.speed_m_s
 
-        # -- who is read (MODEL.md 7)
+        # -- who is read (docs/physics.md reading 7)
         layout = state.layout
         served, theta, phi, d_h, t_read = self._link(state, new_xy, params)
         read_time = jnp.sum(t_read)
 
-        # -- MA turns (MODEL.md 6)
+        # -- MA turns (docs/physics.md reading 6)
         if self.antenna == "ma":
             theta0 = jnp.clip(act.theta_init, 0.0, HALF_PI)
             phi0 = jnp.mod(act.phi_init, TWO_PI)
@@ -197,7 +197,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             sequence = -jnp.ones(self.num_bds, jnp.int32)
             ma_time = ma_energy = jnp.zeros((), jnp.float32)
 
-        # -- accounting (MODEL.md 13)
+        # -- accounting (docs/physics.md reading 13)
         energy = mission_energy(fly_time_s, read_time, ma_time, ma_energy, cfg)
         step_energy = jnp.stack([energy.flight_j, energy.hover_j, energy.comm_j, energy.ma_j])
         read = state.read | served
@@ -209,7 +209,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         if sc.battery_j is not None:
             battery_empty = jnp.sum(energy_so_far) > sc.battery_j
 
-        # -- reward (MODEL.md 10)
+        # -- reward (docs/physics.md reading 10)
         reward = (
             cfg.mdp.reward_per_bd * n_served
             + cfg.mdp.reward_finish * all_read.astype(jnp.float32)
@@ -252,7 +252,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
     ) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
         """At hover point ``xy_m``: (served [K] bool, theta [K] rad, phi [K] rad, read time [K] s).
 
-        ``served`` are the unread BDs that meet C4 and C5 there (MODEL.md 7);
+        ``served`` are the unread BDs that meet C4 and C5 there (docs/physics.md reading 7);
         the read time is S_k / R_k for them and 0 for the others.
         """
         served, theta, phi, _, t_read = self._link(state, xy_m, params)
@@ -275,12 +275,12 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         return jnp.all(state.read) | state.battery_empty
 
     def is_truncated(self, state: EnvState, params: EnvParams) -> jax.Array:
-        """Step limit reached without the episode having terminated (MODEL.md 11)."""
+        """Step limit reached without the episode having terminated (docs/physics.md reading 11)."""
         return (state.time >= params.config.mdp.max_steps) & ~self.is_terminated(state, params)
 
     # ------------------------------------------------------------------ observation
     def get_obs(self, state: EnvState, params: EnvParams, key: jax.Array | None = None) -> jax.Array:
-        """[x/L, y/L, read flags (K), azimuths/2pi (K), horizontal distances/d_max (K)] (MODEL.md 12)."""
+        """[x/L, y/L, read flags (K), azimuths/2pi (K), horizontal distances/d_max (K)] (docs/physics.md reading 12)."""
         bd = state.layout.bd_xy_m
         phi = azimuth_rad(state.uav_xy_m, bd)
         d_h = horizontal_distance_m(state.uav_xy_m, bd)

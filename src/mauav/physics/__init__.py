@@ -1,7 +1,7 @@
 """Pure JAX physics of the MA-UAV backscatter data-collection system (paper Sec. II).
 
 Every function takes arrays and configuration sections and returns arrays; it
-knows nothing of environments or learning (STYLE.md rule 1). All are jit- and
+knows nothing of environments or learning (it sits below both). All are jit- and
 vmap-safe.
 """
 

@@ -5,7 +5,7 @@ One turn from (theta_prev, phi_prev) to (theta_k, phi_k) takes::
     t_MA = max(|dtheta| / v_theta, |dphi| / v_phi)            [s]
     E_MA = (P_base + zeta |dtheta| + kappa |dphi|) t_MA        [J]
 
-|dphi| is taken as printed (up to 2 pi) unless ``ma.azimuth_wrap`` (MODEL.md 6).
+|dphi| is taken as printed (up to 2 pi) unless ``ma.azimuth_wrap`` (docs/physics.md reading 6).
 """
 
 import jax.numpy as jnp

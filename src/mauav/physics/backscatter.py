@@ -1,6 +1,6 @@
 """Monostatic backscatter link budget, constraints C4/C5 and rate (paper Sec. II-C).
 
-With |h|^2 = 10^(-Lbar/10) (MODEL.md 3)::
+With |h|^2 = 10^(-Lbar/10) (docs/physics.md reading 3)::
 
     P_r^BD = P_c |h|^2,   P_r^TR = xi P_c |h|^4,
     R_k    = B log2(1 + xi P_c |h|^4 / N_0),   t_BC,k = S_k / R_k.
@@ -16,7 +16,7 @@ from mauav.units import db_to_linear, linear_to_db, watt_to_dbm
 
 
 def backscatter_efficiency_db(radio: RadioParams) -> jnp.ndarray:
-    """xi [dB] (MODEL.md 4; Griffin & Durgin 2009, xi = chi^2 M / Theta^2).
+    """xi [dB] (docs/physics.md reading 4; Griffin & Durgin 2009, xi = chi^2 M / Theta^2).
 
     - ``"given"`` (preset 'paper'): ``radio.xi_db`` (-1.5 dB by default).
     - ``"db-losses"``: chi, M, Theta read as losses in dB: ``-(2 chi + M + 2 Theta)``;

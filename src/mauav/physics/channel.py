@@ -1,6 +1,6 @@
 """Probabilistic LoS/NLoS air-to-ground channel (paper Sec. II-B; Al-Hourani et al. 2014).
 
-Mean path loss (MODEL.md 2), in dB::
+Mean path loss (docs/physics.md reading 2), in dB::
 
     Lbar = rho_LoS L_LoS + (1 - rho_LoS) L_NLoS,
     L_X  = 20 log10(4 pi r / lambda) - G_TR_dBi - G_BD_dBi + eta_X.
@@ -16,7 +16,7 @@ from mauav.units import db_to_linear, wavelength_m
 def los_probability(elevation: ArrayLike, radio: RadioParams) -> jnp.ndarray:
     """rho_LoS [-] of a link at elevation ``elevation`` [rad].
 
-    ``radio.los_model == "al-hourani"`` (default, MODEL.md 1): the standard
+    ``radio.los_model == "al-hourani"`` (default, docs/physics.md reading 1): the standard
     form with the elevation in degrees, ``1 / (1 + a exp(-b (theta_deg - a)))``.
     ``"paper-literal"``: the paper's printed form, ``1 / (1 + a exp(-b (pi/2 - theta - a)))``
     with theta in radians.
@@ -46,5 +46,5 @@ def mean_path_loss_db(
 
 
 def power_gain(path_loss_db: ArrayLike) -> jnp.ndarray:
-    """|h|^2 = 10^(-Lbar/10) [-] (MODEL.md 2)."""
+    """|h|^2 = 10^(-Lbar/10) [-] (docs/physics.md reading 2)."""
     return db_to_linear(-jnp.asarray(path_loss_db))

@@ -1,4 +1,4 @@
-"""Mission energy from its parts (paper Sec. II-E, constraint C6; MODEL.md 13)::
+"""Mission energy from its parts (paper Sec. II-E, constraint C6; docs/physics.md reading 13)::
 
 E = P_f(v_u) T_f + P_f(0) (T_BC + T_MA) + P_BC T_BC + sum_turns E_MA.
 """

@@ -24,7 +24,7 @@ def elevation_rad(horizontal_m: ArrayLike, altitude_m: ArrayLike) -> jnp.ndarray
 
 
 def azimuth_rad(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike) -> jnp.ndarray:
-    """phi_k = atan2(dy, dx) mod 2 pi [rad] in [0, 2 pi), eq. (2) (MODEL.md 6)."""
+    """phi_k = atan2(dy, dx) mod 2 pi [rad] in [0, 2 pi), eq. (2) (docs/physics.md reading 6)."""
     delta = jnp.asarray(bd_xy_m) - jnp.asarray(uav_xy_m)
     phi = jnp.arctan2(delta[..., 1], delta[..., 0])
     return jnp.mod(phi, TWO_PI)

@@ -3,7 +3,7 @@
 P_f(v) = P0 (1 + 3 v^2 / v_tip^2)
        + P1 (sqrt(1 + v^4 / (4 v0^4)) - v^2 / (2 v0^2))^(1/2)
        + Xi rho s A v^3 / 2,
-P0 = (mu / 8) rho s A omega^3 R^3   (s included by default, MODEL.md 5),
+P0 = (mu / 8) rho s A omega^3 R^3   (s included by default, docs/physics.md reading 5),
 P1 = (1 + iota) W^(3/2) / sqrt(2 rho A).
 """
 

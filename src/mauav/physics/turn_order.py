@@ -1,4 +1,4 @@
-"""Order in which the MA serves the qualified BDs at one hover point (MODEL.md 6).
+"""Order in which the MA serves the qualified BDs at one hover point (docs/physics.md reading 6).
 
 The antenna starts at (theta_init, phi_init) and turns to each qualified BD
 in turn. Three orders, all jit- and vmap-safe with K fixed:
