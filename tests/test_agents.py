@@ -10,13 +10,14 @@ from click.testing import CliRunner
 
 import hand_episodes as hand
 from mauav.agents.ac import ACConfig
-from mauav.agents.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mauav.agents.networks import TwinCritic, ValueNet
-from mauav.agents.runner import RunSpec, agent_config_dict, build, load_run_state, train_run
+from mauav.agents.registry import get_algorithm
 from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
 from mauav.cli import main
 from mauav.env import DataCollectionEnv
+from mauav.experiments.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from mauav.experiments.training_run import RunSpec, build, load_run_state, train_run
 from mauav.policy import LearnedPolicy
 from probe_envs import ProbeEnv
 
@@ -174,7 +175,7 @@ def small_spec(algo="sac", seeds=2):
     return RunSpec(
         algo=algo,
         antenna="ma",
-        agent=agent_config_dict(agent),
+        agent=get_algorithm(algo).config_dict(agent),
         scenario=hand.config().to_dict(),
         layout_seed=3,
         seeds=seeds,
@@ -240,7 +241,7 @@ def test_train_then_evaluate_cli(tmp_path, algo, antenna):
         "scenario.num_bds=5",
     ]
     if algo == "sac":
-        args += ["--agent-set", "learning_starts=500", "--agent-set", "buffer_size=5000"]
+        args += ["--set", "sac.learning_starts=500", "--set", "sac.buffer_size=5000"]
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     assert (out / "checkpoint.msgpack").is_file() and (out / "metrics.csv").is_file()
@@ -250,13 +251,19 @@ def test_train_then_evaluate_cli(tmp_path, algo, antenna):
     assert set(data) == {"seed0", "seed1"} and data["seed0"]["num_bds"] == 5
     report = json.loads((out / "evaluation.json").read_text())
     assert len(report["seed0"]["trajectory"]["positions_m"]) == data["seed0"]["steps"] + 1
+    viewed = CliRunner().invoke(main, ["view", str(out)])
+    assert viewed.exit_code == 0 and "2 mission(s)" in viewed.output and (out / "mission.html").is_file()
     again = CliRunner().invoke(main, args)
     assert again.exit_code != 0 and "--resume" in again.output
 
 
 def test_train_cli_bad_input(tmp_path):
-    result = CliRunner().invoke(main, ["train", "--agent-set", "batchsize=3", "--out", str(tmp_path / "x")])
+    result = CliRunner().invoke(main, ["train", "--set", "sac.batchsize=3", "--out", str(tmp_path / "x")])
     assert result.exit_code != 0 and "did you mean 'batch_size'" in result.output
+    result = CliRunner().invoke(main, ["train", "--set", "sac.tau=2", "--out", str(tmp_path / "x")])
+    assert result.exit_code == 2 and "sac.tau = 2.0 is invalid" in result.output
+    result = CliRunner().invoke(main, ["plan", "--set", "sac.tau=0.1", "--layout-seed", "0"])
+    assert result.exit_code == 2 and "train" in result.output
     result = CliRunner().invoke(main, ["train", "--resume", "--out", str(tmp_path / "none")])
     assert result.exit_code != 0 and "nothing to resume" in result.output
     (tmp_path / "bad").mkdir()

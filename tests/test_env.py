@@ -317,8 +317,10 @@ def test_simulate_cli_reproduces_hand_episodes(tmp_path, antenna, plan, expect):
     data = json.loads(result.output)
     assert data["all_read"] and data["mission_time_s"] == pytest.approx(expect["mission_time_s"], abs=1e-3)
     assert data["distance_m"] == pytest.approx(expect["distance_m"], rel=1e-5)
-    text = CliRunner().invoke(main, args[:-1])
+    text = CliRunner().invoke(main, [*args[:-1], "--save-trajectory", str(tmp_path / "flown.json")])
     assert "all BDs read" in text.output and f"{expect['mission_time_s']:.2f} s" in text.output
+    viewed = CliRunner().invoke(main, ["view", str(tmp_path / "flown.json")])
+    assert viewed.exit_code == 0 and (tmp_path / "flown.html").read_text().count('class="bd"') == 3
 
 
 def test_simulate_cli_errors_are_one_line(tmp_path):

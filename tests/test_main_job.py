@@ -21,13 +21,22 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
         "nearest neighbour + MA",
     }
     assert results["methods"]["planner + MA"]["all_read"]
-    for name in ("REPORT.md", "trajectories.png", "trajectories.pdf", "sac-ma/checkpoint.msgpack"):
+    for name in ("REPORT.md", "trajectories.png", "trajectories.pdf", "mission.html"):
         assert (out / name).is_file()
+    page = (out / "mission.html").read_text()
+    assert (
+        page.count('<path class="path" data-method=') == 5
+        and "(mission.html)" in (out / "REPORT.md").read_text()
+    )
+    viewed = CliRunner().invoke(main, ["view", str(out), "--out", str(tmp_path / "again.html")])
+    assert viewed.exit_code == 0 and "5 mission(s)" in viewed.output
+    checkpoints = sorted(out.glob("jobs/*/run/checkpoint.msgpack"))
+    assert len(checkpoints) == 2  # SAC + MA and SAC + FPA, run as the reproduction's jobs
     report = (out / "REPORT.md").read_text()
     assert "| planner + MA | yes |" in report and "lower bound (MA)" in report
     assert "SAC + FPA" in result.output
     # a second run finds the finished training runs and does not train again
-    mtime = (out / "sac-ma" / "checkpoint.msgpack").stat().st_mtime
+    mtimes = [c.stat().st_mtime for c in checkpoints]
     again = CliRunner().invoke(main, args)
     assert again.exit_code == 0, again.output
-    assert (out / "sac-ma" / "checkpoint.msgpack").stat().st_mtime == mtime
+    assert [c.stat().st_mtime for c in checkpoints] == mtimes

@@ -40,6 +40,9 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     assert (out / "figures" / "fig5_trajectories.png").is_file() and (
         out / "figures" / "fig5_trajectories.pdf"
     ).is_file()
+    viewed = CliRunner().invoke(main, ["view", str(out)])
+    assert viewed.exit_code == 0 and "6 mission(s)" in viewed.output, viewed.output
+    assert (out / "mission.html").read_text().count('<path class="path" data-method=') == 6
     # a rerun skips every finished job
     again = CliRunner().invoke(main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet"])
     assert "0 job(s) run" in again.output

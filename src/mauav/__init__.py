@@ -16,11 +16,13 @@ def _register() -> None:
     # Gymnasium ids resolve lazily: the entry point imports JAX only on make().
     import gymnasium
 
-    for antenna in ("ma", "fpa"):
-        env_id = f"mauav/MAUAV-{antenna.upper()}-v0"
+    from mauav.physics.antennas import ANTENNAS
+
+    for model in ANTENNAS.values():
+        env_id = f"mauav/MAUAV-{model.label}-v0"
         if env_id not in gymnasium.registry:
             gymnasium.register(
-                id=env_id, entry_point="mauav.env.gym:GymnasiumEnv", kwargs={"antenna": antenna}
+                id=env_id, entry_point="mauav.env.gym:GymnasiumEnv", kwargs={"antenna": model.name}
             )
 
 

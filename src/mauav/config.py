@@ -233,7 +233,7 @@ class RadioParams(_Section):
 
 @_pytree_config
 class MAParams(_Section):
-    """Movable-antenna reorientation time and power (Sec. II-D, eqs. MApower, t_MA)."""
+    """Movable-antenna reorientation time and power (Sec. II-D, eqs. (13)-(14))."""
 
     _SECTION = "ma"
     _META = ("azimuth_wrap", "turn_order", "optimal_order_max")
@@ -264,7 +264,7 @@ class MAParams(_Section):
 
 @_pytree_config
 class RotorParams(_Section):
-    """Rotary-wing propulsion power model (eq. 9; Zeng et al. 2019; Table I)."""
+    """Rotary-wing propulsion power model (eqs. (11)-(12); Zeng et al. 2019; Table I)."""
 
     _SECTION = "rotor"
     _META = ("p0_includes_solidity",)
@@ -365,7 +365,7 @@ class Config:
         for key, value in overrides.items():
             section, _, name = key.partition(".")
             _check_key(section, name, key)
-            grouped.setdefault(section, {})[name] = _coerce(SECTIONS[section], name, value, key)
+            grouped.setdefault(section, {})[name] = coerce_field(SECTIONS[section], name, value, key)
         changes = {
             section: dataclasses.replace(getattr(self, section), **values)
             for section, values in grouped.items()
@@ -412,11 +412,29 @@ def _check_key(section: str, name: str, key: str) -> None:
         raise ConfigError(_unknown_message(key, _all_keys(), "key"))
 
 
-def _coerce(cls: type, name: str, value: Any, key: str) -> Any:
-    """Parse ``value`` (possibly a command-line string) to the type of ``cls.name``."""
+def coerce_field(cls: type, name: str, value: Any, key: str) -> Any:
+    """Parse ``value`` (possibly a command-line string) to the type of dataclass field ``cls.name``.
+
+    Used for the scenario sections and for the agents' hyperparameters alike;
+    ``key`` (e.g. ``"sac.hidden"``) names the field in error messages.
+    """
     hint = typing.get_type_hints(cls)[name]
+    if typing.get_origin(hint) is tuple:
+        item = typing.get_args(hint)[0]
+        if isinstance(value, str):
+            text = value.strip().strip("[]()")
+            parts = [p for p in text.replace(",", " ").split() if p]
+        elif isinstance(value, list | tuple):
+            parts = list(value)
+        else:
+            raise ConfigError(f"{key} = {value!r} is invalid: allowed is a list, e.g. 64,64")
+        return tuple(_coerce_scalar(item, False, p, key) for p in parts)
     optional = type(None) in typing.get_args(hint)
     base = next((t for t in typing.get_args(hint) if t is not type(None)), hint)
+    return _coerce_scalar(base, optional, value, key)
+
+
+def _coerce_scalar(base: type, optional: bool, value: Any, key: str) -> Any:
     if isinstance(value, str):
         text = value.strip()
         if optional and text.lower() in ("none", "null", ""):
@@ -442,8 +460,6 @@ def _coerce(cls: type, name: str, value: Any, key: str) -> Any:
     if base is int and _is_concrete_number(value) and float(value).is_integer():
         return int(value)
     if base is bool and isinstance(value, bool):
-        return value
-    if base is str and isinstance(value, str):
         return value
     allowed = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}[base]
     raise ConfigError(f"{key} = {value!r} is invalid: allowed is {allowed}")

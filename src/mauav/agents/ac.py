@@ -23,7 +23,17 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
-from mauav.agents.common import EpisodeStats, IterationMetrics, episode_stats_init, merge, track_episodes
+from mauav.agents.common import (
+    EpisodeStats,
+    IterationMetrics,
+    check_hyperparameters,
+    episode_stats_init,
+    integer,
+    merge,
+    number,
+    track_episodes,
+    widths,
+)
 from mauav.agents.networks import MLP, ValueNet
 
 
@@ -55,12 +65,28 @@ class ACConfig:
     """Rewards are multiplied by this for learning."""
 
     def __post_init__(self) -> None:
-        for name in ("total_steps", "num_envs", "n_steps"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} = {value!r} is invalid: allowed is an integer >= 1")
-        if not 0 <= self.gamma <= 1 or self.learning_rate <= 0 or self.reward_scale <= 0:
-            raise ValueError("ac: gamma must be in [0, 1], learning_rate and reward_scale > 0")
+        check_hyperparameters(
+            self,
+            "ac",
+            {
+                "total_steps": integer(1),
+                "num_envs": integer(1, 4096),
+                "n_steps": integer(1, 10_000),
+                "hidden": widths(),
+                "gamma": number(0, 1),
+                "learning_rate": number(0, 1, low_open=True),
+                "value_coef": number(0, 1e3),
+                "entropy_coef": number(0, 1e3),
+                "max_grad_norm": number(0, 1e6, low_open=True),
+                "init_log_std": number(-20, 5),
+                "reward_scale": number(0, 1e3, low_open=True),
+            },
+        )
+
+    @property
+    def steps_per_iteration(self) -> int:
+        """Environment steps (all parallel envs) of one rollout."""
+        return self.num_envs * self.n_steps
 
 
 @struct.dataclass
@@ -145,7 +171,7 @@ def make_ac(config: ACConfig, env, env_params):
         )
         updates, opt = tx.update(grads, ts.opt, ts.params)
         ts = ts.replace(params=optax.apply_updates(ts.params, updates), opt=opt, key=key)
-        metrics = merge(finished).with_losses(jnp.stack([loss_pi, loss_v, entropy]), entropy)
+        metrics = merge(finished).with_learner(jnp.stack([loss_pi, loss_v, entropy]))
         return ts, metrics
 
     def act(params, obs: jax.Array, key: jax.Array | None = None) -> jax.Array:
@@ -154,7 +180,3 @@ def make_ac(config: ACConfig, env, env_params):
         return jnp.clip(policy.apply(params["policy"], obs), -1.0, 1.0)
 
     return init, iteration, act
-
-
-def iterations_for(config: ACConfig) -> int:
-    return max(1, config.total_steps // (config.num_envs * config.n_steps))

@@ -1,8 +1,69 @@
 """Episode bookkeeping and metrics shared by the agents (pure JAX)."""
 
+import math
+import numbers
+from collections.abc import Callable
+from typing import Any
+
 import jax
 import jax.numpy as jnp
 from flax import struct
+
+from mauav.config import ConfigError
+
+Rule = tuple[Callable[[Any], bool], str]
+"""A hyperparameter's check and the text naming what is allowed."""
+
+
+def _number(ok: Callable[[float], bool]) -> Callable[[Any], bool]:
+    def check(v: Any) -> bool:
+        return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and ok(float(v))
+
+    return check
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def integer(low: int, high: int | None = None) -> Rule:
+    """An integer in [low, high]."""
+    text = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+
+    def ok(v: Any) -> bool:
+        return _is_int(v) and v >= low and (high is None or v <= high)
+
+    return ok, text
+
+
+def number(low: float, high: float, low_open: bool = False) -> Rule:
+    """A finite number in [low, high] (or (low, high] with ``low_open``)."""
+    bracket = "(" if low_open else "["
+    check = _number(lambda v: (v > low if low_open else v >= low) and v <= high)
+    return check, f"a number in {bracket}{low:g}, {high:g}]"
+
+
+def widths() -> Rule:
+    """A non-empty sequence of layer widths in [1, 4096]."""
+
+    def ok(v: Any) -> bool:
+        return len(v) > 0 and all(_is_int(w) and 1 <= w <= 4096 for w in v)
+
+    return ok, "a non-empty list of integers in [1, 4096]"
+
+
+def check_hyperparameters(config: Any, section: str, rules: dict[str, Rule]) -> None:
+    """Raise one :class:`ConfigError` line for the first field of ``config`` that breaks its rule."""
+    for name, (ok, allowed) in rules.items():
+        value = getattr(config, name)
+        if value is None and name in getattr(config, "_OPTIONAL", ()):
+            continue
+        try:
+            good = ok(value)
+        except TypeError:
+            good = False
+        if not good:
+            raise ConfigError(f"{section}.{name} = {value!r} is invalid: allowed is {allowed}")
 
 
 @struct.dataclass
@@ -26,11 +87,14 @@ class IterationMetrics:
     distance_sum: jax.Array  # sum of their distances [m]
     all_read: jax.Array  # how many of them read every BD
     all_read_time_sum: jax.Array  # sum of mission times of those that read every BD [s]
-    losses: jax.Array  # [3] algorithm-specific losses (zeros before learning starts)
-    alpha: jax.Array  # SAC temperature (or AC entropy of the policy)
+    learner: jax.Array  # [n] the algorithm's learner metrics, named by its registry entry
+    learned: jax.Array  # iterations in which the learner updated (learner is their mean)
 
-    def with_losses(self, losses: jax.Array, alpha: jax.Array) -> "IterationMetrics":
-        return self.replace(losses=losses, alpha=alpha)
+    def with_learner(self, values: jax.Array, learned: jax.Array | bool = True) -> "IterationMetrics":
+        """Attach this iteration's learner metrics (``learned`` False: no update happened)."""
+        return self.replace(
+            learner=jnp.asarray(values, jnp.float32), learned=jnp.asarray(learned, jnp.float32)
+        )
 
 
 def track_episodes(stats: EpisodeStats, reward, terminated, truncated, info):
@@ -45,16 +109,16 @@ def track_episodes(stats: EpisodeStats, reward, terminated, truncated, info):
         distance_sum=jnp.sum(jnp.where(done, info["episode_distance_m"], 0.0)),
         all_read=jnp.sum(all_read).astype(jnp.float32),
         all_read_time_sum=jnp.sum(jnp.where(all_read, info["episode_mission_time_s"], 0.0)),
-        losses=jnp.zeros(3),
-        alpha=jnp.zeros(()),
+        learner=jnp.zeros(0),
+        learned=jnp.zeros(()),
     )
     return EpisodeStats(running_return=jnp.where(done, 0.0, running)), finished
 
 
 def merge(metrics: IterationMetrics, axis: int = 0) -> IterationMetrics:
-    """Combine a stack of iteration metrics: sums add up, losses and alpha are averaged."""
+    """Combine a stack of iteration metrics: sums add up, learner metrics are averaged over updates."""
     total = jax.tree.map(lambda x: jnp.sum(x, axis=axis), metrics)
-    learned = jnp.any(metrics.losses != 0, axis=-1)
-    count = jnp.maximum(jnp.sum(learned, axis=axis), 1)
-    losses = jnp.sum(metrics.losses, axis=axis) / count[..., None]
-    return total.replace(losses=losses, alpha=jnp.mean(metrics.alpha, axis=axis))
+    weights = jnp.expand_dims(metrics.learned, -1)
+    count = jnp.maximum(jnp.sum(metrics.learned, axis=axis), 1.0)
+    learner = jnp.sum(metrics.learner * weights, axis=axis) / count[..., None]
+    return total.replace(learner=learner)

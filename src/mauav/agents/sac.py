@@ -4,27 +4,37 @@ Read top to bottom: the hyperparameters, the training state, one gradient
 update (critic, actor, temperature, target networks), one environment
 iteration (act, step, store, update), and ``make_train``.
 
-Equations (paper Sec. III-C):
+Equations (paper Sec. III-C; the objective with entropy is eq. (20)):
 
 - critic target  y = r + gamma (1 - terminated) (min_i Q_target_i(s', a') - alpha log pi(a'|s')),
-  a' ~ pi(.|s'); the bootstrap goes through truncation but not termination;
+  a' ~ pi(.|s') (eq. (21)); the bootstrap goes through truncation but not termination;
 - critic loss    sum_i E[(Q_i(s, a) - y)^2];
-- actor loss     E[alpha log pi(a|s) - min_i Q_i(s, a)], a ~ pi(.|s) reparameterised;
-- temperature    J(alpha) = E[-alpha (log pi(a|s) + H_target)], H_target = -dim(A);
+- actor loss     E[alpha log pi(a|s) - min_i Q_i(s, a)], a ~ pi(.|s) reparameterised (eq. (22));
+- temperature    J(alpha) = E[-alpha (log pi(a|s) + H_target)], H_target = -dim(A) (eq. (23));
 - targets        theta'_i <- tau theta_i + (1 - tau) theta'_i.
 """
 
 import dataclasses
-from typing import Any
+from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
 import optax
 from flax import struct
 
-from mauav.agents.common import EpisodeStats, IterationMetrics, episode_stats_init, track_episodes
+from mauav.agents.common import (
+    EpisodeStats,
+    IterationMetrics,
+    check_hyperparameters,
+    episode_stats_init,
+    integer,
+    number,
+    track_episodes,
+    widths,
+)
 from mauav.agents.networks import GaussianActor, TwinCritic, squashed_sample
 from mauav.agents.replay import Replay, replay_add, replay_init, replay_sample
+from mauav.config import ConfigError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,29 +72,43 @@ class SACConfig:
     reward_scale: float = 0.01
     """Rewards (seconds, up to ~1,500 per episode) are multiplied by this for learning."""
 
+    _OPTIONAL: ClassVar[tuple[str, ...]] = ("target_entropy",)
+
     def __post_init__(self) -> None:
-        _positive_ints(self, "total_steps", "num_envs", "batch_size", "buffer_size")
-        if self.updates_per_step <= 0 or self.reward_scale <= 0 or not 0 < self.tau <= 1:
-            raise ValueError("sac: updates_per_step and reward_scale must be > 0 and tau in (0, 1]")
-        if not 0 <= self.gamma <= 1:
-            raise ValueError(f"sac.gamma = {self.gamma} is invalid: allowed is [0, 1]")
+        check_hyperparameters(
+            self,
+            "sac",
+            {
+                "total_steps": integer(1),
+                "num_envs": integer(1, 4096),
+                "updates_per_step": number(0, 64, low_open=True),
+                "hidden": widths(),
+                "gamma": number(0, 1),
+                "tau": number(0, 1, low_open=True),
+                "actor_lr": number(0, 1, low_open=True),
+                "critic_lr": number(0, 1, low_open=True),
+                "alpha_lr": number(0, 1, low_open=True),
+                "init_alpha": number(0, 1e3, low_open=True),
+                "target_entropy": number(-1e3, 1e3),
+                "batch_size": integer(1, 1 << 16),
+                "buffer_size": integer(1),
+                "learning_starts": integer(0),
+                "reward_scale": number(0, 1e3, low_open=True),
+            },
+        )
         if self.buffer_size % self.num_envs:
-            raise ValueError(
-                f"sac.buffer_size = {self.buffer_size} must be a multiple of num_envs = {self.num_envs}"
+            raise ConfigError(
+                f"sac.buffer_size = {self.buffer_size} is invalid: allowed is a multiple of num_envs = {self.num_envs}"
             )
-        if self.learning_starts < 0:
-            raise ValueError(f"sac.learning_starts = {self.learning_starts} is invalid: allowed is >= 0")
 
     @property
     def updates_per_iteration(self) -> int:
         return max(1, round(self.updates_per_step * self.num_envs))
 
-
-def _positive_ints(cfg: Any, *names: str) -> None:
-    for name in names:
-        value = getattr(cfg, name)
-        if not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} = {value!r} is invalid: allowed is an integer >= 1")
+    @property
+    def steps_per_iteration(self) -> int:
+        """Environment steps (all parallel envs) of one iteration."""
+        return self.num_envs
 
 
 @struct.dataclass
@@ -237,7 +261,7 @@ def make_sac(config: SACConfig, env, env_params):
         ready = steps_before + n >= max(config.learning_starts, config.batch_size)
         learner, losses = jax.lax.cond(ready, learn, lambda lr: (lr, jnp.zeros(3)), learner)
         ts = learner.replace(replay=replay, env_state=env_state)
-        metrics = finished.with_losses(losses, jnp.exp(ts.log_alpha))
+        metrics = finished.with_learner(jnp.concatenate([losses, jnp.exp(ts.log_alpha)[None]]), ready)
         return ts, metrics
 
     def act(actor_params, obs: jax.Array, key: jax.Array | None = None) -> jax.Array:
@@ -247,8 +271,3 @@ def make_sac(config: SACConfig, env, env_params):
         return jnp.tanh(mean)
 
     return init, iteration, act
-
-
-def iterations_for(config: SACConfig) -> int:
-    """Number of iterations that make up ``config.total_steps`` environment steps."""
-    return max(1, config.total_steps // config.num_envs)

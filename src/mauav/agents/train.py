@@ -12,47 +12,8 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from mauav.agents import ac, sac
 from mauav.agents.common import IterationMetrics, merge
-
-ALGORITHMS = ("sac", "ac")
-
-
-def config_class(algo: str) -> type:
-    if algo == "sac":
-        return sac.SACConfig
-    if algo == "ac":
-        return ac.ACConfig
-    raise ValueError(f"algo = {algo!r} is invalid: allowed is 'sac' or 'ac'")
-
-
-def make_agent_config(algo: str, values: dict[str, Any]) -> Any:
-    """The SACConfig or ACConfig of ``values``; unknown fields name the closest valid one."""
-    import difflib
-
-    from mauav.config import ConfigError
-
-    cls = config_class(algo)
-    names = sorted(f.name for f in dataclasses.fields(cls))
-    for key in values:
-        if key not in names:
-            close = difflib.get_close_matches(key, names, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(f"unknown {algo} hyperparameter {key!r}{hint}")
-    values = dict(values)
-    if "hidden" in values:
-        values["hidden"] = tuple(values["hidden"])
-    try:
-        return cls(**values)
-    except TypeError as err:
-        raise ConfigError(f"{algo} hyperparameters: {err}") from None
-
-
-def steps_per_iteration(config: Any) -> int:
-    """Environment steps (all parallel envs) taken by one agent iteration."""
-    if isinstance(config, sac.SACConfig):
-        return config.num_envs
-    return config.num_envs * config.n_steps
+from mauav.agents.registry import algorithm_of
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,14 +37,9 @@ class Trainer:
 
 
 def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000) -> Trainer:
-    """Build the trainer of ``config`` (a SACConfig or ACConfig) for ``env`` with ``env_params``."""
-    if isinstance(config, sac.SACConfig):
-        init, iteration, act = sac.make_sac(config, env, env_params)
-    elif isinstance(config, ac.ACConfig):
-        init, iteration, act = ac.make_ac(config, env, env_params)
-    else:
-        raise TypeError(f"unknown agent config {type(config).__name__}")
-    per_iter = steps_per_iteration(config)
+    """Build the trainer of ``config`` (any registered algorithm's config) for ``env`` with ``env_params``."""
+    init, iteration, act = algorithm_of(config).make(config, env, env_params)
+    per_iter = config.steps_per_iteration
     iters_per_window = max(1, log_interval_steps // per_iter)
     steps_per_window = iters_per_window * per_iter
     total_windows = max(1, config.total_steps // steps_per_window)

@@ -1,5 +1,13 @@
-"""Options and error handling shared by the CLI commands."""
+"""Options, error handling and output shared by the CLI commands.
 
+Every command takes its options from here, so each is defined once:
+``--preset/--config/--set`` (scenario and, for the learners, hyperparameters),
+``--layout/--layout-seed``, ``--antenna``, ``--json``, ``--out``, ``--quiet``;
+input errors become one-line usage errors and Ctrl-C one line that says how
+to resume.
+"""
+
+import dataclasses
 import functools
 import json
 from collections.abc import Callable
@@ -7,12 +15,18 @@ from typing import Any
 
 import click
 
+from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
-from mauav.scenario_file import load_config
+from mauav.env import layout_from_seed, load_layout
+from mauav.env.rollout import MissionSummary, Trajectory
+from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
+from mauav.scenario_file import load_scenario
 
 
 class UserError(click.ClickException):
-    """A problem with the user's input, printed as one line without a traceback."""
+    """A problem with the user's input, printed as one line without a traceback (exit status 2)."""
+
+    exit_code = 2
 
 
 def friendly_errors(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -28,49 +42,248 @@ def friendly_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-def config_options(func: Callable[..., Any]) -> Callable[..., Any]:
-    """--preset, --config and --set, resolved into a ``config`` keyword argument."""
+def interruptible(message: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Ctrl-C prints ``message`` (formatted with the command's keyword arguments, e.g. ``{out}``)."""
 
-    @click.option(
-        "--preset",
-        "preset_name",
-        type=click.Choice(sorted(PRESETS)),
-        default=None,
-        help="Named parameter set (default: paper, or the file's preset).",
+    def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return func(*args, **kwargs)
+            except KeyboardInterrupt:
+                raise click.ClickException("interrupted; " + message.format(**kwargs)) from None
+
+        return wrapper
+
+    return decorate
+
+
+# ---------------------------------------------------------------- configuration
+def config_options(agents: bool = False) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--preset, --config and --set, resolved into ``config`` (and ``agent_values`` if ``agents``).
+
+    With ``agents`` the same file tables (``[sac]``) and overrides
+    (``--set sac.batch_size=512``) carry the algorithms' hyperparameters:
+    ``agent_values`` maps each algorithm to its raw values. Other commands
+    ignore such tables in a shared file and refuse such overrides.
+    """
+
+    def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        extra = (
+            " or an algorithm's hyperparameter, e.g. --set sac.batch_size=512 (see the list below)"
+            if agents
+            else ""
+        )
+
+        @click.option(
+            "--preset",
+            "preset_name",
+            type=click.Choice(sorted(PRESETS)),
+            default=None,
+            help="Named parameter set (default: paper, or the file's preset).",
+        )
+        @click.option(
+            "--config",
+            "config_file",
+            type=click.Path(dir_okay=False),
+            default=None,
+            help="Scenario file (TOML) with [scenario], [radio], [ma], [rotor], [mdp]"
+            + (", [sac], [ac]" if agents else "")
+            + " tables.",
+        )
+        @click.option(
+            "--set",
+            "overrides",
+            multiple=True,
+            metavar="SECTION.FIELD=VALUE",
+            help=f"Override one field, e.g. --set scenario.side_m=300{extra} (repeatable).",
+        )
+        @functools.wraps(func)
+        def wrapper(
+            *args: Any,
+            preset_name: str | None,
+            config_file: str | None,
+            overrides: tuple[str, ...],
+            **kwargs: Any,
+        ) -> Any:
+            if not agents:
+                for item in overrides:
+                    if item.partition(".")[0].strip() in ALGORITHMS:
+                        raise UserError(
+                            f"--set {item!r}: hyperparameters apply to `mauav train` and `mauav run` only"
+                        )
+            try:
+                config, extras = load_scenario(config_file, overrides, preset_name, algorithm_names())
+            except ConfigError as err:
+                raise UserError(str(err)) from None
+            if agents:
+                kwargs["agent_values"] = extras
+            return func(*args, config=config, **kwargs)
+
+        return wrapper
+
+    return decorate
+
+
+def hyperparameter_help() -> str:
+    """Every algorithm's hyperparameters with their defaults and docstrings (for an epilog)."""
+    lines = ["\b", "Hyperparameters (--set ALGO.FIELD=VALUE, or an [ALGO] table in --config):"]
+    for algorithm in ALGORITHMS.values():
+        lines.append(f"  [{algorithm.name}] {algorithm.description}")
+        docs = field_docstrings(algorithm.config_class)
+        for field in dataclasses.fields(algorithm.config_class):
+            default = field.default
+            shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
+            lines.append(f"    {algorithm.name}.{field.name} = {shown}: {docs.get(field.name, '')}")
+    return "\n".join(lines)
+
+
+def field_docstrings(cls: type) -> dict[str, str]:
+    """The string literal under each field of a dataclass's source (its attribute docstring)."""
+    import ast
+    import inspect
+    import itertools
+    import textwrap
+
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    except (OSError, TypeError):
+        return {}
+    body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+    out = {}
+    for node, after in itertools.pairwise(body):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(after, ast.Expr)
+            and isinstance(after.value, ast.Constant)
+            and isinstance(after.value.value, str)
+        ):
+            out[node.target.id] = " ".join(after.value.value.split())
+    return out
+
+
+# ---------------------------------------------------------------- shared options
+def antenna_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    """--antenna NAME, one of the registered antenna models."""
+    names = ", ".join(f"{m.name} ({m.description})" for m in ANTENNAS.values())
+    return click.option(
+        "--antenna",
+        type=click.Choice(antenna_names()),
+        default=DEFAULT_ANTENNA,
+        show_default=True,
+        help=f"Antenna model: {names}.",
+    )(func)
+
+
+def algorithm_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    """--algo NAME, one of the registered algorithms."""
+    names = ", ".join(f"{a.name} ({a.description})" for a in ALGORITHMS.values())
+    return click.option(
+        "--algo",
+        type=click.Choice(algorithm_names()),
+        default=algorithm_names()[0],
+        show_default=True,
+        help=f"Learning algorithm: {names}.",
+    )(func)
+
+
+def json_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")(func)
+
+
+def quiet_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("--quiet", is_flag=True, help="No progress bars or progress lines.")(func)
+
+
+def out_option(
+    default: str, help: str = "Output directory."
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    return click.option(
+        "--out", type=click.Path(file_okay=False), default=default, show_default=True, help=help
     )
-    @click.option(
-        "--config",
-        "config_file",
+
+
+def layout_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """--layout FILE and --layout-seed N (see :func:`resolve_layout`)."""
+    func = click.option("--layout-seed", type=int, default=None, help="Fixed layout drawn from this seed.")(
+        func
+    )
+    return click.option(
+        "--layout",
+        "layout_file",
         type=click.Path(dir_okay=False),
         default=None,
-        help="Scenario file (TOML) with [scenario], [radio], [ma], [rotor], [mdp] tables.",
-    )
-    @click.option(
-        "--set",
-        "overrides",
-        multiple=True,
-        metavar="SECTION.FIELD=VALUE",
-        help="Override one field, e.g. --set scenario.side_m=300 (repeatable).",
-    )
-    @functools.wraps(func)
-    def wrapper(
-        *args: Any,
-        preset_name: str | None,
-        config_file: str | None,
-        overrides: tuple[str, ...],
-        **kwargs: Any,
-    ) -> Any:
-        try:
-            config = load_config(config_file, overrides, preset_name)
-        except ConfigError as err:
-            raise UserError(str(err)) from None
-        return func(*args, config=config, **kwargs)
-
-    return wrapper
+        help="Layout JSON file (schema in docs/environment.md).",
+    )(func)
 
 
+def resolve_layout(
+    config: Config, layout_file: str | None, layout_seed: int | None, default_seed: int | None = None
+):
+    """The layout named by --layout or --layout-seed (exactly one, unless a default seed is given)."""
+    if layout_file is not None and layout_seed is not None:
+        raise UserError("give either --layout or --layout-seed, not both")
+    if layout_file is not None:
+        return load_layout(layout_file, config.scenario)
+    if layout_seed is None:
+        if default_seed is None:
+            raise UserError("give --layout FILE or --layout-seed N")
+        layout_seed = default_seed
+    return layout_from_seed(layout_seed, config.scenario)
+
+
+# ---------------------------------------------------------------- output
 def echo_json(data: Any) -> None:
     click.echo(json.dumps(data, indent=2))
 
 
-__all__ = ["Config", "UserError", "config_options", "echo_json", "friendly_errors"]
+def format_summary(summary: MissionSummary, title: str) -> str:
+    """Human-readable mission breakdown."""
+    e = summary.energy_j
+    status = "all BDs read" if summary.all_read else f"only {summary.bds_read} of {summary.num_bds} BDs read"
+    if summary.truncated:
+        status += " (step limit reached)"
+    lines = [
+        title,
+        f"  status            {status}",
+        f"  mission time      {summary.mission_time_s:10.2f} s",
+        f"    flying          {summary.fly_time_s:10.2f} s",
+        f"    MA turning      {summary.ma_time_s:10.3f} s",
+        f"    reading         {summary.read_time_s:10.4f} s",
+        f"  energy            {summary.total_energy_j:10.1f} J",
+        f"    flight          {e['flight']:10.1f} J",
+        f"    hover           {e['hover']:10.1f} J",
+        f"    communication   {e['comm']:10.3f} J",
+        f"    MA              {e['ma']:10.2f} J",
+        f"  distance flown    {summary.distance_m:10.2f} m",
+        f"  hover points      {summary.hover_points:10d}  (steps that read at least one BD)",
+        f"  steps             {summary.steps:10d}",
+        f"  return            {summary.episode_return:10.2f}",
+    ]
+    return "\n".join(lines)
+
+
+def trajectory_report(traj: Trajectory, summary: MissionSummary, **extra: Any) -> dict:
+    """The JSON of one flown mission: its summary, its trajectory and any extra fields."""
+    return {"summary": summary.to_dict(), "trajectory": traj.to_dict(), **extra}
+
+
+__all__ = [
+    "Config",
+    "UserError",
+    "algorithm_option",
+    "antenna_option",
+    "config_options",
+    "echo_json",
+    "format_summary",
+    "friendly_errors",
+    "hyperparameter_help",
+    "interruptible",
+    "json_option",
+    "layout_options",
+    "out_option",
+    "quiet_option",
+    "resolve_layout",
+    "trajectory_report",
+]

@@ -2,7 +2,8 @@
 
 import click
 
-from mauav.cli.common import Config, config_options, echo_json, friendly_errors
+from mauav.cli.common import Config, config_options, echo_json, friendly_errors, json_option
+from mauav.physics.antennas import ANTENNAS, antenna_names
 from mauav.physics.link import RATE_DISTANCES_M, LinkBudget, link_budget
 
 
@@ -30,7 +31,7 @@ def format_table(budgets: list[LinkBudget], config: Config, preset_label: str) -
     rows.append(("hover power P_f(0) [W]", [f"{b.hover_power_w:.2f}" for b in budgets]))
     v = config.scenario.speed_m_s
     rows.append((f"power at v_u = {v:g} m/s [W]", [f"{b.cruise_power_w:.2f}" for b in budgets]))
-    header = [f"{b.antenna.upper()} ({b.gain_dbi:g} dBi)" for b in budgets]
+    header = [f"{ANTENNAS[b.antenna].label} ({b.gain_dbi:g} dBi)" for b in budgets]
     widths = [max(len(header[i]), *(len(r[1][i]) for r in rows)) for i in range(len(budgets))]
     label_w = max(len(r[0]) for r in rows)
     lines = [
@@ -46,14 +47,20 @@ def format_table(budgets: list[LinkBudget], config: Config, preset_label: str) -
 
 
 @click.command("link-budget")
-@config_options
-@click.option("--antenna", type=click.Choice(["ma", "fpa", "both"]), default="both", show_default=True)
-@click.option("--json", "as_json", is_flag=True, help="Print the same numbers as JSON.")
+@config_options()
+@click.option(
+    "--antenna",
+    type=click.Choice([*antenna_names(), "all"]),
+    default="all",
+    show_default=True,
+    help="One antenna model, or all of them side by side.",
+)
+@json_option
 @click.pass_context
 @friendly_errors
 def link_budget_command(ctx: click.Context, config: Config, antenna: str, as_json: bool) -> None:
-    """Coverage radius, powers, SNR and rates of the MA and the FPA."""
-    antennas = ["ma", "fpa"] if antenna == "both" else [antenna]
+    """Coverage radius, powers, SNR and rates of each antenna model (the MA and the FPA)."""
+    antennas = list(antenna_names()) if antenna == "all" else [antenna]
     budgets = [link_budget(config, a) for a in antennas]
     label = ctx.params.get("preset_name") or "paper"
     if as_json:

@@ -9,6 +9,7 @@ from mauav.cli.reproduce import figures_command, reproduce_command
 from mauav.cli.run import run_command
 from mauav.cli.simulate import simulate_command
 from mauav.cli.train import evaluate_command, train_command
+from mauav.cli.view import view_command
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -25,6 +26,7 @@ main.add_command(train_command)
 main.add_command(evaluate_command)
 main.add_command(reproduce_command)
 main.add_command(figures_command)
+main.add_command(view_command)
 
 if __name__ == "__main__":
     main()

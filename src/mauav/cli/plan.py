@@ -5,18 +5,29 @@ import math
 import click
 import jax
 
-from mauav.cli.common import Config, config_options, echo_json, friendly_errors
-from mauav.cli.simulate import format_summary, layout_options, resolve_layout
-from mauav.env import DataCollectionEnv
+from mauav.cli.common import (
+    Config,
+    UserError,
+    antenna_option,
+    config_options,
+    echo_json,
+    format_summary,
+    friendly_errors,
+    json_option,
+    layout_options,
+    resolve_layout,
+    trajectory_report,
+)
+from mauav.env import make_env
 from mauav.fileio import write_json_atomic
 from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_mission
 from mauav.policy import PlanPolicy
 
 
 @click.command("plan")
-@config_options
+@config_options()
 @layout_options
-@click.option("--antenna", type=click.Choice(["ma", "fpa"]), default="ma", show_default=True)
+@antenna_option
 @click.option(
     "--time-limit",
     type=float,
@@ -43,7 +54,13 @@ from mauav.policy import PlanPolicy
 @click.option(
     "--save-plan", type=click.Path(dir_okay=False), default=None, help="Write the plan (simulate's format)."
 )
-@click.option("--json", "as_json", is_flag=True)
+@click.option(
+    "--save-trajectory",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write the flown mission as JSON (mauav view reads it).",
+)
+@json_option
 @friendly_errors
 def plan_command(
     config: Config,
@@ -55,24 +72,25 @@ def plan_command(
     method: str,
     solver: str,
     save_plan: str | None,
+    save_trajectory: str | None,
     as_json: bool,
 ) -> None:
     """Plan hover points and a tour; report the mission, the lower bound and the gap."""
     if time_limit is not None and not (math.isfinite(time_limit) and 0 < time_limit <= 86400):
-        raise click.UsageError(
+        raise UserError(
             f"--time-limit = {time_limit} is invalid: allowed is a number of seconds in (0, 86400]"
         )
     if not (math.isfinite(bound_time) and 0 <= bound_time <= 86400):
-        raise click.UsageError(
+        raise UserError(
             f"--bound-time = {bound_time} is invalid: allowed is a number of seconds in [0, 86400]"
         )
     layout = resolve_layout(config, layout_file, layout_seed)
     options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
     plan = plan_mission(config, layout, antenna, options)
-    env = DataCollectionEnv(config.scenario.num_bds, antenna)
-    params = env.make_params(config, layout=layout)
-    policy = PlanPolicy(f"planner-{antenna}", plan_actions(config, layout, antenna, plan))
-    _, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
+    env, params = make_env(config, antenna, layout)
+    label = f"planner + {env.antenna.label}"
+    policy = PlanPolicy(label, plan_actions(config, layout, antenna, plan))
+    traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
     bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=summary.distance_m)
     if save_plan:
         write_json_atomic(save_plan, {"antenna": antenna, "steps": plan.steps()})
@@ -85,12 +103,22 @@ def plan_command(
         "planning_time_s": plan.planning_time_s,
         "method": plan.method,
     }
+    if save_trajectory:
+        write_json_atomic(
+            save_trajectory,
+            trajectory_report(
+                traj,
+                summary,
+                antenna=antenna,
+                method=label,
+                config=config.to_dict(),
+                lower_bound_s=bound.mission_time_s,
+            ),
+        )
     if as_json:
         echo_json(report)
         return
-    click.echo(
-        format_summary(summary, f"Planner ({antenna.upper()}), planned in {plan.planning_time_s:.2f} s")
-    )
+    click.echo(format_summary(summary, f"{label}, planned in {plan.planning_time_s:.2f} s"))
     click.echo(
         f"  lower bound       {bound.mission_time_s:10.2f} s  (fly {bound.fly_time_s:.2f}, "
         f"read {bound.read_time_s:.4f}, MA {bound.ma_time_s:.2f})"
@@ -100,3 +128,5 @@ def plan_command(
     click.echo(f"  gap to the bound  {report['gap']:10.1%}")
     if save_plan:
         click.echo(f"plan -> {save_plan}")
+    if save_trajectory:
+        click.echo(f"trajectory -> {save_trajectory}")

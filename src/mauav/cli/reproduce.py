@@ -2,19 +2,32 @@
 
 import click
 
-from mauav.cli.common import Config, UserError, config_options, friendly_errors
+from mauav.cli.common import (
+    Config,
+    UserError,
+    config_options,
+    friendly_errors,
+    interruptible,
+    out_option,
+    quiet_option,
+)
 from mauav.experiments.figures import draw_all
 from mauav.experiments.paper import EXPERIMENTS
 from mauav.experiments.reproduce import reproduce
 
 
 @click.command("reproduce")
-@config_options
+@config_options()
 @click.argument("experiments", nargs=-1, type=click.Choice(EXPERIMENTS))
 @click.option(
     "--quick", "budget", flag_value="quick", help="Small budgets, 2 seeds (under 15 minutes on 2 cores)."
 )
-@click.option("--full", "budget", flag_value="full", help="The published budget: 5 seeds, full training.")
+@click.option(
+    "--full",
+    "budget",
+    flag_value="full",
+    help="Our largest budget: SAC 250k and AC 5M steps, 5 seeds (the paper trained about 3M and 10M).",
+)
 @click.option("--default-budget", "budget", flag_value="default", default=True, hidden=True)
 @click.option("--tiny", "budget", flag_value="tiny", hidden=True, help="Smoke-test budget.")
 @click.option("--seeds", type=int, default=None, help="Seeds per point (overrides the budget's).")
@@ -22,9 +35,10 @@ from mauav.experiments.reproduce import reproduce
 @click.option(
     "--ray-address", default=None, help="Address of a running Ray cluster (default: a local instance)."
 )
-@click.option("--out", type=click.Path(file_okay=False), default="runs/reproduce", show_default=True)
-@click.option("--quiet", is_flag=True)
+@out_option("runs/reproduce", "Output directory (jobs/, figures/, REPORT.md).")
+@quiet_option
 @friendly_errors
+@interruptible("rerun the same command to resume (finished jobs in {out} are kept)")
 def reproduce_command(
     config: Config,
     experiments: tuple[str, ...],
@@ -44,10 +58,6 @@ def reproduce_command(
         result = reproduce(
             out, list(experiments), budget, seeds, engine, ray_address, config, echo, not quiet
         )
-    except KeyboardInterrupt:
-        raise UserError(
-            f"interrupted; rerun the same command to resume (finished jobs in {out} are kept)"
-        ) from None
     except RuntimeError as err:
         raise UserError(str(err)) from None
     click.echo(

@@ -4,20 +4,29 @@ from pathlib import Path
 
 import click
 
-from mauav.cli.common import Config, UserError, config_options, friendly_errors
+from mauav.cli.common import (
+    Config,
+    UserError,
+    config_options,
+    friendly_errors,
+    interruptible,
+    out_option,
+    quiet_option,
+)
 from mauav.experiments.main_job import results_table, run_main_job
 
 
 @click.command("run")
-@config_options
+@config_options()
 @click.option("--layout-seed", type=int, default=0, show_default=True, help="The fixed layout's seed.")
 @click.option("--sac-steps", type=int, default=None, help="SAC env steps per seed (default 250,000).")
 @click.option(
     "--seeds", type=int, default=1, show_default=True, help="SAC seeds (vmapped); the best is reported."
 )
-@click.option("--out", type=click.Path(file_okay=False), default="runs/main", show_default=True)
-@click.option("--quiet", is_flag=True, help="No progress bars.")
+@out_option("runs/main", "Run directory (results.json, REPORT.md, jobs/).")
+@quiet_option
 @friendly_errors
+@interruptible("rerun the same command to resume from the checkpoints in {out}")
 def run_command(
     config: Config, layout_seed: int, sac_steps: int | None, seeds: int, out: str, quiet: bool
 ) -> None:
@@ -30,9 +39,7 @@ def run_command(
     echo = (lambda *_: None) if quiet else click.echo
     try:
         results = run_main_job(out, config, layout_seed, sac_steps, seeds, progress=not quiet, echo=echo)
-    except KeyboardInterrupt:
-        raise UserError(
-            f"interrupted; rerun the same command to resume from the checkpoints in {out}"
-        ) from None
+    except RuntimeError as err:
+        raise click.ClickException(str(err)) from None
     click.echo(results_table(results))
     click.echo(f"report -> {Path(out) / 'REPORT.md'}")

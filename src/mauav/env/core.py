@@ -1,8 +1,8 @@
-"""The data-collection MDP (paper Sec. III-B) as a gymnax environment.
+"""The data-collection MDP (paper Sec. III-B, eqs. (16)-(19)) as a gymnax environment.
 
-One step (docs/physics.md readings 6-13):
+State (16), action (17), move (18) and reward (19); one step (docs/physics.md readings 6-13):
 
-1. the action in [-1, 1]^d is clipped and mapped to physical units:
+1. the action in [-1, 1]^d is clipped and mapped to physical units by the antenna model:
    a_f in [0, 1], a_r in [0, 2 pi], and for the MA theta_init in [0, pi/2],
    phi_init in [0, 2 pi];
 2. the UAV moves d_u = a_f d_max in direction a_r at speed v_u; a position
@@ -11,9 +11,9 @@ One step (docs/physics.md readings 6-13):
 3. at the new hover point every unread BD meeting C4 and C5 (MA pointed at it,
    or the omni FPA) is read completely, one after another with the full
    bandwidth: T_BC = sum S_k / R_k;
-4. the MA starts at (theta_init, phi_init) and serves them in the configured
-   order (greedy by default): T_MA and E_MA are the sums over its turns; the
-   FPA has no turns;
+4. the antenna model turns: the MA starts at (theta_init, phi_init) and serves
+   them in the configured order (greedy by default), T_MA and E_MA the sums of
+   eqs. (13)-(14) over its turns; the FPA has no turns;
 5. reward [s] = r_bs n_s + r_f [all read] - T_fly - T_MA - T_BC;
 6. terminated when all K are read (or the battery of C6 is spent, if set);
    truncated at ``mdp.max_steps``.
@@ -30,16 +30,13 @@ from gymnax.environments.environment import Environment
 
 from mauav.config import Config, preset
 from mauav.env.layout import Layout, generate_layout, layout_from_seed, validate_layout
+from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.backscatter import data_rate_bps, meets_sensitivity, read_time_s
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.energy import mission_energy
 from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
-from mauav.physics.link import antenna_gain_dbi
-from mauav.physics.turn_order import serve
 
-ANTENNAS = ("ma", "fpa")
 TWO_PI = 2.0 * jnp.pi
-HALF_PI = 0.5 * jnp.pi
 
 
 @struct.dataclass
@@ -76,21 +73,22 @@ class PhysicalAction(struct.PyTreeNode):
 
 
 class DataCollectionEnv(Environment[EnvState, EnvParams]):
-    """The MA (or FPA) UAV collecting data from K backscatter devices.
+    """The UAV with one antenna model collecting data from K backscatter devices.
+
+    Build it with :func:`make_env`, which takes K from the configuration.
 
     Args:
         num_bds: K, fixed at construction (it sets the array shapes).
-        antenna: ``"ma"`` (action a_f, a_r, theta_init, phi_init) or ``"fpa"`` (a_f, a_r).
+        antenna: a registered antenna name or an :class:`~mauav.physics.antennas.AntennaModel`;
+            the MA's action is (a_f, a_r, theta_init, phi_init), the FPA's (a_f, a_r).
     """
 
-    def __init__(self, num_bds: int = 20, antenna: str = "ma") -> None:
+    def __init__(self, num_bds: int = 20, antenna: "str | AntennaModel" = DEFAULT_ANTENNA) -> None:
         super().__init__()
-        if antenna not in ANTENNAS:
-            raise ValueError(f"antenna = {antenna!r} is invalid: allowed is 'ma' or 'fpa'")
         if not isinstance(num_bds, int) or num_bds < 1:
             raise ValueError(f"num_bds = {num_bds!r} is invalid: allowed is an integer >= 1")
         self.num_bds = num_bds
-        self.antenna = antenna
+        self.antenna: AntennaModel = get_antenna(antenna)
 
     # ------------------------------------------------------------------ params
     @property
@@ -117,11 +115,11 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
 
     @property
     def name(self) -> str:
-        return f"MAUAV-{self.antenna.upper()}"
+        return f"MAUAV-{self.antenna.label}"
 
     @property
     def action_dim(self) -> int:
-        return 4 if self.antenna == "ma" else 2
+        return self.antenna.action_dim
 
     @property
     def obs_dim(self) -> int:
@@ -156,10 +154,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         """Map an agent action in [-1, 1]^d (clipped first) to physical units."""
         u = jnp.clip(jnp.asarray(action, jnp.float32), -1.0, 1.0)
         unit = 0.5 * (u + 1.0)  # [0, 1]
-        if self.antenna == "ma":
-            return PhysicalAction(unit[0], TWO_PI * unit[1], HALF_PI * unit[2], TWO_PI * unit[3])
-        zero = jnp.zeros((), jnp.float32)
-        return PhysicalAction(unit[0], TWO_PI * unit[1], zero, zero)
+        theta_init, phi_init = self.antenna.pointing(unit[2:])
+        return PhysicalAction(unit[0], TWO_PI * unit[1], theta_init, phi_init)
 
     def step_env(
         self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
@@ -188,14 +184,10 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         served, theta, phi, d_h, t_read = self._link(state, new_xy, params)
         read_time = jnp.sum(t_read)
 
-        # -- MA turns (docs/physics.md reading 6)
-        if self.antenna == "ma":
-            theta0 = jnp.clip(act.theta_init, 0.0, HALF_PI)
-            phi0 = jnp.mod(act.phi_init, TWO_PI)
-            sequence, ma_time, ma_energy = serve(theta, phi, served, theta0, phi0, cfg.ma)
-        else:
-            sequence = -jnp.ones(self.num_bds, jnp.int32)
-            ma_time = ma_energy = jnp.zeros((), jnp.float32)
+        # -- antenna turns (docs/physics.md reading 6; none for a fixed antenna)
+        sequence, ma_time, ma_energy = self.antenna.reorient(
+            theta, phi, served, act.theta_init, act.phi_init, cfg
+        )
 
         # -- accounting (docs/physics.md reading 13)
         energy = mission_energy(fly_time_s, read_time, ma_time, ma_energy, cfg)
@@ -235,6 +227,9 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             "energy_j": step_energy,  # [4] flight, hover, comm, MA
             "served": served,  # [K] BDs read in this step
             "sequence": sequence,  # [K] MA turn order, -1 padded
+            "pointing_rad": jnp.stack(  # initial pointing (theta_init, phi_init) [rad]; 0 if fixed
+                [jnp.clip(act.theta_init, 0.0, 0.5 * jnp.pi), jnp.mod(act.phi_init, TWO_PI)]
+            ).astype(jnp.float32),
             "hover_xy_m": new_xy,
             "move_rejected": jnp.logical_and(~inside, cfg.mdp.move_mode == "reject"),
             "all_read": all_read,
@@ -265,7 +260,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         d_h = horizontal_distance_m(xy_m, layout.bd_xy_m)  # [K]
         theta = elevation_rad(d_h, sc.altitude_m)
         phi = azimuth_rad(xy_m, layout.bd_xy_m)
-        gain = antenna_gain_dbi(cfg, self.antenna)
+        gain = self.antenna.gain_dbi(cfg)
         loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
         served = meets_sensitivity(loss_db, cfg.radio) & ~state.read
         t_read = jnp.where(served, read_time_s(layout.data_bits, data_rate_bps(loss_db, cfg.radio)), 0.0)
@@ -295,3 +290,19 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
     def jit_step_physical(self, state: EnvState, act: PhysicalAction, params: EnvParams):
         """Jitted :meth:`step_physical` (used by plans and planners)."""
         return self.step_physical(state, act, params)
+
+
+def make_env(
+    config: Config,
+    antenna: "str | AntennaModel" = DEFAULT_ANTENNA,
+    layout: Layout | None = None,
+    layout_seed: int = 0,
+    random_layouts: bool = False,
+) -> tuple[DataCollectionEnv, EnvParams]:
+    """The environment of ``config`` with ``antenna``, and its params: the one way to build both.
+
+    K comes from ``config.scenario.num_bds``. The layout is ``layout``, else the
+    layout of ``layout_seed``; with ``random_layouts`` every episode draws its own.
+    """
+    env = DataCollectionEnv(config.scenario.num_bds, antenna)
+    return env, env.make_params(config, layout, layout_seed, random_layouts)

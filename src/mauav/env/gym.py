@@ -23,7 +23,8 @@ import numpy as np
 from gymnasium import spaces
 
 from mauav.config import Config, preset
-from mauav.env.core import DataCollectionEnv
+from mauav.env.core import DataCollectionEnv, make_env
+from mauav.physics.antennas import DEFAULT_ANTENNA
 
 _INFO_KEYS = (
     "distance_m",
@@ -46,7 +47,7 @@ class GymnasiumEnv(gymnasium.Env):
 
     def __init__(
         self,
-        antenna: str = "ma",
+        antenna: str = DEFAULT_ANTENNA,
         num_bds: int = 20,
         side_m: float | None = None,
         preset_name: str = "paper",
@@ -65,8 +66,9 @@ class GymnasiumEnv(gymnasium.Env):
             changes.update(overrides or {})
             config = preset(preset_name).with_overrides(changes)
         self.config = config
-        self.jax_env = DataCollectionEnv(config.scenario.num_bds, antenna)
-        self.params = self.jax_env.make_params(config, layout_seed=layout_seed, random_layouts=random_layouts)
+        self.jax_env, self.params = make_env(
+            config, antenna, layout_seed=layout_seed, random_layouts=random_layouts
+        )
         self.action_space = spaces.Box(-1.0, 1.0, (self.jax_env.action_dim,), np.float32)
         self.observation_space = spaces.Box(0.0, 1.0, (self.jax_env.obs_dim,), np.float32)
         self._packer = _StatePacker(self.jax_env, self.params)

@@ -50,6 +50,7 @@ class Trajectory:
     positions_m: np.ndarray  # [T+1, 2] start, then every hover point
     served: np.ndarray  # [T, K] bool: BDs read at step t
     sequence: np.ndarray  # [T, K] MA turn order at step t (-1 padded)
+    pointing_rad: np.ndarray  # [T, 2] initial pointing (theta_init, phi_init) at step t [rad]
     rewards: np.ndarray  # [T]
     distance_m: np.ndarray  # [T]
     fly_time_s: np.ndarray  # [T]
@@ -87,6 +88,7 @@ def _scan_episode(env: DataCollectionEnv, params: EnvParams, state: EnvState, st
             "xy": info["hover_xy_m"],
             "served": info["served"],
             "sequence": info["sequence"],
+            "pointing_rad": info["pointing_rad"],
             "distance_m": info["distance_m"],
             "fly_time_s": info["fly_time_s"],
             "ma_time_s": info["ma_time_s"],
@@ -134,6 +136,7 @@ def _finish(
         positions_m=np.concatenate([start, outs["xy"][sl]]),
         served=outs["served"][sl],
         sequence=outs["sequence"][sl],
+        pointing_rad=outs["pointing_rad"][sl],
         rewards=outs["reward"][sl],
         distance_m=outs["distance_m"][sl],
         fly_time_s=outs["fly_time_s"][sl],

@@ -32,8 +32,7 @@ STYLE = {
 
 
 def method_name(job: Job) -> str:
-    head = job.algo.upper() if job.kind == "learn" else "planner"
-    return f"{head} + {job.antenna.upper()}"
+    return job.method.label
 
 
 def _point_stats(result: dict[str, Any] | None) -> dict[str, Any]:
@@ -278,7 +277,7 @@ def draw_all(root: str | Path) -> Path:
     figdir.mkdir(exist_ok=True)
     sections = [
         f"# Reproduction report\n\nmauav {manifest['mauav_version']}, budget `{manifest['budget']['name']}` "
-        f"(SAC {manifest['budget']['sac_steps']} steps, AC {manifest['budget']['ac_steps']} steps, "
+        f"({', '.join(f'{a.upper()} {n} steps' for a, n in manifest['budget']['steps'].items())}, "
         f"{manifest['budget']['seeds']} seeds per point, {manifest['budget']['held_out_layouts']} held-out "
         "layouts). Learned policies are evaluated deterministically on the layout they trained on. "
         "Statistics: interquartile mean (IQM) with 95% percentile-bootstrap intervals over seeds "

@@ -25,28 +25,65 @@ from typing import Any
 from mauav import __version__
 from mauav.fileio import write_json_atomic, write_text_atomic
 
+PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour"}
+"""Plan jobs' methods: the close-enough planner and the nearest-neighbour baseline, with their labels."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Method:
+    """What produced a result: a learning algorithm or a planner, with an antenna (typed, never parsed)."""
+
+    kind: str  # "learn" or "plan"
+    antenna: str  # a registered antenna's name
+    algo: str | None = None  # a registered algorithm's name, for learn
+    planner: str | None = None  # a key of PLANNERS, for plan
+
+    @property
+    def label(self) -> str:
+        """``"SAC + MA"``, ``"planner + FPA"``."""
+        from mauav.physics.antennas import get_antenna
+
+        antenna = get_antenna(self.antenna).label
+        if self.kind == "learn":
+            from mauav.agents.registry import get_algorithm
+
+            return f"{get_algorithm(self.algo).label} + {antenna}"
+        return f"{PLANNERS[self.planner or 'cetsp']} + {antenna}"
+
 
 @dataclasses.dataclass(frozen=True)
 class Job:
     """One unit of a sweep."""
 
     kind: str  # "learn" or "plan"
-    antenna: str
+    antenna: str  # a registered antenna's name
     scenario: dict[str, Any]  # Config.to_dict()
     layout_seed: int
-    algo: str | None = None  # "sac" / "ac" for learn jobs
+    algo: str | None = None  # a registered algorithm's name, for learn jobs
     agent: dict[str, Any] | None = None  # agent hyperparameters
     seeds: int = 1  # seeds trained together (vmapped) in one learn job
     log_interval_steps: int = 5_000
+    planner: str | None = None  # for plan jobs: a key of PLANNERS (None: the close-enough planner)
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("learn", "plan"):
+            raise ValueError(f"job kind = {self.kind!r} is invalid: allowed is 'learn' or 'plan'")
+        if self.planner is not None and self.planner not in PLANNERS:
+            raise ValueError(f"planner = {self.planner!r} is invalid: allowed is {', '.join(PLANNERS)}")
 
     def key(self) -> str:
-        text = json.dumps(dataclasses.asdict(self), sort_keys=True)
+        """Hash of the job's content (fields left at None do not count, so adding one keeps old keys)."""
+        content = {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+        text = json.dumps(content, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    @property
+    def method(self) -> Method:
+        return Method(self.kind, self.antenna, self.algo, self.planner if self.kind == "plan" else None)
+
     def label(self) -> str:
-        name = f"{self.algo.upper()}" if self.kind == "learn" else "planner"
         sc = self.scenario["scenario"]
-        return f"{name}+{self.antenna.upper()} K={sc['num_bds']} L={sc['side_m']:g} layout={self.layout_seed}"
+        return f"{self.method.label} K={sc['num_bds']} L={sc['side_m']:g} layout={self.layout_seed}"
 
 
 def job_dir(root: Path, job: Job) -> Path:
@@ -57,8 +94,8 @@ def result_path(root: Path, job: Job) -> Path:
     return job_dir(root, job) / "result.json"
 
 
-def run_job(job_dict: dict[str, Any], root: str) -> dict[str, Any]:
-    """Run one job (in any process); returns ``{"key", "ok", "error"}``. Never raises."""
+def run_job(job_dict: dict[str, Any], root: str, progress: bool = False) -> dict[str, Any]:
+    """Run one job (in any process); returns ``{"key", "ok", "error"}``. Never raises (but on Ctrl-C)."""
     job = Job(**job_dict)
     out = job_dir(Path(root), job)
     try:
@@ -66,7 +103,7 @@ def run_job(job_dict: dict[str, Any], root: str) -> dict[str, Any]:
             return {"key": job.key(), "ok": True, "error": None, "skipped": True}
         out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "job.json", dataclasses.asdict(job))
-        result = _learn(job, out) if job.kind == "learn" else _plan(job)
+        result = _learn(job, out, progress) if job.kind == "learn" else _plan(job)
         result |= {"job": dataclasses.asdict(job), "mauav_version": __version__}
         write_json_atomic(out / "result.json", result)
         (out / "error.txt").unlink(missing_ok=True)
@@ -76,8 +113,8 @@ def run_job(job_dict: dict[str, Any], root: str) -> dict[str, Any]:
         return {"key": job.key(), "ok": False, "error": f"{type(err).__name__}: {err}", "skipped": False}
 
 
-def _learn(job: Job, out: Path) -> dict[str, Any]:
-    from mauav.agents.runner import RunSpec, evaluate_run, read_metrics, train_or_resume
+def _learn(job: Job, out: Path, progress: bool = False) -> dict[str, Any]:
+    from mauav.experiments.training_run import RunSpec, evaluate_run, read_metrics, train_or_resume
 
     spec = RunSpec(
         algo=job.algo,
@@ -89,7 +126,7 @@ def _learn(job: Job, out: Path) -> dict[str, Any]:
         log_interval_steps=job.log_interval_steps,
     )
     run = out / "run"
-    summary = train_or_resume(spec, run, progress=False)
+    summary = train_or_resume(spec, run, progress=progress)
     evaluations = evaluate_run(run)
     return {
         "metrics": read_metrics(run),
@@ -103,18 +140,17 @@ def _plan(job: Job) -> dict[str, Any]:
     import jax
 
     from mauav.config import Config
-    from mauav.env import DataCollectionEnv, layout_from_seed
-    from mauav.planners import lower_bound, plan_actions, plan_mission
+    from mauav.env import make_env
+    from mauav.planners import lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
     from mauav.policy import PlanPolicy
 
     config = Config.from_dict(job.scenario)
-    layout = layout_from_seed(job.layout_seed, config.scenario)
-    plan = plan_mission(config, layout, job.antenna)
-    env = DataCollectionEnv(config.scenario.num_bds, job.antenna)
-    params = env.make_params(config, layout=layout)
-    traj, summary = PlanPolicy("planner", plan_actions(config, layout, job.antenna, plan)).rollout(
-        env, params, jax.random.PRNGKey(0)
-    )
+    env, params = make_env(config, job.antenna, layout_seed=job.layout_seed)
+    layout = params.layout
+    make = nearest_neighbour_plan if job.planner == "nearest" else plan_mission
+    plan = make(config, layout, job.antenna)
+    policy = PlanPolicy(job.method.label, plan_actions(config, layout, job.antenna, plan))
+    traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
     bound = lower_bound(config, layout, job.antenna, upper_m=summary.distance_m)
     return {
         "evaluations": [summary.to_dict()],
@@ -122,6 +158,7 @@ def _plan(job: Job) -> dict[str, Any]:
         "planning_time_s": plan.planning_time_s,
         "lower_bound_s": bound.mission_time_s,
         "lower_bound_distance_m": bound.distance_m,
+        "lower_bound": dataclasses.asdict(bound) | {"mission_time_s": bound.mission_time_s},
     }
 
 

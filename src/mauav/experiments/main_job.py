@@ -3,26 +3,46 @@
 On one fixed layout it trains SAC with the MA and with the FPA, evaluates
 them deterministically, runs the planner (MA and FPA), the nearest-neighbour
 baseline and the lower bound, and writes ``results.json``, ``REPORT.md`` and a
-trajectory figure into the run directory. Training runs live in
-subdirectories with checkpoints: running the same command again resumes
-whatever was interrupted and skips what is done.
+trajectory figure into the run directory. It is a small experiment: the same
+:class:`~mauav.experiments.jobs.Job` s as ``mauav reproduce`` run one after
+another in this process, under ``jobs/<key>/``; running the same command
+again resumes whatever was interrupted and skips what is done.
 """
 
 import dataclasses
 from pathlib import Path
 from typing import Any
 
-import jax
-
 from mauav import __version__
-from mauav.agents.runner import RunSpec, agent_config_dict, evaluate_run, train_or_resume
-from mauav.agents.sac import SACConfig
+from mauav.agents.registry import get_algorithm
 from mauav.config import Config
-from mauav.env import DataCollectionEnv, layout_from_seed
+from mauav.experiments.jobs import Job, job_dir, load_result, run_job
+from mauav.experiments.missions import load_missions
 from mauav.experiments.plots import plot_trajectories
 from mauav.fileio import write_json_atomic, write_text_atomic
-from mauav.planners import lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
-from mauav.policy import PlanPolicy
+from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
+
+PAPER = {
+    "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
+    "AC + MA": {"distance_m": 447.89, "mission_time_s": 63.69},
+}
+"""The paper's Fig. 5 numbers (its own layout)."""
+
+
+def main_jobs(
+    config: Config, layout_seed: int = 0, sac_steps: int | None = None, seeds: int = 1
+) -> list[Job]:
+    """SAC and the planner with every registered antenna, and the nearest-neighbour baseline (MA)."""
+    sac = get_algorithm("sac")
+    agent = sac.config_dict(sac.make_config({} if sac_steps is None else {"total_steps": sac_steps}))
+    scenario = config.to_dict()
+    jobs = [
+        Job("learn", antenna, scenario, layout_seed, algo="sac", agent=agent, seeds=seeds)
+        for antenna in ANTENNAS
+    ]
+    jobs += [Job("plan", antenna, scenario, layout_seed) for antenna in ANTENNAS]
+    jobs.append(Job("plan", DEFAULT_ANTENNA, scenario, layout_seed, planner="nearest"))
+    return jobs
 
 
 def run_main_job(
@@ -37,70 +57,57 @@ def run_main_job(
     """Run (or resume) the main job into ``out_dir``; returns the results."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    layout = layout_from_seed(layout_seed, config.scenario)
-    agent = SACConfig() if sac_steps is None else SACConfig(total_steps=sac_steps)
+    jobs = main_jobs(config, layout_seed, sac_steps, seeds)
     methods: dict[str, dict[str, Any]] = {}
     trajectories: dict[str, dict] = {}
-    for antenna in ("ma", "fpa"):
-        spec = RunSpec(
-            algo="sac",
-            antenna=antenna,
-            agent=agent_config_dict(agent),
-            scenario=config.to_dict(),
-            layout_seed=layout_seed,
-            seeds=seeds,
-        )
-        sub = out / f"sac-{antenna}"
-        echo(f"training SAC + {antenna.upper()} ({agent.total_steps} steps, {seeds} seed(s)) -> {sub}")
-        train_or_resume(spec, sub, progress)
-        results = evaluate_run(sub, layout)
+    bounds: dict[str, dict[str, Any]] = {}
+    for job in jobs:
+        name = job.method.label
+        done = load_result(out, job) is not None
+        echo(f"{name}: {'done' if done else 'running'} -> {job_dir(out, job)}")
+        outcome = run_job(dataclasses.asdict(job), str(out), progress=progress)
+        if not outcome["ok"]:
+            raise RuntimeError(f"{name} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})")
+        result = load_result(out, job)
+        evaluations = result["evaluations"]
         best = min(
-            range(len(results)), key=lambda i: results[i][1].mission_time_s if results[i][1].all_read else 1e9
+            range(len(evaluations)),
+            key=lambda i: evaluations[i]["mission_time_s"] if evaluations[i]["all_read"] else 1e9,
         )
-        traj, summary = results[best]
-        name = f"SAC + {antenna.upper()}"
-        methods[name] = summary.to_dict() | {"seed": best, "seeds": [r[1].mission_time_s for r in results]}
-        trajectories[name] = traj.to_dict() | {
-            "label": f"{name}: {summary.distance_m:.0f} m, {summary.mission_time_s:.1f} s"
+        summary = evaluations[best]
+        methods[name] = summary | {"antenna": job.antenna, "kind": job.kind}
+        if job.kind == "learn":
+            methods[name] |= {"seed": best, "seeds": [e["mission_time_s"] for e in evaluations]}
+        else:
+            methods[name]["planning_time_s"] = result["planning_time_s"]
+            if job.planner is None:
+                bounds[job.antenna] = result["lower_bound"]
+        status = (
+            ""
+            if summary["all_read"]
+            else f", did not finish: {summary['bds_read']}/{summary['num_bds']} read"
+        )
+        trajectories[name] = result["trajectories"][best] | {
+            "label": f"{name}: {summary['distance_m']:.0f} m, {summary['mission_time_s']:.1f} s{status}"
         }
-    for antenna in ("ma", "fpa"):
-        env = DataCollectionEnv(config.scenario.num_bds, antenna)
-        params = env.make_params(config, layout=layout)
-        for label, make in (("planner", plan_mission), ("nearest neighbour", nearest_neighbour_plan)):
-            if label == "nearest neighbour" and antenna == "fpa":
-                continue
-            echo(f"{label} + {antenna.upper()}")
-            plan = make(config, layout, antenna)
-            policy = PlanPolicy(label, plan_actions(config, layout, antenna, plan))
-            traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
-            name = f"{label} + {antenna.upper()}"
-            methods[name] = summary.to_dict() | {"planning_time_s": plan.planning_time_s}
-            trajectories[name] = traj.to_dict() | {
-                "label": f"{name}: {summary.distance_m:.0f} m, {summary.mission_time_s:.1f} s"
-            }
-    bounds = {}
-    for antenna in ("ma", "fpa"):
-        upper = methods[f"planner + {antenna.upper()}"]["distance_m"]
-        bound = lower_bound(config, layout, antenna, upper_m=upper)
-        bounds[antenna] = dataclasses.asdict(bound) | {"mission_time_s": bound.mission_time_s}
-    for name, m in methods.items():
-        bound_s = bounds["fpa" if name.endswith("FPA") else "ma"]["mission_time_s"]
+    for m in methods.values():
+        bound_s = bounds[m["antenna"]]["mission_time_s"]
         m["gap_to_bound"] = (m["mission_time_s"] - bound_s) / bound_s
     results = {
         "mauav_version": __version__,
         "layout_seed": layout_seed,
         "config": config.to_dict(),
-        "sac": agent_config_dict(agent),
+        "sac": jobs[0].agent,
         "methods": methods,
         "lower_bound": bounds,
-        "paper": {
-            "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
-            "AC + MA": {"distance_m": 447.89, "mission_time_s": 63.69},
-        },
+        "paper": PAPER,
     }
     write_json_atomic(out / "results.json", results)
     write_json_atomic(out / "trajectories.json", trajectories)
     figure = plot_trajectories(trajectories, float(config.scenario.side_m), out / "trajectories")
+    from mauav.experiments.viewer import render_html
+
+    write_text_atomic(out / "mission.html", render_html(load_missions(out), "mauav main job: every method"))
     write_text_atomic(out / "REPORT.md", report_markdown(results, [p.name for p in figure]))
     return results
 
@@ -123,7 +130,7 @@ def results_table(results: dict[str, Any]) -> str:
         )
     for ant, b in results["lower_bound"].items():
         lines.append(
-            f"| lower bound ({ant.upper()}) | – | {b['mission_time_s']:.2f} | {b['fly_time_s']:.2f} | 0 | "
+            f"| lower bound ({ANTENNAS[ant].label}) | – | {b['mission_time_s']:.2f} | {b['fly_time_s']:.2f} | 0 | "
             f"{b['read_time_s']:.3f} | – | – | {b['distance_m']:.1f} | – | – |"
         )
     return "\n".join(lines)
@@ -145,6 +152,9 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             f"AC + MA {paper['AC + MA']['distance_m']} m / {paper['AC + MA']['mission_time_s']} s.",
             "",
             f"![trajectories]({figures[0]})",
+            "",
+            "Play the missions back step by step (hover points, MA turns, time and energy by part) in "
+            "[mission.html](mission.html), a self-contained page that opens offline.",
             "",
         ]
     )

@@ -15,9 +15,7 @@ per job), and the planner with the MA and the FPA.
 import dataclasses
 from typing import Any
 
-from mauav.agents.ac import ACConfig
-from mauav.agents.runner import agent_config_dict
-from mauav.agents.sac import SACConfig
+from mauav.agents.registry import get_algorithm
 from mauav.config import Config, ConfigError, preset
 from mauav.experiments.jobs import Job
 
@@ -34,18 +32,19 @@ class Budget:
     """Training budget of a reproduction."""
 
     name: str
-    sac_steps: int
-    ac_steps: int
+    steps: dict[str, int]
+    """Environment steps per seed, by algorithm name."""
     seeds: int
     held_out_layouts: int
 
 
 BUDGETS = {
-    "tiny": Budget("tiny", sac_steps=1_500, ac_steps=16_000, seeds=1, held_out_layouts=1),  # smoke tests
-    "quick": Budget("quick", sac_steps=40_000, ac_steps=1_000_000, seeds=2, held_out_layouts=2),
-    "default": Budget("default", sac_steps=100_000, ac_steps=2_000_000, seeds=3, held_out_layouts=3),
-    "full": Budget("full", sac_steps=250_000, ac_steps=5_000_000, seeds=5, held_out_layouts=5),
+    "tiny": Budget("tiny", {"sac": 1_500, "ac": 16_000}, seeds=1, held_out_layouts=1),  # smoke tests
+    "quick": Budget("quick", {"sac": 40_000, "ac": 1_000_000}, seeds=2, held_out_layouts=2),
+    "default": Budget("default", {"sac": 100_000, "ac": 2_000_000}, seeds=3, held_out_layouts=3),
+    "full": Budget("full", {"sac": 250_000, "ac": 5_000_000}, seeds=5, held_out_layouts=5),
 }
+"""The paper trained for about 3M (SAC) and 10M (AC) steps; ``full`` is 250k / 5M (docs/agents.md)."""
 
 
 def _scenario(k: int = 20, side: float = 200.0, base: Config | None = None) -> dict[str, Any]:
@@ -54,18 +53,19 @@ def _scenario(k: int = 20, side: float = 200.0, base: Config | None = None) -> d
 
 
 def _agent(algo: str, budget: Budget) -> dict[str, Any]:
-    if algo == "sac":
-        return agent_config_dict(
-            SACConfig(total_steps=budget.sac_steps, learning_starts=min(5_000, budget.sac_steps // 4))
-        )
-    return agent_config_dict(ACConfig(total_steps=budget.ac_steps))
+    algorithm = get_algorithm(algo)
+    values: dict[str, Any] = {"total_steps": budget.steps[algo]}
+    defaults = algorithm.config_class()
+    if hasattr(defaults, "learning_starts"):  # a short budget must still learn
+        values["learning_starts"] = min(defaults.learning_starts, budget.steps[algo] // 4)
+    return algorithm.config_dict(algorithm.make_config(values))
 
 
 def method_jobs(scenario: dict[str, Any], layout_seed: int, budget: Budget) -> list[Job]:
     """Every method on one scenario and layout."""
     jobs = []
     for algo, antenna in LEARNED:
-        log = max(1_000, (budget.sac_steps if algo == "sac" else budget.ac_steps) // 20)
+        log = max(1_000, budget.steps[algo] // 20)
         jobs.append(
             Job(
                 kind="learn",

@@ -28,9 +28,11 @@ def save_figure(fig: Any, path_stem: Path) -> list[Path]:
 
 
 def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: Path) -> list[Path]:
-    """One panel per method: the path, hover points, and BDs coloured by the hover point that read them.
+    """One panel per method: the path, hover points, and BDs coloured by the step that read them.
 
     ``trajectories`` maps a method name to a ``Trajectory.to_dict()`` plus an optional ``"label"``.
+    A hover point is a step that read at least one BD. A method that did not
+    read every BD says so in its panel title.
     """
     names = list(trajectories)
     cols = min(3, len(names))
@@ -41,14 +43,15 @@ def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: P
         pos = np.asarray(t["positions_m"])
         bd = np.asarray(t["bd_xy_m"])
         read_at = np.asarray(t["read_at_step"])
-        hovers = max(len(pos) - 1, 1)
+        steps = max(len(pos) - 1, 1)
         cmap = plt.get_cmap("viridis")
-        colours = [cmap(r / max(hovers - 1, 1)) if r >= 0 else (0.8, 0.1, 0.1, 1.0) for r in read_at]
+        norm = matplotlib.colors.Normalize(1, max(steps, 2))
+        colours = [cmap(norm(r + 1)) if r >= 0 else (0.8, 0.1, 0.1, 1.0) for r in read_at]
         ax.plot(pos[:, 0], pos[:, 1], "-", color="0.4", lw=1.2, zorder=1)
         served = np.asarray(t["served"]).any(axis=1) if len(t["served"]) else np.zeros(0, bool)
         hp = pos[1:][served] if len(served) else pos[:0]
         ax.scatter(hp[:, 0], hp[:, 1], marker="x", s=40, color="k", zorder=3, label="hover point")
-        ax.scatter(bd[:, 0], bd[:, 1], c=colours, s=22, zorder=2, label="BD (colour: where read)")
+        ax.scatter(bd[:, 0], bd[:, 1], c=colours, s=22, zorder=2, label="BD (colour: step that read it)")
         unread = read_at < 0
         if unread.any():
             ax.scatter(
@@ -64,7 +67,13 @@ def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: P
         ax.set_xlim(-5, side_m + 5)
         ax.set_ylim(-5, side_m + 5)
         ax.set_aspect("equal")
-        ax.set_title(t.get("label", name), fontsize=9)
+        title = t.get("label", name)
+        if (read_at < 0).any() and "not finish" not in title and "only" not in title:
+            title += f" (did not finish: {int((read_at >= 0).sum())}/{len(read_at)} read)"
+        ax.set_title(title, fontsize=9)
+        bar = fig.colorbar(matplotlib.cm.ScalarMappable(norm, cmap), ax=ax, fraction=0.046, pad=0.02)
+        bar.set_label("step that read the BD", fontsize=7)
+        bar.ax.tick_params(labelsize=7)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
     for ax in list(axes.flat)[len(names) :]:

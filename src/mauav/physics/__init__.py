@@ -5,7 +5,6 @@ knows nothing of environments or learning (it sits below both). All are jit- and
 vmap-safe.
 """
 
-from mauav.physics.antenna import reorientation_energy_j, reorientation_time_s, turn_angles_rad
 from mauav.physics.backscatter import (
     backscatter_efficiency_db,
     bd_received_power_dbm,
@@ -35,6 +34,7 @@ from mauav.physics.propulsion import (
     induced_power_w,
     propulsion_power_w,
 )
+from mauav.physics.reorientation import reorientation_energy_j, reorientation_time_s, turn_angles_rad
 
 __all__ = [
     "LinkBudget",

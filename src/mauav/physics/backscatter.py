@@ -57,7 +57,7 @@ def meets_sensitivity(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.ndarra
 
 
 def data_rate_bps(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.ndarray:
-    """R_k = B log2(1 + SNR) [bit/s] (eq. 10); log1p keeps low SNRs accurate in float32."""
+    """R_k = B log2(1 + SNR) [bit/s] (eqs. (9)-(10)); log1p keeps low SNRs accurate in float32."""
     snr = db_to_linear(snr_db(path_loss_db, radio))
     return radio.bandwidth_hz * jnp.log1p(snr) / jnp.log(2.0)
 

@@ -38,7 +38,7 @@ def free_space_loss_db(distance_m: ArrayLike, carrier_freq_hz: ArrayLike) -> jnp
 def mean_path_loss_db(
     distance_m: ArrayLike, elevation: ArrayLike, gain_tr_dbi: ArrayLike, radio: RadioParams
 ) -> jnp.ndarray:
-    """Lbar [dB]: LoS-probability-weighted path loss including antenna gains (eqs. 3-5)."""
+    """Lbar [dB]: LoS-probability-weighted path loss including antenna gains (eqs. (3)-(7))."""
     fspl = free_space_loss_db(distance_m, radio.carrier_freq_hz)
     rho = los_probability(elevation, radio)
     base = fspl - gain_tr_dbi - radio.gain_bd_dbi

@@ -13,16 +13,12 @@ from mauav.physics.propulsion import hover_power_w, propulsion_power_w
 
 
 class MissionEnergy(NamedTuple):
-    """Energy by part [J]; ``total`` is their sum."""
+    """Energy by part [J]."""
 
     flight_j: jnp.ndarray
     hover_j: jnp.ndarray
     comm_j: jnp.ndarray
     ma_j: jnp.ndarray
-
-    @property
-    def total_j(self) -> jnp.ndarray:
-        return self.flight_j + self.hover_j + self.comm_j + self.ma_j
 
 
 def mission_energy(

@@ -1,4 +1,4 @@
-"""UAV-BD geometry (paper Sec. II-A, eqs. 1-2 and the distance r_k of Sec. II-B)."""
+"""UAV-BD geometry (paper Sec. II-A, eqs. (1)-(2) and the distance r_k of eq. (6))."""
 
 import jax.numpy as jnp
 from jax.typing import ArrayLike

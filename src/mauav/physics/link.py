@@ -13,6 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
+from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.physics.backscatter import (
     backscatter_efficiency_db,
     bd_received_power_dbm,
@@ -29,15 +30,6 @@ RATE_DISTANCES_M = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0)
 
 _SEARCH_LIMIT_M = 5000.0
 _GRID_STEP_M = 0.01
-
-
-def antenna_gain_dbi(config: Config, antenna: str) -> float:
-    """G_TR [dBi] of ``antenna`` ('ma' or 'fpa')."""
-    if antenna == "ma":
-        return config.radio.gain_ma_dbi
-    if antenna == "fpa":
-        return config.radio.gain_fpa_dbi
-    raise ValueError(f"antenna = {antenna!r} is invalid: allowed is 'ma' or 'fpa'")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,9 +72,9 @@ def _margins_db(horizontal_m: np.ndarray, gain_dbi: float, config: Config) -> tu
     return np.asarray(c4), np.asarray(c5)
 
 
-def coverage_radius_m(config: Config, antenna: str) -> tuple[float | None, str, bool]:
-    """(radius [m] or None, binding constraint, contiguous) for ``antenna``."""
-    gain = antenna_gain_dbi(config, antenna)
+def coverage_radius_m(config: Config, antenna: str | AntennaModel) -> tuple[float | None, str, bool]:
+    """(radius [m] or None, binding constraint, contiguous) for ``antenna`` (a name or a model)."""
+    gain = get_antenna(antenna).gain_dbi(config)
     grid = np.arange(0.0, _SEARCH_LIMIT_M + _GRID_STEP_M, _GRID_STEP_M)
     c4, c5 = _margins_db(grid, gain, config)
     ok = (c4 >= 0) & (c5 >= 0)
@@ -101,10 +93,11 @@ def coverage_radius_m(config: Config, antenna: str) -> tuple[float | None, str, 
     return float(fine[idx]), binding, contiguous
 
 
-def link_budget(config: Config, antenna: str) -> LinkBudget:
-    """The link budget of ``antenna`` ('ma' or 'fpa') under ``config``."""
-    gain = antenna_gain_dbi(config, antenna)
-    radius, binding, contiguous = coverage_radius_m(config, antenna)
+def link_budget(config: Config, antenna: str | AntennaModel) -> LinkBudget:
+    """The link budget of ``antenna`` (a registered name or a model) under ``config``."""
+    model = get_antenna(antenna)
+    gain = model.gain_dbi(config)
+    radius, binding, contiguous = coverage_radius_m(config, model)
     d = jnp.asarray(RATE_DISTANCES_M, dtype=jnp.float32)
     h = config.scenario.altitude_m
     loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain, config.radio)
@@ -112,7 +105,7 @@ def link_budget(config: Config, antenna: str) -> LinkBudget:
     c4, c5 = _margins_db(np.asarray(RATE_DISTANCES_M), gain, config)
     ok = (c4 >= 0) & (c5 >= 0)
     return LinkBudget(
-        antenna=antenna,
+        antenna=model.name,
         gain_dbi=float(gain),
         xi_db=float(backscatter_efficiency_db(config.radio)),
         coverage_radius_m=radius,

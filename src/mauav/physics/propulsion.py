@@ -1,4 +1,4 @@
-"""Rotary-wing propulsion power (paper eq. 9; Zeng, Xu & Zhang 2019)::
+"""Rotary-wing propulsion power (paper eqs. (11)-(12); Zeng, Xu & Zhang 2019)::
 
 P_f(v) = P0 (1 + 3 v^2 / v_tip^2)
        + P1 (sqrt(1 + v^4 / (4 v0^4)) - v^2 / (2 v0^2))^(1/2)
@@ -32,7 +32,7 @@ def induced_power_w(rotor: RotorParams) -> jnp.ndarray:
 
 
 def propulsion_power_w(speed_m_s: ArrayLike, rotor: RotorParams) -> jnp.ndarray:
-    """P_f(v) [W] at horizontal speed v [m/s] (eq. 9)."""
+    """P_f(v) [W] at horizontal speed v [m/s] (eq. (11))."""
     v = jnp.asarray(speed_m_s, dtype=jnp.float32)
     v2 = v * v
     v0_2 = rotor.induced_velocity_m_s**2

@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 
 from mauav.config import MAParams
-from mauav.physics.antenna import reorientation_energy_j, reorientation_time_s, turn_angles_rad
+from mauav.physics.reorientation import reorientation_energy_j, reorientation_time_s, turn_angles_rad
 
 
 def _turn_cost(theta_from, phi_from, theta_to, phi_to, ma: MAParams):
@@ -126,13 +126,6 @@ def serve(
     exact = (exact_seq, *sequence_cost(exact_seq, theta, phi, theta0, phi0, ma))
     use_exact = jnp.sum(mask) <= ma.optimal_order_max
     return jax.tree.map(lambda a, b: jnp.where(use_exact, a, b), exact, greedy)
-
-
-def serve_order(
-    theta: jax.Array, phi: jax.Array, mask: jax.Array, theta0: jax.Array, phi0: jax.Array, ma: MAParams
-) -> jax.Array:
-    """The [K] sequence of qualified BDs (``mask``) served from pointing (theta0, phi0) [rad]."""
-    return serve(theta, phi, mask, theta0, phi0, ma)[0]
 
 
 def sequence_cost(

@@ -48,10 +48,11 @@ import numpy as np
 
 from mauav.config import Config
 from mauav.env import Layout
+from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.geometry import distance_3d_m, elevation_rad
-from mauav.physics.link import antenna_gain_dbi, coverage_radius_m
+from mauav.physics.link import coverage_radius_m
 from mauav.planners.cetsp import dual_lower_bound, path_lengths, place_batches, segment_distances
 
 
@@ -97,8 +98,8 @@ def _mst_weight(weights: np.ndarray) -> float:
     return total
 
 
-def _max_rate_and_radius(config: Config, antenna: str) -> tuple[float, float]:
-    gain = antenna_gain_dbi(config, antenna)
+def _max_rate_and_radius(config: Config, antenna: AntennaModel) -> tuple[float, float]:
+    gain = antenna.gain_dbi(config)
     h = config.scenario.altitude_m
     d = jnp.linspace(0.0, 2.0 * float(config.scenario.side_m) + 100.0, 20001)
     loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain, config.radio)
@@ -106,7 +107,7 @@ def _max_rate_and_radius(config: Config, antenna: str) -> tuple[float, float]:
     rates = np.asarray(data_rate_bps(loss, config.radio))
     radius, _, _ = coverage_radius_m(config, antenna)
     if radius is None or not ok.any():
-        raise ValueError(f"the {antenna.upper()} can read no BD at all under this configuration")
+        raise ValueError(f"the {antenna.label} can read no BD at all under this configuration")
     grid_step = float(d[1] - d[0])
     # the largest readable distance (the grid point after it, to be safe)
     r_max = max(radius, float(np.asarray(d)[np.flatnonzero(ok)[-1]]) + grid_step)
@@ -201,7 +202,7 @@ def close_enough_bound(
 def lower_bound(
     config: Config,
     layout: Layout,
-    antenna: str = "ma",
+    antenna: str | AntennaModel = DEFAULT_ANTENNA,
     time_limit_s: float = 2.0,
     upper_m: float = np.inf,
 ) -> LowerBound:
@@ -211,6 +212,7 @@ def lower_bound(
     upper_m: the length [m] of any complete mission's path, to prune (optional).
     """
     sc = config.scenario
+    antenna = get_antenna(antenna)
     rate, r_max = _max_rate_and_radius(config, antenna)
     bd = np.asarray(layout.bd_xy_m, dtype=np.float64)
     start = np.array([sc.start_x_m, sc.start_y_m])

@@ -23,6 +23,7 @@ import numpy as np
 
 from mauav.config import Config
 from mauav.env import Layout
+from mauav.physics.antennas import AntennaModel
 from mauav.planners.readability import readable_matrix
 from mauav.planners.tour import open_tour, path_length
 
@@ -78,7 +79,7 @@ def _first_reads(readable_rows: np.ndarray) -> np.ndarray:
 
 
 def _refine(
-    hover: np.ndarray, start: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str
+    hover: np.ndarray, start: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel
 ) -> np.ndarray:
     """One pass: move each hover point towards the segment joining its neighbours (close-enough TSP)."""
     hover = hover.copy()
@@ -106,7 +107,7 @@ def _refine(
     return hover
 
 
-def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str) -> np.ndarray:
+def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel) -> np.ndarray:
     first = _first_reads(readable_matrix(hover, bd_xy, config, antenna))
     return hover[first.any(axis=1)]
 
@@ -114,7 +115,7 @@ def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: s
 def cover_hover_points(
     config: Config,
     layout: Layout,
-    antenna: str,
+    antenna: AntennaModel,
     radius: float,
     time_limit_s: float,
     solver: str,

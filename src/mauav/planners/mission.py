@@ -17,34 +17,37 @@ falls.
 """
 
 import time
+from functools import partial
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
+from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m
-from mauav.physics.turn_order import serve
 from mauav.planners.readability import link_matrix
 
 
-@jax.jit
-def start_turn_times(xy: jax.Array, mask: jax.Array, bd: jax.Array, config: Config):
+@partial(jax.jit, static_argnames="antenna")
+def start_turn_times(xy: jax.Array, mask: jax.Array, bd: jax.Array, config: Config, antenna: AntennaModel):
     """(theta [K], phi [K] of each BD from ``xy`` [rad], [K] turning time [s] of serving ``mask``
-    when starting pointed at each BD, inf for BDs outside ``mask``)."""
+    when starting pointed at each BD, inf for BDs outside ``mask``), by the antenna's model."""
     d = horizontal_distance_m(xy, bd)
     theta = elevation_rad(d, config.scenario.altitude_m)
     phi = azimuth_rad(xy, bd)
-    t = jax.vmap(lambda t0, p0: serve(theta, phi, mask, t0, p0, config.ma)[1])(theta, phi)
+    t = jax.vmap(lambda t0, p0: antenna.reorient(theta, phi, mask, t0, p0, config)[1])(theta, phi)
     return theta, phi, jnp.where(mask, t, jnp.inf)
 
 
-@jax.jit
-def _turning(points: jax.Array, masks: jax.Array, bd: jax.Array, config: Config) -> jax.Array:
+@partial(jax.jit, static_argnames="antenna")
+def _turning(
+    points: jax.Array, masks: jax.Array, bd: jax.Array, config: Config, antenna: AntennaModel
+) -> jax.Array:
     """[H] least turning time [s] of serving ``masks`` [H, K] from ``points`` [H, 2]."""
 
     def one(xy, mask):
-        t = start_turn_times(xy, mask, bd, config)[2]
+        t = start_turn_times(xy, mask, bd, config, antenna)[2]
         return jnp.where(jnp.sum(mask) > 1, jnp.min(t), 0.0)
 
     return jax.vmap(one)(points, masks)
@@ -54,7 +57,12 @@ class MissionModel:
     """Mission time of visit sequences on one layout, with one antenna (see the module docstring)."""
 
     def __init__(
-        self, config: Config, bd_xy: np.ndarray, data_bits: np.ndarray, start: np.ndarray, antenna: str
+        self,
+        config: Config,
+        bd_xy: np.ndarray,
+        data_bits: np.ndarray,
+        start: np.ndarray,
+        antenna: str | AntennaModel,
     ) -> None:
         self.config = config
         self.bd = np.asarray(bd_xy, np.float64)
@@ -62,8 +70,8 @@ class MissionModel:
         self.start = np.asarray(start, np.float64)
         self.k = len(self.bd)
         self.speed = float(config.scenario.speed_m_s)
-        self.antenna = antenna
-        self.turns = antenna != "fpa"
+        self.antenna = get_antenna(antenna)
+        self.turns = self.antenna.steerable
         self._bd32 = jnp.asarray(self.bd, jnp.float32)
         self._turn_cache: dict[tuple[bytes, bytes], float] = {}
 
@@ -92,7 +100,9 @@ class MissionModel:
             msk = np.zeros((size, self.k), bool)
             pts[: len(idx)] = points[idx]
             msk[: len(idx)] = masks[idx]
-            t = np.asarray(_turning(jnp.asarray(pts), jnp.asarray(msk), self._bd32, self.config))[: len(idx)]
+            t = np.asarray(
+                _turning(jnp.asarray(pts), jnp.asarray(msk), self._bd32, self.config, self.antenna)
+            )[: len(idx)]
             for (i, key), v in zip(todo, t, strict=True):
                 self._turn_cache[key] = float(v)
                 out[i] = float(v)

@@ -36,9 +36,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
-from mauav.env import DataCollectionEnv, Layout
+from mauav.env import DataCollectionEnv, Layout, make_env
 from mauav.env.plan import plan_to_actions
 from mauav.env.rollout import rollout_actions
+from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.link import coverage_radius_m
 from mauav.planners.cover import cover_hover_points
 from mauav.planners.mission import MissionModel, start_turn_times
@@ -100,7 +101,7 @@ def plan_steps(hover_xy: np.ndarray, theta: np.ndarray, phi: np.ndarray) -> list
 
 def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each hover point, the starting pointing (at one of its BDs) with the least turning time."""
-    if env.antenna == "fpa":
+    if not env.antenna.steerable:
         return np.zeros(len(hover)), np.zeros(len(hover))
     cfg = params.config
     bd = params.layout.bd_xy_m
@@ -110,7 +111,8 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
     for h, xy in enumerate(hover):
         mask = readable[h] & ~read
         theta, phi, t = (
-            np.asarray(x) for x in start_turn_times(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg)
+            np.asarray(x)
+            for x in start_turn_times(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg, env.antenna)
         )
         best = int(np.argmin(t)) if mask.any() else None
         thetas.append(float(theta[best]) if best is not None else 0.0)
@@ -147,7 +149,10 @@ def _verified_hover_points(
 
 
 def plan_mission(
-    config: Config, layout: Layout, antenna: str = "ma", options: PlannerOptions | None = None
+    config: Config,
+    layout: Layout,
+    antenna: str | AntennaModel = DEFAULT_ANTENNA,
+    options: PlannerOptions | None = None,
 ) -> PlanResult:
     """Plan hover points, tour and MA angles for ``layout`` (see the module docstring)."""
     options = options or PlannerOptions()
@@ -157,14 +162,14 @@ def plan_mission(
     sc = config.scenario
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
+    antenna = get_antenna(antenna)
     radius, _, contiguous = coverage_radius_m(config, antenna)
     if radius is None:
         raise ValueError(
-            f"the {antenna.upper()} can read no BD at all under this configuration (see mauav link-budget)"
+            f"the {antenna.label} can read no BD at all under this configuration (see mauav link-budget)"
         )
     limit = options.resolved_time_limit(sc.num_bds)
-    env = DataCollectionEnv(sc.num_bds, antenna)
-    params = env.make_params(config, layout=layout)
+    env, params = make_env(config, antenna, layout)
 
     def cover() -> np.ndarray:
         return cover_hover_points(
@@ -217,7 +222,9 @@ def plan_mission(
     return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
 
 
-def nearest_neighbour_plan(config: Config, layout: Layout, antenna: str = "ma") -> PlanResult:
+def nearest_neighbour_plan(
+    config: Config, layout: Layout, antenna: str | AntennaModel = DEFAULT_ANTENNA
+) -> PlanResult:
     """Baseline: fly straight over the nearest unread BD, read what is readable there, repeat."""
     t0 = time.perf_counter()
     sc = config.scenario
@@ -234,15 +241,13 @@ def nearest_neighbour_plan(config: Config, layout: Layout, antenna: str = "ma") 
         read |= readable_matrix(pos[None], bd_xy, config, antenna)[0]
         read[k] = True
     hover = np.asarray(hover)
-    env = DataCollectionEnv(sc.num_bds, antenna)
-    params = env.make_params(config, layout=layout)
+    env, params = make_env(config, antenna, layout)
     theta, phi = _initial_angles(env, params, hover)
     length = path_length(start, hover, np.arange(len(hover)))
     return PlanResult(hover, theta, phi, length, time.perf_counter() - t0)
 
 
-def plan_actions(config: Config, layout: Layout, antenna: str, plan: PlanResult) -> np.ndarray:
+def plan_actions(config: Config, layout: Layout, antenna: str | AntennaModel, plan: PlanResult) -> np.ndarray:
     """The plan as physical actions [H, 4] for ``rollout_actions`` / ``PlanPolicy``."""
-    env = DataCollectionEnv(config.scenario.num_bds, antenna)
-    params = env.make_params(config, layout=layout)
+    env, params = make_env(config, antenna, layout)
     return plan_to_actions(env, params, plan.steps())

@@ -1,14 +1,14 @@
-"""Who can be read from where, and at what rate: C4, C5 and eq. (9) on a point x BD matrix (physics, not a radius)."""
+"""Who can be read from where, and at what rate: C4, C5 and eqs. (9)-(10) on a point x BD matrix (physics, not a radius)."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
+from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.geometry import distance_3d_m, elevation_rad, horizontal_distance_m
-from mauav.physics.link import antenna_gain_dbi
 
 
 @jax.jit
@@ -20,11 +20,11 @@ def _link_rows(points: jax.Array, bd_xy: jax.Array, gain_dbi: jax.Array, config:
 
 
 def link_matrix(
-    points: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str
+    points: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str | AntennaModel
 ) -> tuple[np.ndarray, np.ndarray]:
     """([P, K] bool: BD k meets C4 and C5 from point p, [P, K] rate R_k [bit/s] from there)."""
     points = np.asarray(points, dtype=np.float32).reshape(-1, 2)
-    gain = jnp.float32(antenna_gain_dbi(config, antenna))
+    gain = jnp.float32(get_antenna(antenna).gain_dbi(config))
     bd = jnp.asarray(bd_xy, jnp.float32)
     oks, rates = [], []
     for i in range(0, len(points), 4096):
@@ -40,6 +40,8 @@ def link_matrix(
     return np.concatenate(oks), np.concatenate(rates)
 
 
-def readable_matrix(points: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str) -> np.ndarray:
+def readable_matrix(
+    points: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: str | AntennaModel
+) -> np.ndarray:
     """[P, K] bool: BD k meets C4 and C5 from hover point p (physics, not a radius)."""
     return link_matrix(points, bd_xy, config, antenna)[0]

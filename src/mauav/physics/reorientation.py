@@ -1,4 +1,4 @@
-"""Movable-antenna reorientation time and energy (paper Sec. II-D, eq. MApower).
+"""Movable-antenna reorientation time and energy (paper Sec. II-D, eqs. (13)-(14)).
 
 One turn from (theta_prev, phi_prev) to (theta_k, phi_k) takes::
 

@@ -23,11 +23,21 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav import __version__
-from mauav.agents.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
-from mauav.agents.train import Trainer, make_agent_config, make_train
+from mauav.agents.registry import Algorithm, get_algorithm
+from mauav.agents.train import Trainer, make_train
 from mauav.config import Config, ConfigError
-from mauav.env import DataCollectionEnv, EnvParams, Layout, layout_from_seed, load_layout, save_layout
+from mauav.env import (
+    DataCollectionEnv,
+    EnvParams,
+    Layout,
+    layout_from_seed,
+    load_layout,
+    make_env,
+    save_layout,
+)
+from mauav.experiments.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
 from mauav.fileio import write_json_atomic, write_text_atomic
+from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.scenario_file import dumps_toml
 
 CHECKPOINT = "checkpoint.msgpack"
@@ -37,9 +47,9 @@ CHECKPOINT = "checkpoint.msgpack"
 class RunSpec:
     """Everything that defines a training run."""
 
-    algo: str
-    antenna: str
-    agent: dict[str, Any]  # fields of SACConfig or ACConfig
+    algo: str  # a registered algorithm's name
+    antenna: str  # a registered antenna's name
+    agent: dict[str, Any]  # the algorithm's hyperparameters (fields of its config class)
     scenario: dict[str, Any]  # Config.to_dict()
     layout_seed: int | None = 0  # None with random_layouts
     random_layouts: bool = False
@@ -47,8 +57,21 @@ class RunSpec:
     seed_base: int = 0
     log_interval_steps: int = 5_000
 
+    @property
+    def algorithm(self) -> Algorithm:
+        return get_algorithm(self.algo)
+
+    @property
+    def antenna_model(self) -> AntennaModel:
+        return get_antenna(self.antenna)
+
+    @property
+    def label(self) -> str:
+        """``"SAC + MA"``."""
+        return f"{self.algorithm.label} + {self.antenna_model.label}"
+
     def agent_config(self) -> Any:
-        return make_agent_config(self.algo, self.agent)
+        return self.algorithm.make_config(self.agent)
 
     def config(self) -> Config:
         return Config.from_dict(self.scenario)
@@ -57,19 +80,12 @@ class RunSpec:
         return dataclasses.asdict(self)
 
 
-def agent_config_dict(config: Any) -> dict[str, Any]:
-    out = dataclasses.asdict(config)
-    out["hidden"] = list(out["hidden"])
-    return out
-
-
 def build(spec: RunSpec, layout: Layout | None = None) -> tuple[DataCollectionEnv, EnvParams, Trainer]:
     """Environment, its params and the trainer of ``spec``."""
     config = spec.config()
-    env = DataCollectionEnv(config.scenario.num_bds, spec.antenna)
-    if layout is None and not spec.random_layouts:
-        layout = layout_from_seed(spec.layout_seed or 0, config.scenario)
-    params = env.make_params(config, layout=layout, random_layouts=spec.random_layouts)
+    env, params = make_env(
+        config, spec.antenna, layout, layout_seed=spec.layout_seed or 0, random_layouts=spec.random_layouts
+    )
     trainer = make_train(spec.agent_config(), env, params, spec.log_interval_steps)
     return env, params, trainer
 
@@ -84,11 +100,7 @@ def metrics_rows(
     """Rows (one per seed and window) from stacked metrics of shape [seeds, windows, ...]."""
     m = jax.tree.map(np.asarray, metrics)
     rows = []
-    loss_names = (
-        ("critic_loss", "actor_loss", "alpha_loss")
-        if spec.algo == "sac"
-        else ("policy_loss", "value_loss", "entropy")
-    )
+    names = spec.algorithm.metric_names
     for s in range(m.episodes.shape[0]):
         for w in range(m.episodes.shape[1]):
             n = float(m.episodes[s, w])
@@ -103,10 +115,7 @@ def metrics_rows(
                 "mean_distance_m": float(m.distance_sum[s, w]) / n if n else None,
                 "all_read_fraction": full / n if n else None,
                 "mean_mission_time_all_read_s": float(m.all_read_time_sum[s, w]) / full if full else None,
-                loss_names[0]: float(m.losses[s, w, 0]),
-                loss_names[1]: float(m.losses[s, w, 1]),
-                loss_names[2]: float(m.losses[s, w, 2]),
-                "alpha" if spec.algo == "sac" else "policy_entropy": float(m.alpha[s, w]),
+                **{name: float(m.learner[s, w, i]) for i, name in enumerate(names)},
                 "wall_s": round(wall_s, 3),
             }
             rows.append(row)
@@ -243,7 +252,7 @@ def train_run(
         total * trainer.steps_per_window,
         done_windows * trainer.steps_per_window,
         progress,
-        f"{spec.algo.upper()}+{spec.antenna.upper()} x{spec.seeds}",
+        f"{spec.label} x{spec.seeds}",
     )
     t0 = time.perf_counter()
     last_checkpoint = t0
@@ -296,15 +305,12 @@ def evaluate_run(out_dir: str | Path, layout: Layout | None = None) -> list[tupl
         layout = run_layout(out, spec)
         if layout is None:  # trained on random layouts: evaluate on the layout of seed 0
             layout = layout_from_seed(0, spec.config().scenario)
-    env, _, trainer = build(spec, layout)
-    params = env.make_params(spec.config(), layout=layout)
+    env, params, trainer = build(spec, layout)
     state, _ = load_run_state(out, spec, trainer)
     actor = trainer.actor_params(state)
     results = []
     for i in range(spec.seeds):
         seed_params = jax.tree.map(lambda x, i=i: jnp.asarray(x[i]), actor)
-        policy = LearnedPolicy(
-            f"{spec.algo}-{spec.antenna}-seed{spec.seed_base + i}", trainer.act, seed_params
-        )
+        policy = LearnedPolicy(f"{spec.label}, seed {spec.seed_base + i}", trainer.act, seed_params)
         results.append(policy.rollout(env, params, jax.random.PRNGKey(i)))
     return results

@@ -1,0 +1,107 @@
+"""The learning algorithms, by name: config class, trainer factory and metric names.
+
+Everything that dispatches on an algorithm (the trainer, the run directories,
+the command line, the scenario files, the experiments) reads this registry;
+adding an algorithm is one module with its config class and ``make`` function,
+registered here with :func:`register_algorithm`.
+"""
+
+import dataclasses
+import difflib
+from collections.abc import Callable
+from typing import Any
+
+from mauav.agents import ac, sac
+from mauav.config import ConfigError, coerce_field
+
+
+@dataclasses.dataclass(frozen=True)
+class Algorithm:
+    """One learning algorithm."""
+
+    name: str
+    """Registry key, on the command line and in files (``"sac"``)."""
+    label: str
+    """Display name (``"SAC"``)."""
+    config_class: type
+    """Frozen dataclass of the hyperparameters; it validates itself and has ``total_steps``
+    and ``steps_per_iteration``."""
+    make: Callable[[Any, Any, Any], tuple[Callable, Callable, Callable]]
+    """``make(config, env, env_params) -> (init, iteration, act)``, pure functions of the train state."""
+    metric_names: tuple[str, ...]
+    """Names of the learner metrics of each iteration, in the order ``iteration`` reports them."""
+    description: str = ""
+
+    def make_config(self, values: dict[str, Any] | None = None) -> Any:
+        """The hyperparameters of ``values`` (strings are parsed); unknown names give the closest one."""
+        names = [f.name for f in dataclasses.fields(self.config_class)]
+        parsed = {}
+        for key, value in (values or {}).items():
+            if key not in names:
+                close = difflib.get_close_matches(key, names, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else f"; valid: {', '.join(names)}"
+                raise ConfigError(f"unknown key {self.name + '.' + key!r}{hint}")
+            parsed[key] = coerce_field(self.config_class, key, value, f"{self.name}.{key}")
+        return self.config_class(**parsed)
+
+    def config_dict(self, config: Any) -> dict[str, Any]:
+        """``config`` as a JSON/TOML-ready dict (tuples as lists, None left out)."""
+        out = {}
+        for key, value in dataclasses.asdict(config).items():
+            if value is not None:
+                out[key] = list(value) if isinstance(value, tuple) else value
+        return out
+
+
+ALGORITHMS: dict[str, Algorithm] = {}
+"""Registered algorithms by name."""
+
+
+def register_algorithm(algorithm: Algorithm) -> Algorithm:
+    if algorithm.name in ALGORITHMS and ALGORITHMS[algorithm.name] != algorithm:
+        raise ValueError(f"an algorithm named {algorithm.name!r} is already registered")
+    ALGORITHMS[algorithm.name] = algorithm
+    return algorithm
+
+
+def get_algorithm(name: "str | Algorithm") -> Algorithm:
+    """The registered algorithm ``name``; an unknown name is one :class:`ConfigError` line."""
+    if isinstance(name, Algorithm):
+        return name
+    if name not in ALGORITHMS:
+        raise ConfigError(f"algorithm = {name!r} is invalid: allowed is {', '.join(map(repr, ALGORITHMS))}")
+    return ALGORITHMS[name]
+
+
+def algorithm_of(config: Any) -> Algorithm:
+    """The algorithm whose config class ``config`` is."""
+    for algorithm in ALGORITHMS.values():
+        if isinstance(config, algorithm.config_class):
+            return algorithm
+    raise TypeError(f"no registered algorithm takes a {type(config).__name__}")
+
+
+def algorithm_names() -> tuple[str, ...]:
+    return tuple(ALGORITHMS)
+
+
+register_algorithm(
+    Algorithm(
+        name="sac",
+        label="SAC",
+        config_class=sac.SACConfig,
+        make=sac.make_sac,
+        metric_names=("critic_loss", "actor_loss", "alpha_loss", "alpha"),
+        description="Soft Actor-Critic (paper Algorithm 1)",
+    )
+)
+register_algorithm(
+    Algorithm(
+        name="ac",
+        label="AC",
+        config_class=ac.ACConfig,
+        make=ac.make_ac,
+        metric_names=("policy_loss", "value_loss", "policy_entropy"),
+        description="plain advantage actor-critic (the paper's AC baseline)",
+    )
+)

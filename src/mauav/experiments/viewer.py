@@ -1,0 +1,419 @@
+"""The mission viewer: one self-contained HTML page (inline SVG, CSS and JS; nothing loaded from anywhere).
+
+The page draws the L x L square to scale with, for each method:
+
+- the BDs, coloured by the step that read them (a colour bar), unread ones
+  ringed in red;
+- the hover points (steps that read at least one BD), numbered in order, and
+  the path;
+- for a steerable antenna (the MA), at each hover point the initial pointing
+  (dashed) and the order in which it turned to its BDs (numbered arrows);
+- the readable-region circle of the antenna around the selected hover point.
+
+A step slider and a play button move the UAV along the mission; beside the
+map, the mission time accumulates by part (flying, turning, reading) and the
+energy by part (flight, hover, communication, MA); every hover point shows its
+step's numbers on hover; a table holds every method's totals, and a click on
+a row (or a button) switches the method. ``#method=N&step=S`` in the address
+opens a given method and step.
+
+Stable DOM hooks: each method is ``g.method[data-method]``; in it each BD is
+``.bd[data-read-step]`` (1-based step, -1 if never read), each hover point
+``.hover-point[data-step]`` and the path ``path.path[data-method]``; the UAV
+marker is ``#uav`` and the slider ``#step``.
+
+Everything is drawn once; the slider only toggles classes and moves a few
+elements, so K = 200 with 100+ hover points stays smooth.
+"""
+
+import html
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from mauav.experiments.missions import Mission
+from mauav.physics.antennas import ANTENNAS
+
+TIME_PARTS = (("fly_time_s", "flying"), ("ma_time_s", "turning"), ("read_time_s", "reading"))
+ENERGY_PARTS = ("flight", "hover", "communication", "MA")
+_VIRIDIS = (
+    "#440154", "#482878", "#3e4989", "#31688e", "#26828e",
+    "#1f9e89", "#35b779", "#6ece58", "#b5de2b", "#fde725",
+)  # fmt: skip
+
+
+def _colour(fraction: float) -> str:
+    """Viridis at ``fraction`` in [0, 1], by linear interpolation of ten stops."""
+    x = min(max(fraction, 0.0), 1.0) * (len(_VIRIDIS) - 1)
+    i = min(int(x), len(_VIRIDIS) - 2)
+    a = np.array([int(_VIRIDIS[i][j : j + 2], 16) for j in (1, 3, 5)])
+    b = np.array([int(_VIRIDIS[i + 1][j : j + 2], 16) for j in (1, 3, 5)])
+    r, g, bl = np.rint(a + (b - a) * (x - i)).astype(int)
+    return f"#{r:02x}{g:02x}{bl:02x}"
+
+
+def mission_data(mission: Mission) -> dict[str, Any]:
+    """The per-step numbers the page's script reads (steps are 1-based; -1: never read)."""
+    t = mission.trajectory
+    served = np.asarray(t["served"], bool).reshape(-1, len(t["bd_xy_m"]))
+    steps = len(served)
+    read_at = (
+        np.where(served.any(axis=0), served.argmax(axis=0) + 1, -1)
+        if steps
+        else -np.ones(len(t["bd_xy_m"]), int)
+    )
+    energy = np.asarray(t["energy_j"], float).reshape(-1, 4)
+    sequence = np.asarray(t.get("sequence", -np.ones_like(served, int)), int).reshape(served.shape)
+    pointing = np.asarray(t.get("pointing_rad", np.zeros((steps, 2))), float).reshape(-1, 2)
+    hover = [s + 1 for s in range(steps) if served[s].any()]
+    return {
+        "method": mission.method,
+        "antenna": mission.antenna,
+        "antenna_label": ANTENNAS[mission.antenna].label,
+        "steerable": ANTENNAS[mission.antenna].steerable,
+        "side_m": mission.side_m,
+        "radius_m": mission.readable_radius_m,
+        "positions": np.round(np.asarray(t["positions_m"], float), 3).tolist(),
+        "bds": np.round(np.asarray(t["bd_xy_m"], float), 3).tolist(),
+        "read_step": read_at.astype(int).tolist(),
+        "hover_steps": hover,
+        "served": [np.flatnonzero(row).tolist() for row in served],
+        "sequence": [[int(k) for k in row if k >= 0] for row in sequence],
+        "pointing": np.round(pointing, 5).tolist(),
+        "distance": np.round(np.asarray(t["distance_m"], float), 4).tolist(),
+        "time": {key: np.round(np.asarray(t[key], float), 6).tolist() for key, _ in TIME_PARTS},
+        "energy": np.round(energy, 4).tolist(),
+        "all_read": bool((read_at > 0).all()),
+    }
+
+
+def _totals(data: dict[str, Any]) -> dict[str, float]:
+    time = {label: float(sum(data["time"][key])) for key, label in TIME_PARTS}
+    energy = np.asarray(data["energy"], float).reshape(-1, 4).sum(axis=0)
+    return {
+        "mission": sum(time.values()),
+        **time,
+        "energy": float(energy.sum()),
+        **{part: float(e) for part, e in zip(ENERGY_PARTS, energy, strict=True)},
+        "distance": float(sum(data["distance"])),
+        "hover_points": len(data["hover_steps"]),
+    }
+
+
+def _svg_method(index: int, data: dict[str, Any], side: float) -> str:
+    """The static SVG of one method: path, BDs, hover points, turn arrows (hidden until selected)."""
+    esc = html.escape(data["method"], quote=True)
+    y = lambda v: side - v  # noqa: E731  (SVG y runs down)
+    pos = data["positions"]
+    steps = max(len(pos) - 1, 1)
+    unit = side / 200.0
+    parts = [
+        f'<g class="method" data-method="{esc}" data-index="{index}"'
+        + (' style="display:none"' if index else "")
+        + ">"
+    ]
+    d = " ".join(f"{'M' if i == 0 else 'L'}{x:.2f},{y(yy):.2f}" for i, (x, yy) in enumerate(pos))
+    parts.append(f'<path class="path" data-method="{esc}" d="{d}"/>')
+    parts.append(f'<path class="path-done" d="M{pos[0][0]:.2f},{y(pos[0][1]):.2f}"/>')
+    # turn arrows: initial pointing (dashed) and the BDs in the order the antenna turned to them
+    if data["steerable"]:
+        reach = 0.6 * (data["radius_m"] or 20.0)
+        for s in data["hover_steps"]:
+            hx, hy = pos[s]
+            theta0, phi0 = data["pointing"][s - 1] if data["pointing"] else (0.0, 0.0)
+            px, py = hx + reach * math.cos(phi0), hy + reach * math.sin(phi0)
+            arrows = [
+                f'<line class="pointing" x1="{hx:.2f}" y1="{y(hy):.2f}" x2="{px:.2f}" y2="{y(py):.2f}" '
+                f'marker-end="url(#arrow-pointing)"><title>initial pointing: azimuth '
+                f"{math.degrees(phi0):.1f} deg, elevation {math.degrees(theta0):.1f} deg</title></line>"
+            ]
+            for n, k in enumerate(data["sequence"][s - 1], start=1):
+                bx, by = data["bds"][k]
+                mx, my = hx + 0.72 * (bx - hx), hy + 0.72 * (by - hy)
+                arrows.append(
+                    f'<line class="turn" x1="{hx:.2f}" y1="{y(hy):.2f}" x2="{bx:.2f}" y2="{y(by):.2f}" '
+                    f'marker-end="url(#arrow-turn)"/><text class="turn-order" x="{mx:.2f}" y="{y(my):.2f}">{n}</text>'
+                )
+            parts.append(f'<g class="turns" data-step="{s}">{"".join(arrows)}</g>')
+    for k, ((bx, by), r) in enumerate(zip(data["bds"], data["read_step"], strict=True)):
+        if r > 0:
+            fill = _colour((r - 1) / max(steps - 1, 1))
+            tip = f"BD {k}: read at step {r}"
+            parts.append(
+                f'<circle class="bd" data-index="{k}" data-read-step="{r}" cx="{bx:.2f}" cy="{y(by):.2f}" '
+                f'r="{2.2 * unit:.2f}" fill="{fill}"><title>{tip}</title></circle>'
+            )
+        else:
+            parts.append(
+                f'<circle class="bd unread" data-index="{k}" data-read-step="-1" cx="{bx:.2f}" cy="{y(by):.2f}" '
+                f'r="{2.6 * unit:.2f}"><title>BD {k}: never read</title></circle>'
+            )
+    for n, s in enumerate(data["hover_steps"], start=1):
+        hx, hy = pos[s]
+        fly, ma, rd = (data["time"][key][s - 1] for key, _ in TIME_PARTS)
+        e = data["energy"][s - 1]
+        tip = (
+            f"hover point {n}, step {s}: flew {data['distance'][s - 1]:.1f} m in {fly:.2f} s; "
+            f"turned {ma:.3f} s; read {len(data['served'][s - 1])} BD(s) in {rd:.4f} s; "
+            f"energy {sum(e):.1f} J (flight {e[0]:.1f}, hover {e[1]:.1f}, comm {e[2]:.3f}, MA {e[3]:.2f})"
+        )
+        parts.append(
+            f'<g class="hover-point" data-step="{s}" data-order="{n}"><circle cx="{hx:.2f}" cy="{y(hy):.2f}" '
+            f'r="{2.8 * unit:.2f}"/><text x="{hx + 3.2 * unit:.2f}" y="{y(hy) - 3.2 * unit:.2f}">{n}</text>'
+            f"<title>{html.escape(tip)}</title></g>"
+        )
+    parts.append("</g>")
+    return "".join(parts)
+
+
+def render_html(missions: list[Mission], title: str = "mauav mission viewer") -> str:
+    """The whole page for ``missions`` (one or more methods, ideally on one layout)."""
+    if not missions:
+        raise ValueError("no mission to show")
+    datas = [mission_data(m) for m in missions]
+    side = max(m.side_m for m in missions)
+    pad = side * 0.04
+    unit = side / 200.0
+    methods_svg = "".join(_svg_method(i, d, side) for i, d in enumerate(datas))
+    rows = []
+    for i, d in enumerate(datas):
+        tot = _totals(d)
+        status = (
+            "yes" if d["all_read"] else f"no ({sum(r > 0 for r in d['read_step'])}/{len(d['read_step'])})"
+        )
+        rows.append(
+            f'<tr data-index="{i}"><td>{html.escape(d["method"])}</td><td>{status}</td>'
+            f"<td>{tot['mission']:.2f}</td><td>{tot['flying']:.2f}</td><td>{tot['turning']:.2f}</td>"
+            f"<td>{tot['reading']:.3f}</td><td>{tot['energy']:.0f}</td><td>{tot['distance']:.1f}</td>"
+            f"<td>{tot['hover_points']}</td></tr>"
+        )
+    buttons = "".join(
+        f'<button class="method-button" data-index="{i}">{html.escape(d["method"])}</button>'
+        for i, d in enumerate(datas)
+    )
+    stops = ", ".join(_VIRIDIS)
+    payload = json.dumps({"side": side, "methods": datas}, separators=(",", ":")).replace("</", "<\\/")
+    css = _CSS.replace("UNIT", f"{unit:.4f}")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta http-equiv="Content-Security-Policy" content="default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'; img-src data:">
+<title>{html.escape(title)}</title><style>{css}</style></head>
+<body>
+<h1>{html.escape(title)}</h1>
+<div id="methods">{buttons}</div>
+<div id="main">
+<div id="map-box">
+<svg id="map" viewBox="{-pad:.2f} {-pad:.2f} {side + 2 * pad:.2f} {side + 2 * pad:.2f}" xmlns="http://www.w3.org/2000/svg">
+<defs>
+<marker id="arrow-turn" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="#d62728"/></marker>
+<marker id="arrow-pointing" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="#555"/></marker>
+</defs>
+<rect class="area" x="0" y="0" width="{side:.2f}" height="{side:.2f}"/>
+<text class="axis" x="0" y="{side + pad * 0.8:.2f}">0</text>
+<text class="axis" x="{side:.2f}" y="{side + pad * 0.8:.2f}" text-anchor="end">{side:g} m</text>
+<circle id="readable" cx="-1000" cy="-1000" r="0"/>
+{methods_svg}
+<circle id="uav" cx="{datas[0]["positions"][0][0]:.2f}" cy="{side - datas[0]["positions"][0][1]:.2f}" r="{3.6 * unit:.2f}"><title>UAV</title></circle>
+</svg>
+<div id="colorbar-box"><span id="cb-low">step 1</span><div id="colorbar" style="background: linear-gradient(to right, {stops})"></div><span id="cb-high">step</span>
+<span class="legend"><span class="swatch unread-swatch"></span> never read <span class="swatch hp-swatch"></span> hover point (step that read a BD) <span class="swatch turn-swatch"></span> MA turn order <span class="swatch point-swatch"></span> initial pointing</span></div>
+<div id="controls"><button id="play">play</button>
+<input id="step" type="range" min="0" max="0" value="0" step="1" aria-label="step">
+<span id="step-label">step 0</span></div>
+</div>
+<div id="side">
+<h2 id="method-title"></h2><p id="status"></p>
+<h3>Mission time so far <span id="time-total"></span></h3><div id="time-bars"></div>
+<h3>Energy so far <span id="energy-total"></span></h3><div id="energy-bars"></div>
+<h3>This step</h3><p id="step-detail">the start: nothing flown yet</p>
+</div></div>
+<h2>All methods</h2>
+<table id="totals"><thead><tr><th>method</th><th>all read</th><th>mission time [s]</th><th>flying [s]</th>
+<th>turning [s]</th><th>reading [s]</th><th>energy [J]</th><th>distance [m]</th><th>hover points</th></tr></thead>
+<tbody>{"".join(rows)}</tbody></table>
+<p class="note">A hover point is a step that read at least one BD. Hover over a hover point, a BD or an arrow for its numbers;
+click a hover point to show the antenna's readable region around it. Built by mauav, offline: this file loads nothing.</p>
+<script type="application/json" id="mission-data">{payload}</script>
+<script>{_JS}</script>
+</body></html>
+"""
+
+
+_CSS = """
+body { font: 14px system-ui, sans-serif; margin: 16px; color: #222; }
+h1 { font-size: 18px; margin: 0 0 8px; } h2 { font-size: 16px; margin: 8px 0; } h3 { font-size: 14px; margin: 10px 0 4px; }
+#main { display: flex; gap: 24px; align-items: flex-start; flex-wrap: wrap; }
+#map-box { flex: 0 0 auto; width: min(640px, 92vw); }
+#map { width: 100%; height: auto; background: #fff; border: 1px solid #ccc; }
+#side { flex: 1 1 300px; min-width: 280px; max-width: 520px; }
+.area { fill: #fafafa; stroke: #999; stroke-width: calc(0.6px * UNIT); }
+.axis { font-size: calc(7px * UNIT); fill: #666; }
+.path { fill: none; stroke: #bbb; stroke-width: calc(0.9px * UNIT); }
+.path-done { fill: none; stroke: #333; stroke-width: calc(1.3px * UNIT); }
+.bd { stroke: #222; stroke-width: calc(0.3px * UNIT); }
+.bd.pending { fill-opacity: 0.18; stroke-opacity: 0.5; }
+.bd.unread { fill: none; stroke: #d62728; stroke-width: calc(1px * UNIT); }
+.hover-point circle { fill: #fff; stroke: #111; stroke-width: calc(0.8px * UNIT); cursor: pointer; }
+.hover-point text { font-size: calc(6px * UNIT); fill: #111; pointer-events: none; }
+.hover-point.future { opacity: 0.25; }
+.hover-point.selected circle { fill: #ffd54f; }
+.turns { display: none; } .turns.on { display: inline; }
+.turn { stroke: #d62728; stroke-width: calc(0.6px * UNIT); }
+.turn-order { font-size: calc(5.5px * UNIT); fill: #d62728; font-weight: bold; }
+.pointing { stroke: #555; stroke-width: calc(0.7px * UNIT); stroke-dasharray: calc(2px * UNIT) calc(1.5px * UNIT); }
+#readable { fill: rgba(31, 119, 180, 0.08); stroke: #1f77b4; stroke-width: calc(0.5px * UNIT); stroke-dasharray: calc(2px * UNIT); }
+#uav { fill: #ff7f0e; stroke: #222; stroke-width: calc(0.6px * UNIT); }
+#colorbar-box { display: flex; align-items: center; gap: 6px; flex-wrap: wrap; margin: 6px 0; font-size: 12px; }
+#colorbar { width: 180px; height: 12px; border: 1px solid #999; }
+.legend { margin-left: 8px; } .swatch { display: inline-block; width: 10px; height: 10px; margin: 0 2px 0 8px; vertical-align: middle; }
+.unread-swatch { border: 2px solid #d62728; border-radius: 50%; width: 7px; height: 7px; }
+.hp-swatch { border: 1px solid #111; border-radius: 50%; background: #fff; }
+.turn-swatch { background: #d62728; height: 2px; } .point-swatch { border-top: 2px dashed #555; height: 0; }
+#controls { display: flex; gap: 8px; align-items: center; } #step { flex: 1; }
+.bar-row { display: flex; align-items: center; gap: 6px; margin: 2px 0; font-size: 13px; }
+.bar-label { width: 110px; } .bar { height: 12px; background: #1f77b4; min-width: 1px; }
+.bar-value { white-space: nowrap; }
+.method-button { margin: 0 4px 6px 0; } .method-button.active { background: #1f77b4; color: #fff; }
+table { border-collapse: collapse; font-size: 13px; } td, th { border: 1px solid #ccc; padding: 3px 6px; text-align: right; }
+td:first-child, th:first-child { text-align: left; } tbody tr { cursor: pointer; } tbody tr.active { background: #e3f0fb; }
+.note { color: #666; font-size: 12px; max-width: 900px; }
+"""
+
+_JS = r"""
+(function () {
+  "use strict";
+  const DATA = JSON.parse(document.getElementById("mission-data").textContent);
+  const SIDE = DATA.side;
+  const slider = document.getElementById("step");
+  const label = document.getElementById("step-label");
+  const uav = document.getElementById("uav");
+  const readable = document.getElementById("readable");
+  const playButton = document.getElementById("play");
+  const TIME = [["fly_time_s", "flying"], ["ma_time_s", "turning"], ["read_time_s", "reading"]];
+  const ENERGY = ["flight", "hover", "communication", "MA"];
+  let current = 0, step = 0, selected = null, timer = null;
+
+  function group(i) { return document.querySelector('g.method[data-index="' + i + '"]'); }
+  function fmt(x, d) { return Number(x).toFixed(d); }
+
+  function bars(box, names, values, total, unit, digits) {
+    box.innerHTML = "";
+    names.forEach(function (name, i) {
+      const row = document.createElement("div");
+      row.className = "bar-row";
+      const width = total > 0 ? Math.max(0.5, 100 * values[i] / total) : 0;
+      row.innerHTML = '<span class="bar-label">' + name + '</span><span class="bar" style="width:' +
+        (2.2 * width) + 'px"></span><span class="bar-value">' + fmt(values[i], digits[i]) + " " + unit + "</span>";
+      box.appendChild(row);
+    });
+  }
+
+  function select(hoverStep) {
+    const m = DATA.methods[current], g = group(current);
+    g.querySelectorAll(".turns.on, .hover-point.selected").forEach(function (el) {
+      el.classList.remove("on"); el.classList.remove("selected");
+    });
+    selected = hoverStep;
+    if (hoverStep === null || m.radius_m === null) { readable.setAttribute("r", 0); }
+    if (hoverStep === null) return;
+    const p = m.positions[hoverStep];
+    readable.setAttribute("cx", p[0]); readable.setAttribute("cy", SIDE - p[1]);
+    readable.setAttribute("r", m.radius_m === null ? 0 : m.radius_m);
+    const turns = g.querySelector('.turns[data-step="' + hoverStep + '"]');
+    if (turns) turns.classList.add("on");
+    const hp = g.querySelector('.hover-point[data-step="' + hoverStep + '"]');
+    if (hp) hp.classList.add("selected");
+  }
+
+  function setStep(s) {
+    const m = DATA.methods[current], g = group(current);
+    const last = m.positions.length - 1;
+    step = Math.max(0, Math.min(last, s | 0));
+    slider.value = step;
+    label.textContent = "step " + step + " of " + last;
+    const p = m.positions[step];
+    uav.setAttribute("cx", p[0]); uav.setAttribute("cy", SIDE - p[1]);
+    g.querySelector(".path-done").setAttribute("d", m.positions.slice(0, step + 1).map(function (q, i) {
+      return (i ? "L" : "M") + q[0] + "," + (SIDE - q[1]);
+    }).join(" "));
+    g.querySelectorAll(".bd").forEach(function (el) {
+      const r = Number(el.getAttribute("data-read-step"));
+      el.classList.toggle("pending", r > step);
+    });
+    g.querySelectorAll(".hover-point").forEach(function (el) {
+      el.classList.toggle("future", Number(el.getAttribute("data-step")) > step);
+    });
+    const times = TIME.map(function (t) { return m.time[t[0]].slice(0, step).reduce(function (a, b) { return a + b; }, 0); });
+    const totalTime = TIME.map(function (t) { return m.time[t[0]].reduce(function (a, b) { return a + b; }, 0); })
+      .reduce(function (a, b) { return a + b; }, 0);
+    const energy = [0, 0, 0, 0];
+    m.energy.slice(0, step).forEach(function (e) { for (let i = 0; i < 4; i++) energy[i] += e[i]; });
+    const totalEnergy = m.energy.reduce(function (a, e) { return a + e[0] + e[1] + e[2] + e[3]; }, 0);
+    const sumTime = times.reduce(function (a, b) { return a + b; }, 0);
+    document.getElementById("time-total").textContent = fmt(sumTime, 2) + " of " + fmt(totalTime, 2) + " s";
+    document.getElementById("energy-total").textContent =
+      fmt(energy.reduce(function (a, b) { return a + b; }, 0), 1) + " of " + fmt(totalEnergy, 1) + " J";
+    bars(document.getElementById("time-bars"), TIME.map(function (t) { return t[1]; }), times, totalTime, "s", [2, 3, 4]);
+    bars(document.getElementById("energy-bars"), ENERGY, energy, totalEnergy, "J", [1, 1, 3, 2]);
+    const detail = document.getElementById("step-detail");
+    if (step === 0) {
+      detail.textContent = "the start: nothing flown yet";
+    } else {
+      const e = m.energy[step - 1], read = m.served[step - 1];
+      detail.textContent = "flew " + fmt(m.distance[step - 1], 1) + " m in " + fmt(m.time.fly_time_s[step - 1], 2) +
+        " s; turned " + fmt(m.time.ma_time_s[step - 1], 3) + " s; read " + read.length + " BD(s)" +
+        (read.length ? " (" + read.join(", ") + ")" : "") + " in " + fmt(m.time.read_time_s[step - 1], 4) +
+        " s; energy " + fmt(e[0] + e[1] + e[2] + e[3], 1) + " J";
+    }
+    const hovered = m.hover_steps.filter(function (h) { return h <= step; });
+    select(hovered.length ? hovered[hovered.length - 1] : null);
+  }
+
+  function showMethod(i) {
+    stop();
+    current = Math.max(0, Math.min(DATA.methods.length - 1, i | 0));
+    const m = DATA.methods[current];
+    document.querySelectorAll("g.method").forEach(function (g) {
+      g.style.display = Number(g.getAttribute("data-index")) === current ? "" : "none";
+    });
+    document.querySelectorAll(".method-button, #totals tbody tr").forEach(function (el) {
+      el.classList.toggle("active", Number(el.getAttribute("data-index")) === current);
+    });
+    document.getElementById("method-title").textContent = m.method + " (" + m.antenna_label + ")";
+    const readCount = m.read_step.filter(function (r) { return r > 0; }).length;
+    document.getElementById("status").textContent = m.all_read ? "all " + m.read_step.length + " BDs read" :
+      "did not finish: " + readCount + " of " + m.read_step.length + " BDs read";
+    const last = m.positions.length - 1;
+    slider.max = last;
+    document.getElementById("cb-high").textContent = "step " + Math.max(last, 1);
+    setStep(last);
+  }
+
+  function stop() { if (timer !== null) { clearInterval(timer); timer = null; playButton.textContent = "play"; } }
+  function play() {
+    if (timer !== null) { stop(); return; }
+    const last = DATA.methods[current].positions.length - 1;
+    if (step >= last) setStep(0);
+    playButton.textContent = "pause";
+    timer = setInterval(function () {
+      if (step >= DATA.methods[current].positions.length - 1) { stop(); return; }
+      setStep(step + 1);
+    }, 500);
+  }
+
+  slider.addEventListener("input", function () { stop(); setStep(Number(slider.value)); });
+  playButton.addEventListener("click", play);
+  document.querySelectorAll(".method-button, #totals tbody tr").forEach(function (el) {
+    el.addEventListener("click", function () { showMethod(Number(el.getAttribute("data-index"))); });
+  });
+  document.querySelectorAll(".hover-point").forEach(function (el) {
+    el.addEventListener("click", function () { select(Number(el.getAttribute("data-step"))); });
+  });
+  const hash = new URLSearchParams(location.hash.slice(1));
+  showMethod(Number(hash.get("method") || 0));
+  if (hash.has("step")) setStep(Number(hash.get("step")));
+  window.mauavViewer = { setStep: setStep, showMethod: showMethod, play: play };
+})();
+"""
