@@ -17,11 +17,12 @@ import numpy as np
 
 import mauav
 import mauav.env
-from mauav.env import DataCollectionEnv
+from mauav.config import preset
+from mauav.env import DataCollectionEnv, make_env
+from mauav.physics.antennas import ANTENNAS
 
 
-def scanned_steps_per_s(env: DataCollectionEnv, batch: int, steps: int) -> float:
-    params = env.default_params
+def scanned_steps_per_s(env: DataCollectionEnv, params, batch: int, steps: int) -> float:
 
     def run(key):
         keys = jax.random.split(key, batch)
@@ -75,11 +76,11 @@ def main() -> None:
         f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}"
     )
     print(f"K = {args.num_bds}, random actions, auto-reset, {args.steps} scanned steps per call")
-    for antenna in ("ma", "fpa"):
-        env = DataCollectionEnv(args.num_bds, antenna)
+    for antenna in ANTENNAS:
+        env, params = make_env(preset("paper").with_overrides({"scenario.num_bds": args.num_bds}), antenna)
         for batch in (1, 64, 1024):
             steps = args.steps if batch < 1024 else max(args.steps // 4, 100)
-            rate = scanned_steps_per_s(env, batch, steps)
+            rate = scanned_steps_per_s(env, params, batch, steps)
             print(f"{antenna.upper():3s} batch {batch:5d}: {rate:12,.0f} env steps/s")
     for antenna in ("ma", "fpa"):
         print(

@@ -19,7 +19,7 @@ import numpy as np
 
 import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.config import preset
-from mauav.env import DataCollectionEnv, layout_from_seed
+from mauav.env import layout_from_seed, make_env
 from mauav.env.rollout import rollout_actions
 from mauav.planners import PlannerOptions, lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
 from mauav.planners.tour import pyvrp_available
@@ -34,7 +34,6 @@ def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, floa
     config = preset("paper").with_overrides(
         {"scenario.num_bds": k, "scenario.side_m": side, "mdp.max_steps": max(50, 3 * k)}
     )
-    env = DataCollectionEnv(k, antenna)
     warm = layout_from_seed(10_000, config.scenario)
     plan_mission(config, warm, antenna, PlannerOptions(time_limit_s=0.2))  # compile outside the timing
     keys = (
@@ -53,7 +52,7 @@ def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, floa
     out: dict[str, list[float]] = {key: [] for key in keys}
     for seed in range(layouts):
         layout = layout_from_seed(seed, config.scenario)
-        params = env.make_params(config, layout=layout)
+        env, params = make_env(config, antenna, layout)
         t0 = time.perf_counter()
         plan = plan_mission(config, layout, antenna)
         out["t_plan"].append(time.perf_counter() - t0)

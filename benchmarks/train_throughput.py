@@ -30,14 +30,15 @@ import jax.numpy as jnp
 import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
-from mauav.env import DataCollectionEnv
+from mauav.config import preset
+from mauav.env import make_env
 
 WARMUP = 1000
 
 
 def our_sac_steps_per_s(hidden: tuple[int, ...], steps: int, seeds: int = 1) -> float:
     """Env steps/s per process: compile, run the warm-up, then time ``steps`` updating steps."""
-    env = DataCollectionEnv(20, "ma")
+    env, env_params = make_env(preset("paper"), "ma")
     config = SACConfig(
         total_steps=WARMUP + steps,
         num_envs=1,
@@ -46,7 +47,7 @@ def our_sac_steps_per_s(hidden: tuple[int, ...], steps: int, seeds: int = 1) -> 
         hidden=hidden,
         batch_size=256,
     )
-    trainer = make_train(config, env, env.default_params, log_interval_steps=WARMUP)
+    trainer = make_train(config, env, env_params, log_interval_steps=WARMUP)
     run = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None, None)), static_argnums=1)
     keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
     state = jax.jit(jax.vmap(trainer.init))(keys)

@@ -37,6 +37,10 @@ __all__ = [
 ]
 
 
+MAX_BDS = 10_000
+"""The largest K the package accepts (the planner's candidate sets grow with K)."""
+
+
 class ConfigError(ValueError):
     """A configuration value, key, preset or file is invalid (one-line message)."""
 
@@ -99,6 +103,16 @@ class _Section:
         for name in names:
             self._check(name, lambda v: True, "a finite number")
 
+    def _between(self, low: float, high: float, *names: str, low_open: bool = True) -> None:
+        """A physical range: every value a number in (low, high] (or [low, high]); keeps float32 finite."""
+        bracket = "(" if low_open else "["
+        for name in names:
+            self._check(
+                name,
+                lambda v: (v > low if low_open else v >= low) and v <= high,
+                f"a number in {bracket}{low:g}, {high:g}]",
+            )
+
 
 OPTION_VALUES: dict[str, dict[str, tuple[Any, ...]]] = {
     "radio": {
@@ -142,9 +156,17 @@ class ScenarioParams(_Section):
     """E_tot [J] of constraint C6; None = unlimited (the paper gives no value, docs/physics.md reading 13)."""
 
     def _validate(self) -> None:
-        if not isinstance(self.num_bds, int) or isinstance(self.num_bds, bool) or self.num_bds < 1:
-            self._fail("num_bds", self.num_bds, "an integer >= 1")
+        if (
+            not isinstance(self.num_bds, int)
+            or isinstance(self.num_bds, bool)
+            or not 1 <= self.num_bds <= MAX_BDS
+        ):
+            self._fail("num_bds", self.num_bds, f"an integer in [1, {MAX_BDS}]")
         self._positive("side_m", "altitude_m", "speed_m_s", "data_min_mbit", "data_max_mbit")
+        self._between(0.1, 1e5, "side_m")
+        self._between(0.1, 1e4, "altitude_m")
+        self._between(0.01, 200.0, "speed_m_s")
+        self._between(1e-6, 1e6, "data_min_mbit", "data_max_mbit")
         for name in ("start_x_m", "start_y_m"):
             self._check(name, lambda v: 0.0 <= v, "a position inside [0, side_m]")
         if _is_concrete_number(self.side_m):
@@ -159,6 +181,7 @@ class ScenarioParams(_Section):
                 )
         if self.battery_j is not None:
             self._positive("battery_j")
+            self._between(0.0, 1e12, "battery_j")
 
     @property
     def max_move_m(self) -> Any:
@@ -214,6 +237,24 @@ class RadioParams(_Section):
 
     def _validate(self) -> None:
         self._positive("carrier_freq_hz", "reader_power_w", "bandwidth_hz", "los_a", "los_b")
+        self._between(1e6, 1e12, "carrier_freq_hz")
+        self._between(1e-9, 1e6, "reader_power_w")
+        self._between(1.0, 1e12, "bandwidth_hz")
+        self._between(1e-6, 1e3, "los_a", "los_b")
+        self._between(
+            -300.0,
+            300.0,
+            "eta_los_db",
+            "eta_nlos_db",
+            "gain_ma_dbi",
+            "gain_fpa_dbi",
+            "gain_bd_dbi",
+            "noise_dbm",
+            "reader_sensitivity_dbm",
+            "bd_sensitivity_dbm",
+            "xi_db",
+            low_open=False,
+        )
         self._finite(
             "eta_los_db",
             "eta_nlos_db",
@@ -258,6 +299,8 @@ class MAParams(_Section):
     def _validate(self) -> None:
         self._positive("elev_speed_rad_s", "azim_speed_rad_s")
         self._non_negative("base_power_w", "zeta_w_per_rad", "kappa_w_per_rad")
+        self._between(1e-3, 1e3, "elev_speed_rad_s", "azim_speed_rad_s")
+        self._between(0.0, 1e6, "base_power_w", "zeta_w_per_rad", "kappa_w_per_rad", low_open=False)
         if not isinstance(self.optimal_order_max, int) or not 1 <= self.optimal_order_max <= 12:
             self._fail("optimal_order_max", self.optimal_order_max, "an integer in [1, 12]")
 
@@ -306,6 +349,10 @@ class RotorParams(_Section):
             "air_density_kg_m3",
         )
         self._non_negative("profile_drag", "fuselage_drag_ratio", "induced_power_factor")
+        self._between(1e-3, 1e4, "tip_speed_m_s", "induced_velocity_m_s", "blade_angular_velocity_rad_s")
+        self._between(1e-4, 1e3, "radius_m", "disc_area_m2", "solidity", "air_density_kg_m3")
+        self._between(1e-3, 1e6, "weight_n")
+        self._between(0.0, 1e3, "profile_drag", "fuselage_drag_ratio", "induced_power_factor", low_open=False)
 
 
 @_pytree_config
@@ -328,9 +375,14 @@ class MDPParams(_Section):
 
     def _validate(self) -> None:
         self._finite("reward_per_bd", "reward_finish")
+        self._between(-1e6, 1e6, "reward_per_bd", "reward_finish", low_open=False)
         self._check("gamma", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
-        if not isinstance(self.max_steps, int) or isinstance(self.max_steps, bool) or self.max_steps < 1:
-            self._fail("max_steps", self.max_steps, "an integer >= 1")
+        if (
+            not isinstance(self.max_steps, int)
+            or isinstance(self.max_steps, bool)
+            or not 1 <= self.max_steps <= 100_000
+        ):
+            self._fail("max_steps", self.max_steps, "an integer in [1, 100000]")
 
 
 SECTIONS: dict[str, type] = {

@@ -35,6 +35,7 @@ from mauav.agents.common import (
     widths,
 )
 from mauav.agents.networks import MLP, ValueNet
+from mauav.config import ConfigError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,6 +83,12 @@ class ACConfig:
                 "reward_scale": number(0, 1e3, low_open=True),
             },
         )
+        per = self.num_envs * self.n_steps
+        if self.total_steps % per:
+            raise ConfigError(
+                f"ac.total_steps = {self.total_steps} is invalid: allowed is a multiple of "
+                f"num_envs x n_steps = {per}"
+            )
 
     @property
     def steps_per_iteration(self) -> int:

@@ -96,6 +96,10 @@ class SACConfig:
                 "reward_scale": number(0, 1e3, low_open=True),
             },
         )
+        if self.total_steps % self.num_envs:
+            raise ConfigError(
+                f"sac.total_steps = {self.total_steps} is invalid: allowed is a multiple of num_envs = {self.num_envs}"
+            )
         if self.buffer_size % self.num_envs:
             raise ConfigError(
                 f"sac.buffer_size = {self.buffer_size} is invalid: allowed is a multiple of num_envs = {self.num_envs}"

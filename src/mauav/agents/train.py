@@ -18,14 +18,31 @@ from mauav.agents.registry import algorithm_of
 
 @dataclasses.dataclass(frozen=True)
 class Trainer:
-    """The pure functions of one algorithm on one environment."""
+    """The pure functions of one algorithm on one environment.
+
+    A run of ``total_steps`` is ``full_windows`` log windows of
+    ``steps_per_window`` steps and, when the log interval does not divide the
+    run, one last shorter window of ``tail_steps``: it trains exactly what was asked.
+    """
 
     init: Callable[[jax.Array], Any]
     run_windows: Callable[[Any, int, Any], tuple[Any, IterationMetrics]]
-    """``run_windows(state, num_windows, first_window)``; ``first_window`` must not be batched."""
+    """``run_windows(state, num_windows, first_window)``: full windows; ``first_window`` must not be batched."""
+    run_last: Callable[[Any, Any], tuple[Any, IterationMetrics]]
+    """``run_last(state, window)``: the last, shorter window (metrics with a window axis of 1)."""
     act: Callable[[Any, jax.Array, jax.Array], jax.Array]
     steps_per_window: int
-    total_windows: int
+    full_windows: int
+    tail_steps: int
+    total_steps: int
+
+    @property
+    def total_windows(self) -> int:
+        return self.full_windows + (self.tail_steps > 0)
+
+    def window_end_steps(self, window: int) -> int:
+        """Environment steps done at the end of log window ``window`` (0-based)."""
+        return min((window + 1) * self.steps_per_window, self.total_steps)
 
     def actor_params(self, state: Any) -> Any:
         """The parameters ``act`` needs, from a train state."""
@@ -33,23 +50,44 @@ class Trainer:
 
     def train(self, key: jax.Array) -> tuple[Any, IterationMetrics]:
         """A whole run from ``key``: jit it, and vmap it over keys for several seeds."""
-        return self.run_windows(self.init(key), self.total_windows, 0)
+        state, metrics = self.run_windows(self.init(key), self.full_windows, 0)
+        if self.tail_steps:
+            state, last = self.run_last(state, self.full_windows)
+            metrics = jax.tree.map(lambda a, b: jnp.concatenate([a, b]), metrics, last)
+        return state, metrics
 
 
 def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000) -> Trainer:
-    """Build the trainer of ``config`` (any registered algorithm's config) for ``env`` with ``env_params``."""
+    """Build the trainer of ``config`` (any registered algorithm's config) for ``env`` with ``env_params``.
+
+    ``config.total_steps`` must be a whole number of iterations (the configs check it).
+    """
     init, iteration, act = algorithm_of(config).make(config, env, env_params)
     per_iter = config.steps_per_iteration
-    iters_per_window = max(1, log_interval_steps // per_iter)
-    steps_per_window = iters_per_window * per_iter
-    total_windows = max(1, config.total_steps // steps_per_window)
+    total_iters = max(1, config.total_steps // per_iter)
+    iters_per_window = min(max(1, log_interval_steps // per_iter), total_iters)
+    full_windows, tail_iters = divmod(total_iters, iters_per_window)
+
+    def scan_window(state, w, length: int):
+        ts = w * iters_per_window + jnp.arange(length)
+        state, metrics = jax.lax.scan(iteration, state, ts)
+        return state, merge(metrics)
 
     def run_windows(state, num_windows: int, first_window):
-        def window(state, w):
-            ts = w * iters_per_window + jnp.arange(iters_per_window)
-            state, metrics = jax.lax.scan(iteration, state, ts)
-            return state, merge(metrics)
-
+        window = lambda s, w: scan_window(s, w, iters_per_window)  # noqa: E731
         return jax.lax.scan(window, state, first_window + jnp.arange(num_windows))
 
-    return Trainer(init, run_windows, act, steps_per_window, total_windows)
+    def run_last(state, window):
+        state, metrics = scan_window(state, window, max(tail_iters, 1))
+        return state, jax.tree.map(lambda x: x[None], metrics)
+
+    return Trainer(
+        init,
+        run_windows,
+        run_last,
+        act,
+        iters_per_window * per_iter,
+        full_windows,
+        tail_iters * per_iter,
+        total_iters * per_iter,
+    )

@@ -1,5 +1,6 @@
 """``mauav train`` and ``mauav evaluate``."""
 
+import dataclasses
 from pathlib import Path
 
 import click
@@ -15,7 +16,6 @@ from mauav.cli.common import (
     format_summary,
     friendly_errors,
     hyperparameter_help,
-    interruptible,
     json_option,
     layout_options,
     out_option,
@@ -23,7 +23,14 @@ from mauav.cli.common import (
     resolve_layout,
     trajectory_report,
 )
-from mauav.experiments.training_run import RunSpec, evaluate_run, load_spec, run_layout, train_run
+from mauav.experiments.training_run import (
+    Interrupted,
+    RunSpec,
+    evaluate_run,
+    load_spec,
+    run_layout,
+    train_run,
+)
 from mauav.fileio import write_json_atomic
 
 
@@ -45,9 +52,10 @@ from mauav.fileio import write_json_atomic
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its last checkpoint.")
 @click.option("--log-interval", type=int, default=5000, show_default=True, help="Env steps per metrics row.")
 @quiet_option
+@click.pass_context
 @friendly_errors
-@interruptible("the last checkpoint in {out} is intact: rerun with --resume")
 def train_command(
+    ctx: click.Context,
     config: Config,
     agent_values: dict[str, dict],
     algo: str,
@@ -63,12 +71,18 @@ def train_command(
     log_interval: int,
     quiet: bool,
 ) -> None:
-    """Train a learning algorithm (SAC or AC) with one antenna model (MA or FPA)."""
+    """Train a learning algorithm (SAC or AC) with one antenna model (MA or FPA).
+
+    With --resume, the options given must match the saved run (a larger --steps extends it).
+    """
+    if seeds < 1:
+        raise UserError(f"--seeds = {seeds} is invalid: allowed is an integer >= 1")
+    if log_interval < 1:
+        raise UserError(f"--log-interval = {log_interval} is invalid: allowed is an integer >= 1")
     layout = None
-    spec = None
-    if not resume:
-        if seeds < 1:
-            raise UserError(f"--seeds = {seeds} is invalid: allowed is an integer >= 1")
+    if resume:
+        spec = _resumed_spec(ctx, Path(out), config, agent_values, steps)
+    else:
         algorithm = get_algorithm(algo)
         values = dict(agent_values.get(algo, {}))
         if steps is not None:
@@ -87,7 +101,10 @@ def train_command(
             seed_base=seed_base,
             log_interval_steps=log_interval,
         )
-    summary = train_run(spec, out, resume=resume, progress=not quiet, layout=layout)  # type: ignore[arg-type]
+    try:
+        summary = train_run(spec, out, resume=resume, progress=not quiet, layout=layout)
+    except Interrupted as stop:
+        raise click.ClickException(f"interrupted; {stop.message}") from None
     for row in summary["final"]:
         mt = row["mean_mission_time_s"]
         click.echo(
@@ -97,6 +114,41 @@ def train_command(
             else f"seed {row['seed']}: no finished episode in the last window"
         )
     click.echo(f"{summary['env_steps']} env steps per seed in {summary['wall_s']:.1f} s -> {out}")
+
+
+_RESUME_OPTIONS = {
+    "algo": "algo",
+    "antenna": "antenna",
+    "seeds": "seeds",
+    "seed_base": "seed_base",
+    "log_interval": "log_interval_steps",
+    "random_layouts": "random_layouts",
+    "layout_seed": "layout_seed",
+}
+
+
+def _given(ctx: click.Context, name: str) -> bool:
+    source = ctx.get_parameter_source(name)
+    return source is not None and source != click.core.ParameterSource.DEFAULT
+
+
+def _resumed_spec(
+    ctx: click.Context, out: Path, config: Config, agent_values: dict, steps: int | None
+) -> RunSpec:
+    """The saved run's spec with every option given on this command line applied (to compare or extend)."""
+    saved = load_spec(out)
+    changes: dict = {field: ctx.params[name] for name, field in _RESUME_OPTIONS.items() if _given(ctx, name)}
+    if _given(ctx, "layout_file"):
+        changes["layout_seed"] = None  # a layout file: compared through the saved layout.json
+    if any(_given(ctx, n) for n in ("preset_name", "config_file", "overrides")):
+        changes["scenario"] = config.to_dict()
+    algo = changes.get("algo", saved.algo)
+    values = {**saved.agent, **agent_values.get(algo, {})}
+    if steps is not None:
+        values["total_steps"] = steps
+    algorithm = get_algorithm(algo)
+    changes["agent"] = algorithm.config_dict(algorithm.make_config(values))
+    return dataclasses.replace(saved, **changes)
 
 
 @click.command("evaluate")
@@ -113,7 +165,12 @@ def evaluate_command(run_dir: str, layout_file: str | None, layout_seed: int | N
     results = evaluate_run(run_dir, layout)
     if layout is None:
         layout = run_layout(Path(run_dir), spec)
-    where = {"layout_file": layout_file, "layout_seed": layout_seed if layout_file is None else None}
+    if layout_file is not None:
+        where = {"layout": {"file": str(Path(layout_file).resolve())}}
+    elif layout_seed is not None:
+        where = {"layout": {"seed": layout_seed}}
+    else:
+        where = {"layout": {"run": "the run's own layout" if not spec.random_layouts else "layout seed 0"}}
     report = {
         f"seed{spec.seed_base + i}": trajectory_report(
             t, s, antenna=spec.antenna, method=f"{spec.label}, seed {spec.seed_base + i}", **where

@@ -54,8 +54,14 @@ def generate_layout(key: jax.Array, scenario: ScenarioParams) -> Layout:
     return Layout(bd_xy_m=xy, data_bits=mbit * BITS_PER_MBIT)
 
 
+MAX_SEED = 2**32 - 1
+"""Layout seeds are 32-bit (JAX's PRNG key); larger ones would wrap round to smaller ones."""
+
+
 def layout_from_seed(seed: int, scenario: ScenarioParams) -> Layout:
-    """The fixed layout of integer ``seed`` (the same on every machine)."""
+    """The fixed layout of integer ``seed`` in [0, 2^32 - 1] (the same on every machine)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= int(seed) <= MAX_SEED:
+        raise LayoutError(f"layout seed = {seed!r} is invalid: allowed is an integer in [0, {MAX_SEED}]")
     return generate_layout(jax.random.PRNGKey(int(seed)), scenario)
 
 
@@ -108,6 +114,8 @@ def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layou
     if not isinstance(doc, dict) or not isinstance(doc.get("bds"), list):
         raise LayoutError(f"{source}: missing field 'bds' (a list of {{x_m, y_m, data_mbit}})")
     side = doc.get("side_m")
+    if side is not None and (isinstance(side, bool) or not isinstance(side, int | float)):
+        raise LayoutError(f"{source}: side_m = {side!r} is invalid: allowed is a number")
     if side is not None and not math.isclose(float(side), float(scenario.side_m)):
         raise LayoutError(f"{source}: side_m = {side} but the scenario has side_m = {scenario.side_m}")
     rows = []

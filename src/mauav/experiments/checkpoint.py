@@ -1,12 +1,14 @@
 """Checkpoints in a safe format: one msgpack file (no pickle), written atomically.
 
-The file holds ``{"format": "mauav-checkpoint", "version": 1, "meta": <JSON text>,
-"state": <state dict of arrays>}``. ``meta`` carries the package version, the
-algorithm, the agent and scenario configuration and the progress. Restoring
+The file holds ``{"format": "mauav-checkpoint", "version": 2, "meta": <JSON text>,
+"state": <msgpack bytes of the state dict>, "sha256": <hex digest of state and meta>}``.
+``meta`` carries the package version, the run's spec and the progress.
+Loading recomputes the checksum (a flipped byte is caught) and restoring
 needs a template state of the same structure (built from the run's
 configuration); any mismatch is one :class:`CheckpointError` line.
 """
 
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -19,7 +21,7 @@ from flax import serialization
 from mauav.fileio import write_bytes_atomic
 
 FORMAT = "mauav-checkpoint"
-VERSION = 1
+VERSION = 2
 
 
 class CheckpointError(ValueError):
@@ -29,13 +31,20 @@ class CheckpointError(ValueError):
 def save_checkpoint(path: str | os.PathLike[str], state: Any, meta: dict[str, Any]) -> None:
     """Write ``state`` (any pytree of arrays) and ``meta`` (JSON-able) to ``path`` atomically."""
     host_state = jax.tree.map(np.asarray, state)
+    state_bytes = serialization.msgpack_serialize(serialization.to_state_dict(host_state))
+    meta_text = json.dumps(meta)
     payload = {
         "format": FORMAT,
         "version": VERSION,
-        "meta": json.dumps(meta),
-        "state": serialization.to_state_dict(host_state),
+        "meta": meta_text,
+        "state": state_bytes,
+        "sha256": _digest(state_bytes, meta_text),
     }
     write_bytes_atomic(path, serialization.msgpack_serialize(payload))
+
+
+def _digest(state_bytes: bytes, meta_text: str) -> str:
+    return hashlib.sha256(state_bytes + b"\0" + meta_text.encode()).hexdigest()
 
 
 def read_meta(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -57,11 +66,21 @@ def _read(path: str | os.PathLike[str]) -> tuple[dict[str, Any], Any]:
         raise CheckpointError(
             f"checkpoint {str(file)!r} has format version {payload.get('version')}, expected {VERSION}"
         )
+    state_bytes, meta_text = payload.get("state"), payload.get("meta")
+    if not isinstance(state_bytes, bytes) or not isinstance(meta_text, str):
+        raise CheckpointError(f"checkpoint {str(file)!r} is corrupt: missing state or metadata")
+    if payload.get("sha256") != _digest(state_bytes, meta_text):
+        raise CheckpointError(
+            f"checkpoint {str(file)!r} is corrupt: its checksum does not match its contents"
+        )
     try:
-        meta = json.loads(payload["meta"])
-    except (KeyError, TypeError, json.JSONDecodeError):
-        raise CheckpointError(f"checkpoint {str(file)!r} is corrupt: bad metadata") from None
-    return meta, payload.get("state")
+        meta = json.loads(meta_text)
+        if not isinstance(meta, dict):
+            raise TypeError
+        state = serialization.msgpack_restore(state_bytes)
+    except Exception:
+        raise CheckpointError(f"checkpoint {str(file)!r} is corrupt: bad metadata or state") from None
+    return meta, state
 
 
 def load_checkpoint(path: str | os.PathLike[str], template: Any) -> tuple[Any, dict[str, Any]]:

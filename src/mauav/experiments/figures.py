@@ -5,7 +5,6 @@ Methods that failed to read every BD are drawn hollow and named in the table;
 jobs that failed or have not run are listed, never dropped silently.
 """
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -15,10 +14,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from mauav.config import ConfigError
 from mauav.experiments.jobs import Job, load_result
 from mauav.experiments.plots import plot_trajectories, save_figure
 from mauav.experiments.stats import summarize
-from mauav.fileio import write_json_atomic, write_text_atomic
+from mauav.fileio import read_document, write_json_atomic, write_text_atomic
 
 PAPER = {"SAC + MA": (365.01, 49.00), "AC + MA": (447.89, 63.69)}
 STYLE = {
@@ -272,7 +272,10 @@ def draw_all(root: str | Path) -> Path:
     manifest_path = root / "manifest.json"
     if not manifest_path.is_file():
         raise FileNotFoundError(f"{str(root)!r} holds no reproduction (no manifest.json)")
-    manifest = json.loads(manifest_path.read_text())
+    manifest = read_document(manifest_path, "reproduction manifest", ConfigError)
+    for key in ("mauav_version", "budget", "experiments"):
+        if not isinstance(manifest, dict) or key not in manifest:
+            raise ConfigError(f"{str(manifest_path)!r} is corrupt: no {key!r} (rerun mauav reproduce)")
     figdir = root / "figures"
     figdir.mkdir(exist_ok=True)
     sections = [

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from mauav import __version__
-from mauav.fileio import write_json_atomic, write_text_atomic
+from mauav.fileio import DirectoryLocked, directory_lock, write_json_atomic, write_text_atomic
 
 PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour"}
 """Plan jobs' methods: the close-enough planner and the nearest-neighbour baseline, with their labels."""
@@ -86,6 +86,17 @@ class Job:
         return f"{self.method.label} K={sc['num_bds']} L={sc['side_m']:g} layout={self.layout_seed}"
 
 
+def _valid_result(path: Path) -> bool:
+    """A result file that exists and reads as JSON (a corrupt one is redone)."""
+    if not path.is_file():
+        return False
+    try:
+        json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError, OSError):
+        return False
+    return True
+
+
 def job_dir(root: Path, job: Job) -> Path:
     return root / "jobs" / job.key()
 
@@ -99,15 +110,17 @@ def run_job(job_dict: dict[str, Any], root: str, progress: bool = False) -> dict
     job = Job(**job_dict)
     out = job_dir(Path(root), job)
     try:
-        if (out / "result.json").is_file():
-            return {"key": job.key(), "ok": True, "error": None, "skipped": True}
-        out.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(out / "job.json", dataclasses.asdict(job))
-        result = _learn(job, out, progress) if job.kind == "learn" else _plan(job)
-        result |= {"job": dataclasses.asdict(job), "mauav_version": __version__}
-        write_json_atomic(out / "result.json", result)
-        (out / "error.txt").unlink(missing_ok=True)
-        return {"key": job.key(), "ok": True, "error": None, "skipped": False}
+        with directory_lock(out, "job"):
+            if _valid_result(out / "result.json"):
+                return {"key": job.key(), "ok": True, "error": None, "skipped": True}
+            write_json_atomic(out / "job.json", dataclasses.asdict(job))
+            result = _learn(job, out, progress) if job.kind == "learn" else _plan(job)
+            result |= {"job": dataclasses.asdict(job), "mauav_version": __version__}
+            write_json_atomic(out / "result.json", result)
+            (out / "error.txt").unlink(missing_ok=True)
+            return {"key": job.key(), "ok": True, "error": None, "skipped": False}
+    except DirectoryLocked as err:  # another process runs this job now: not a failure of the job
+        return {"key": job.key(), "ok": False, "error": str(err), "skipped": False, "busy": True}
     except Exception as err:  # a failed job is reported, never fatal to the sweep
         write_text_atomic(out / "error.txt", traceback.format_exc())
         return {"key": job.key(), "ok": False, "error": f"{type(err).__name__}: {err}", "skipped": False}
@@ -163,7 +176,22 @@ def _plan(job: Job) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------- engines
+def _die_with_parent() -> None:
+    """Linux: the kernel kills this worker when its parent dies (even by kill -9)."""
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the pool's own broken-pipe check remains
+        pass
+    if os.getppid() == 1:  # the parent died before prctl took effect
+        os._exit(1)
+
+
 def _pin_worker(counter: Any, cores: list[int]) -> None:
+    _die_with_parent()
     with counter.get_lock():
         index = counter.value
         counter.value += 1
@@ -250,7 +278,7 @@ def pending_jobs(jobs: Iterable[Job], root: Path) -> list[Job]:
     seen, out = set(), []
     for job in jobs:
         key = job.key()
-        if key not in seen and not result_path(root, job).is_file():
+        if key not in seen and not _valid_result(result_path(root, job)):
             seen.add(key)
             out.append(job)
     return out
@@ -258,4 +286,6 @@ def pending_jobs(jobs: Iterable[Job], root: Path) -> list[Job]:
 
 def load_result(root: Path, job: Job) -> dict[str, Any] | None:
     path = result_path(root, job)
-    return json.loads(path.read_text()) if path.is_file() else None
+    if not _valid_result(path):
+        return None
+    return json.loads(path.read_text())

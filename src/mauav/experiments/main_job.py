@@ -64,7 +64,8 @@ def run_main_job(
     for job in jobs:
         name = job.method.label
         done = load_result(out, job) is not None
-        echo(f"{name}: {'done' if done else 'running'} -> {job_dir(out, job)}")
+        verb = "reusing" if done else ("training" if job.kind == "learn" else "planning")
+        echo(f"{verb} {name} -> {job_dir(out, job)}")
         outcome = run_job(dataclasses.asdict(job), str(out), progress=progress)
         if not outcome["ok"]:
             raise RuntimeError(f"{name} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})")

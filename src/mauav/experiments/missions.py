@@ -14,11 +14,11 @@ package writes:
 """
 
 import dataclasses
-import json
 from pathlib import Path
 from typing import Any
 
 from mauav.config import Config, ConfigError, preset
+from mauav.fileio import read_document
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
 
 
@@ -39,11 +39,9 @@ class SourceError(ConfigError):
 
 def _read_json(path: Path) -> Any:
     try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise SourceError(f"{str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise SourceError(f"{str(path)!r} is not readable JSON: {err}") from None
+        return read_document(path, "file", SourceError)
+    except SourceError as err:
+        raise SourceError(str(err).replace("is not valid JSON", "is not readable JSON")) from None
 
 
 def _config(scenario: dict[str, Any] | None) -> Config:

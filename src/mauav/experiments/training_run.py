@@ -14,6 +14,7 @@ import csv
 import dataclasses
 import io
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,7 @@ from mauav.env import (
     save_layout,
 )
 from mauav.experiments.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
-from mauav.fileio import write_json_atomic, write_text_atomic
+from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.scenario_file import dumps_toml
 
@@ -94,10 +95,17 @@ def seed_keys(spec: RunSpec) -> jax.Array:
     return jnp.stack([jax.random.PRNGKey(spec.seed_base + i) for i in range(spec.seeds)])
 
 
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
 def metrics_rows(
-    metrics: Any, first_window: int, steps_per_window: int, spec: RunSpec, wall_s: float
+    metrics: Any, first_window: int, trainer: Trainer, spec: RunSpec, wall_s: float
 ) -> list[dict]:
-    """Rows (one per seed and window) from stacked metrics of shape [seeds, windows, ...]."""
+    """Rows (one per seed and window) from stacked metrics of shape [seeds, windows, ...].
+
+    Non-finite values are written as null (JSON has no NaN).
+    """
     m = jax.tree.map(np.asarray, metrics)
     rows = []
     names = spec.algorithm.metric_names
@@ -108,7 +116,7 @@ def metrics_rows(
             row = {
                 "seed": spec.seed_base + s,
                 "window": first_window + w,
-                "env_steps": (first_window + w + 1) * steps_per_window,
+                "env_steps": trainer.window_end_steps(first_window + w),
                 "episodes": int(n),
                 "mean_return": float(m.return_sum[s, w]) / n if n else None,
                 "mean_mission_time_s": float(m.mission_time_sum[s, w]) / n if n else None,
@@ -118,12 +126,31 @@ def metrics_rows(
                 **{name: float(m.learner[s, w, i]) for i, name in enumerate(names)},
                 "wall_s": round(wall_s, 3),
             }
-            rows.append(row)
+            rows.append({k: _finite_or_none(v) if isinstance(v, float) else v for k, v in row.items()})
     return rows
 
 
+class TrainingDiverged(ConfigError):
+    """The learner's losses turned non-finite (one line naming where)."""
+
+
+def check_finite(metrics: Any, first_window: int, trainer: Trainer, spec: RunSpec) -> None:
+    """Raise :class:`TrainingDiverged` at the first window whose learner metrics are not finite."""
+    learner = np.asarray(metrics.learner)  # [seeds, windows, n]
+    bad = ~np.isfinite(learner)
+    if not bad.any():
+        return
+    seed, window, metric = (int(v[0]) for v in np.nonzero(bad))
+    w = first_window + window
+    raise TrainingDiverged(
+        f"training diverged: {spec.algorithm.metric_names[metric]} of seed {spec.seed_base + seed} is not "
+        f"finite in log window {w} (by {trainer.window_end_steps(w)} env steps); lower the learning "
+        "rates or check the hyperparameters (the metrics up to there are kept)"
+    )
+
+
 def write_metrics(out: Path, rows: list[dict]) -> None:
-    write_text_atomic(out / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in rows))
+    write_text_atomic(out / "metrics.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in rows))
     if rows:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -136,7 +163,10 @@ def read_metrics(out: Path) -> list[dict]:
     path = out / "metrics.jsonl"
     if not path.is_file():
         return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    try:
+        return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ConfigError(f"{str(path)!r} is corrupt: {err}") from None
 
 
 def load_spec(out: Path) -> RunSpec:
@@ -145,20 +175,57 @@ def load_spec(out: Path) -> RunSpec:
         raise ConfigError(f"{str(out)!r} is not a run directory (no run.json)")
     try:
         return RunSpec(**json.loads(path.read_text()))
-    except (json.JSONDecodeError, TypeError) as err:
+    except (json.JSONDecodeError, TypeError, UnicodeDecodeError) as err:
         raise ConfigError(f"{str(path)!r} is corrupt: {err}") from None
 
 
+def spec_differences(saved: RunSpec, requested: RunSpec) -> list[str]:
+    """``"field: saved -> requested"`` for every field that differs (the agent's total_steps aside)."""
+    out = []
+    a, b = saved.to_json(), requested.to_json()
+    for key in a:
+        if key == "agent":
+            agent_a = {k: v for k, v in a[key].items() if k != "total_steps"}
+            agent_b = {k: v for k, v in b[key].items() if k != "total_steps"}
+            for name in sorted(set(agent_a) | set(agent_b)):
+                if agent_a.get(name) != agent_b.get(name):
+                    out.append(f"{saved.algo}.{name}: {agent_a.get(name)!r} -> {agent_b.get(name)!r}")
+        elif key == "scenario":
+            for section in sorted(set(a[key]) | set(b[key])):
+                sa, sb = a[key].get(section, {}), b[key].get(section, {})
+                for name in sorted(set(sa) | set(sb)):
+                    if sa.get(name) != sb.get(name):
+                        out.append(f"{section}.{name}: {sa.get(name)!r} -> {sb.get(name)!r}")
+        elif a[key] != b[key]:
+            out.append(f"{key}: {a[key]!r} -> {b[key]!r}")
+    return out
+
+
 def run_layout(out: Path, spec: RunSpec) -> Layout | None:
-    """The run's fixed layout, from its layout.json when there is one."""
-    path = out / "layout.json"
-    if spec.random_layouts or not path.is_file():
+    """The run's fixed layout, from its layout.json (None for random layouts); refuses when it is gone."""
+    if spec.random_layouts:
         return None
+    path = out / "layout.json"
+    if not path.is_file():
+        raise ConfigError(
+            f"{str(out)!r} was trained on a fixed layout but its layout.json is missing: restore it "
+            "(or evaluate with --layout FILE / --layout-seed N)"
+        )
     return load_layout(path, spec.config().scenario)
 
 
 def load_run_state(out: Path, spec: RunSpec, trainer: Trainer) -> tuple[Any, dict]:
-    """The checkpointed, seed-batched train state of the run in ``out``."""
+    """The checkpointed, seed-batched train state of the run in ``out``, checked to belong to ``spec``."""
+    meta = read_meta(out / CHECKPOINT)
+    saved = meta.get("spec")
+    if not isinstance(saved, dict):
+        raise CheckpointError(f"checkpoint in {str(out)!r} does not say which run it belongs to")
+    try:
+        differences = spec_differences(RunSpec(**saved), spec)
+    except TypeError:
+        raise CheckpointError(f"checkpoint in {str(out)!r} has a corrupt run spec") from None
+    if differences:
+        raise CheckpointError(f"checkpoint in {str(out)!r} belongs to another run ({'; '.join(differences)})")
     template = jax.eval_shape(jax.vmap(trainer.init), seed_keys(spec))
     template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
     return load_checkpoint(out / CHECKPOINT, template)
@@ -183,7 +250,8 @@ class Progress:
         if recent:
             ret = np.mean([r["mean_return"] for r in recent])
             mt = np.mean([r["mean_mission_time_s"] for r in recent])
-            self.bar.set_postfix_str(f"return {ret:.0f}, mission {mt:.1f} s")
+            full = np.mean([r["all_read_fraction"] for r in recent])
+            self.bar.set_postfix_str(f"return {ret:.0f}, mission {mt:.1f} s, all read {full:.0%}")
         self.bar.update(steps)
 
     def close(self) -> None:
@@ -191,8 +259,16 @@ class Progress:
             self.bar.close()
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during training; ``message`` says truly what was saved."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
 def train_run(
-    spec: RunSpec,
+    spec: RunSpec | None,
     out_dir: str | Path,
     resume: bool = False,
     progress: bool = True,
@@ -202,44 +278,79 @@ def train_run(
 ) -> dict[str, Any]:
     """Train (or continue training) the run ``spec`` in ``out_dir``; returns a short summary.
 
-    Metrics are written after every log window, the checkpoint every
-    ``checkpoint_interval_s`` seconds and at the end. ``stop_after_windows``
-    ends the call early (as an interruption would, after a checkpoint): for
-    tests of ``resume``.
+    With ``resume``, ``spec`` (or None: the saved one) must match the saved
+    run in every field but the agent's ``total_steps``; a larger
+    ``total_steps`` extends the run from its checkpoint. The directory is
+    locked for the call. Metrics are written after every log window, the
+    checkpoint after the first window, then every ``checkpoint_interval_s``
+    seconds, at the end and on Ctrl-C (:class:`Interrupted` says what was
+    kept). Non-finite losses stop the run (:class:`TrainingDiverged`).
+    ``stop_after_windows`` ends the call early, as an interruption would,
+    after a checkpoint: for tests of ``resume``.
     """
     out = Path(out_dir)
+    with directory_lock(out, "training run"):
+        return _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, stop_after_windows)
+
+
+def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, stop_after_windows):
     ckpt = out / CHECKPOINT
     if resume:
         if not ckpt.is_file():
             raise CheckpointError(f"nothing to resume in {str(out)!r}: no {CHECKPOINT}")
-        spec = load_spec(out)
-        layout = run_layout(out, spec)
+        saved = load_spec(out)
+        spec = spec or saved
+        differences = spec_differences(saved, spec)
+        if differences:
+            raise ConfigError(
+                f"--resume: the run in {str(out)!r} differs from what was asked ({'; '.join(differences)}); "
+                "start a new run with another --out"
+            )
+        layout = run_layout(out, saved)
+        meta = read_meta(ckpt)
+        steps_done = int(meta.get("env_steps", 0))
+        asked = int(spec.agent["total_steps"])
+        if asked < steps_done:
+            raise ConfigError(
+                f"--resume: the run in {str(out)!r} has already trained {steps_done} steps, more than the "
+                f"{asked} asked"
+            )
     elif ckpt.is_file():
         raise ConfigError(f"{str(out)!r} already holds a run: pass --resume, or choose another --out")
     # (a run.json without a checkpoint is a run interrupted before its first checkpoint: start over)
     _env, params, trainer = build(spec, layout)
-    if not resume:
+    if resume:
+        saved_trainer = build(saved, layout)[2]
+        if spec.agent["total_steps"] != saved.agent["total_steps"]:
+            done_w = int(meta["windows_done"])
+            if saved_trainer.tail_steps and done_w >= saved_trainer.total_windows:
+                raise ConfigError(
+                    f"--resume: the run in {str(out)!r} ended with a short last log window "
+                    f"({saved_trainer.tail_steps} steps), so it cannot be extended window by window; "
+                    "start a new run with another --out"
+                )
+            write_json_atomic(out / "run.json", spec.to_json())
+    else:
         out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "run.json", spec.to_json())
         write_text_atomic(out / "config.toml", dumps_toml(spec.config()))
         if not spec.random_layouts:
             save_layout(params.layout, out / "layout.json", float(spec.config().scenario.side_m))
 
-    if resume:
-        meta = read_meta(ckpt)
-        if int(meta["windows_done"]) >= trainer.total_windows:
-            # finished: report from the metadata without loading the (large) state
-            rows = [r for r in read_metrics(out) if r["window"] < trainer.total_windows]
-            done = trainer.total_windows
-            return {
-                "out": str(out),
-                "env_steps": done * trainer.steps_per_window,
-                "wall_s": float(meta.get("wall_s", 0.0)),
-                "final": [r for r in rows if r["window"] == done - 1],
-            }
+    if resume and int(meta["windows_done"]) >= trainer.total_windows:
+        # finished: report from the metadata without loading the (large) state
+        rows = [r for r in read_metrics(out) if r["window"] < trainer.total_windows]
+        done = trainer.total_windows
+        return {
+            "out": str(out),
+            "env_steps": trainer.window_end_steps(done - 1),
+            "wall_s": float(meta.get("wall_s", 0.0)),
+            "final": [r for r in rows if r["window"] == done - 1],
+        }
     run_chunk = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None, None)), static_argnums=1)
+    run_last = jax.jit(jax.vmap(trainer.run_last, in_axes=(0, None)))
     if resume:
-        state, meta = load_run_state(out, spec, trainer)
+        state, meta = load_run_state(out, saved, saved_trainer)
         done_windows = int(meta["windows_done"])
         rows = [r for r in read_metrics(out) if r["window"] < done_windows]
         wall0 = float(meta.get("wall_s", 0.0))
@@ -248,39 +359,54 @@ def train_run(
         done_windows, rows, wall0 = 0, [], 0.0
 
     total = trainer.total_windows
-    bar = Progress(
-        total * trainer.steps_per_window,
-        done_windows * trainer.steps_per_window,
-        progress,
-        f"{spec.label} x{spec.seeds}",
-    )
+    steps_at = lambda w: trainer.window_end_steps(w - 1) if w else 0  # noqa: E731
+    bar = Progress(trainer.total_steps, steps_at(done_windows), progress, f"{spec.label} x{spec.seeds}")
     t0 = time.perf_counter()
     last_checkpoint = t0
     stop_at = total if stop_after_windows is None else min(total, done_windows + stop_after_windows)
+    saved_windows = done_windows
+
+    def checkpoint(windows: int) -> None:
+        meta = {
+            "mauav_version": __version__,
+            "windows_done": windows,
+            "env_steps": steps_at(windows),
+            "wall_s": wall0 + time.perf_counter() - t0,
+            "spec": spec.to_json(),
+        }
+        save_checkpoint(out / CHECKPOINT, state, meta)
+
     try:
         while done_windows < stop_at:
-            state, metrics = run_chunk(state, 1, done_windows)
+            if done_windows < trainer.full_windows:
+                new_state, metrics = run_chunk(state, 1, done_windows)
+            else:
+                new_state, metrics = run_last(state, done_windows)
             wall = wall0 + time.perf_counter() - t0
-            rows += metrics_rows(metrics, done_windows, trainer.steps_per_window, spec, wall)
+            new_rows = metrics_rows(metrics, done_windows, trainer, spec, wall)
+            check_finite(metrics, done_windows, trainer, spec)
+            state, rows = new_state, rows + new_rows
             done_windows += 1
             write_metrics(out, rows)
             now = time.perf_counter()
-            if now - last_checkpoint >= checkpoint_interval_s or done_windows == stop_at:
-                meta = {
-                    "mauav_version": __version__,
-                    "windows_done": done_windows,
-                    "env_steps": done_windows * trainer.steps_per_window,
-                    "wall_s": wall,
-                    "spec": spec.to_json(),
-                }
-                save_checkpoint(ckpt, state, meta)
-                last_checkpoint = now
-            bar.update(trainer.steps_per_window, rows[-spec.seeds :])
+            if done_windows == 1 or now - last_checkpoint >= checkpoint_interval_s or done_windows == stop_at:
+                checkpoint(done_windows)
+                saved_windows, last_checkpoint = done_windows, now
+            bar.update(steps_at(done_windows) - steps_at(done_windows - 1), rows[-spec.seeds :])
+    except KeyboardInterrupt:
+        if done_windows > saved_windows:
+            checkpoint(done_windows)  # the state of the last finished window
+            saved_windows = done_windows
+        if saved_windows:
+            raise Interrupted(
+                f"checkpoint at {steps_at(saved_windows)} env steps saved in {str(out)!r}: rerun with --resume"
+            ) from None
+        raise Interrupted(f"nothing was trained yet, so nothing was saved in {str(out)!r}") from None
     finally:
         bar.close()
     return {
         "out": str(out),
-        "env_steps": done_windows * trainer.steps_per_window,
+        "env_steps": steps_at(done_windows),
         "wall_s": wall0 + time.perf_counter() - t0,
         "final": [r for r in rows if r["window"] == done_windows - 1],
     }
