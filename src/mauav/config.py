@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 
-MAX_BDS = 10_000
+MAX_BDS = 2_000
 """The largest K the package accepts (the planner's candidate sets grow with K)."""
 
 
@@ -535,6 +535,8 @@ PRESETS: dict[str, typing.Callable[[], Config]] = {
 
 def preset(name: str = "paper") -> Config:
     """The named preset's configuration; an unknown name raises :class:`ConfigError`."""
+    if not isinstance(name, str):
+        raise ConfigError(f"preset = {name!r} is invalid: allowed is one of {', '.join(map(repr, PRESETS))}")
     if name not in PRESETS:
         raise ConfigError(_unknown_message(name, list(PRESETS), "preset"))
     return PRESETS[name]()

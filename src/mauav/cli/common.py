@@ -11,6 +11,7 @@ import dataclasses
 import functools
 import json
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import click
@@ -20,6 +21,7 @@ from mauav.config import PRESETS, Config, ConfigError
 from mauav.env import layout_from_seed, load_layout
 from mauav.env.rollout import MissionSummary, Trajectory
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
+from mauav.fileio import ensure_writable_dir
 from mauav.scenario_file import load_scenario
 
 
@@ -234,6 +236,12 @@ def resolve_layout(
 
 
 # ---------------------------------------------------------------- output
+def check_output_file(path: str | None) -> None:
+    """Before the work: the folder of an output file can be created and written (one line if not)."""
+    if path is not None:
+        ensure_writable_dir(Path(path).resolve().parent)
+
+
 def echo_json(data: Any) -> None:
     click.echo(json.dumps(data, indent=2))
 
@@ -274,6 +282,7 @@ __all__ = [
     "UserError",
     "algorithm_option",
     "antenna_option",
+    "check_output_file",
     "config_options",
     "echo_json",
     "format_summary",

@@ -9,6 +9,7 @@ from mauav.cli.common import (
     Config,
     UserError,
     antenna_option,
+    check_output_file,
     config_options,
     echo_json,
     format_summary,
@@ -84,6 +85,8 @@ def plan_command(
         raise UserError(
             f"--bound-time = {bound_time} is invalid: allowed is a number of seconds in [0, 86400]"
         )
+    check_output_file(save_plan)
+    check_output_file(save_trajectory)
     layout = resolve_layout(config, layout_file, layout_seed)
     options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
     plan = plan_mission(config, layout, antenna, options)
@@ -98,7 +101,8 @@ def plan_command(
         "summary": summary.to_dict(),
         "lower_bound_s": bound.mission_time_s,
         "lower_bound_parts_s": {"fly": bound.fly_time_s, "read": bound.read_time_s, "ma": bound.ma_time_s},
-        "gap": bound.gap(summary.mission_time_s),
+        "gap": bound.gap(summary.mission_time_s) if summary.all_read else None,
+        "finished": summary.all_read,
         "bound_proved_shortest_tour": bound.proved_optimal,
         "planning_time_s": plan.planning_time_s,
         "method": plan.method,
@@ -125,7 +129,10 @@ def plan_command(
     )
     proved = " (the shortest close-enough tour, proved)" if bound.proved_optimal else ""
     click.echo(f"  bound's tour      {bound.distance_m:10.1f} m{proved}")
-    click.echo(f"  gap to the bound  {report['gap']:10.1%}")
+    if summary.all_read:
+        click.echo(f"  gap to the bound  {report['gap']:10.1%}")
+    else:
+        click.echo("  gap to the bound         n/a (the mission did not finish)")
     if save_plan:
         click.echo(f"plan -> {save_plan}")
     if save_trajectory:

@@ -6,6 +6,7 @@ import jax
 from mauav.cli.common import (
     Config,
     antenna_option,
+    check_output_file,
     config_options,
     echo_json,
     format_summary,
@@ -44,6 +45,7 @@ def simulate_command(
     as_json: bool,
 ) -> None:
     """Evaluate a plan (actions or hover points) under the package's physics."""
+    check_output_file(save_trajectory)
     steps = load_plan(plan_file)
     layout = resolve_layout(config, layout_file, layout_seed)
     env, params = make_env(config, antenna, layout)

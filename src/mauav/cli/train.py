@@ -136,6 +136,8 @@ def _resumed_spec(
     ctx: click.Context, out: Path, config: Config, agent_values: dict, steps: int | None
 ) -> RunSpec:
     """The saved run's spec with every option given on this command line applied (to compare or extend)."""
+    if not (out / "run.json").is_file():
+        raise UserError(f"nothing to resume in {str(out)!r}: no run.json")
     saved = load_spec(out)
     changes: dict = {field: ctx.params[name] for name, field in _RESUME_OPTIONS.items() if _given(ctx, name)}
     if _given(ctx, "layout_file"):
@@ -143,6 +145,11 @@ def _resumed_spec(
     if any(_given(ctx, n) for n in ("preset_name", "config_file", "overrides")):
         changes["scenario"] = config.to_dict()
     algo = changes.get("algo", saved.algo)
+    if algo != saved.algo:
+        raise UserError(
+            f"--resume: the run in {str(out)!r} differs from what was asked (algo: {saved.algo!r} -> {algo!r}); "
+            "start a new run with another --out"
+        )
     values = {**saved.agent, **agent_values.get(algo, {})}
     if steps is not None:
         values["total_steps"] = steps

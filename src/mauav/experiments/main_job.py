@@ -19,7 +19,7 @@ from mauav.config import Config
 from mauav.experiments.jobs import Job, job_dir, load_result, run_job
 from mauav.experiments.missions import load_missions
 from mauav.experiments.plots import plot_trajectories
-from mauav.fileio import write_json_atomic, write_text_atomic
+from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
 
 PAPER = {
@@ -54,9 +54,12 @@ def run_main_job(
     progress: bool = True,
     echo=print,
 ) -> dict[str, Any]:
-    """Run (or resume) the main job into ``out_dir``; returns the results."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    """Run (or resume) the main job into ``out_dir``; returns the results (the directory is locked meanwhile)."""
+    with directory_lock(out_dir, "main job"):
+        return _run_main_job(Path(out_dir), config, layout_seed, sac_steps, seeds, progress, echo)
+
+
+def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) -> dict[str, Any]:
     jobs = main_jobs(config, layout_seed, sac_steps, seeds)
     methods: dict[str, dict[str, Any]] = {}
     trajectories: dict[str, dict] = {}

@@ -11,7 +11,7 @@ from mauav.config import Config, ConfigError
 from mauav.experiments.figures import draw_all
 from mauav.experiments.jobs import pending_jobs, run_local, run_ray
 from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
-from mauav.fileio import write_json_atomic
+from mauav.fileio import directory_lock, write_json_atomic
 
 
 def reproduce(
@@ -25,8 +25,15 @@ def reproduce(
     echo: Callable[[str], Any] = print,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Run the experiments into ``out_dir`` (skipping finished jobs) and write REPORT.md."""
-    root = Path(out_dir)
+    """Run the experiments into ``out_dir`` (skipping finished jobs) and write REPORT.md.
+
+    The output directory is locked meanwhile, and each job's directory while it runs.
+    """
+    with directory_lock(out_dir, "reproduction"):
+        return _reproduce(Path(out_dir), experiments, budget_name, seeds, engine, address, base, echo, progress)
+
+
+def _reproduce(root, experiments, budget_name, seeds, engine, address, base, echo, progress) -> dict[str, Any]:
     names = list(experiments) or list(EXPERIMENTS)
     for name in names:
         if name not in EXPERIMENTS:

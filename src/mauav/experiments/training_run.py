@@ -209,7 +209,7 @@ def run_layout(out: Path, spec: RunSpec) -> Layout | None:
     if not path.is_file():
         raise ConfigError(
             f"{str(out)!r} was trained on a fixed layout but its layout.json is missing: restore it "
-            "(or evaluate with --layout FILE / --layout-seed N)"
+            "(`mauav evaluate` can take --layout FILE or --layout-seed N instead)"
         )
     return load_layout(path, spec.config().scenario)
 
@@ -306,8 +306,8 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
                 f"--resume: the run in {str(out)!r} differs from what was asked ({'; '.join(differences)}); "
                 "start a new run with another --out"
             )
-        layout = run_layout(out, saved)
         meta = read_meta(ckpt)
+        layout = run_layout(out, saved)
         steps_done = int(meta.get("env_steps", 0))
         asked = int(spec.agent["total_steps"])
         if asked < steps_done:

@@ -28,20 +28,41 @@ from mauav.planners.readability import readable_matrix
 from mauav.planners.tour import open_tour, path_length
 
 
+MAX_PAIR_CANDIDATES = 30_000
+"""At most this many circle-crossing candidates (a seeded sample beyond it): memory stays bounded in K."""
+
+
+def _close_pairs(bd_xy: np.ndarray, max_dist: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs i < j of BDs closer than ``max_dist`` (and not coincident), in row blocks."""
+    rows_i, rows_j = [], []
+    for start in range(0, len(bd_xy), 512):
+        block = bd_xy[start : start + 512]
+        dist = np.linalg.norm(block[:, None] - bd_xy[None], axis=-1)
+        i, j = np.nonzero((dist < max_dist) & (dist > 1e-9))
+        i = i + start
+        keep = j > i
+        rows_i.append(i[keep])
+        rows_j.append(j[keep])
+    return np.concatenate(rows_i), np.concatenate(rows_j)
+
+
 def candidate_points(bd_xy: np.ndarray, radius: float, side: float) -> np.ndarray:
-    """Grid, BD positions and pairwise circle crossings, inside the square."""
+    """Grid, BD positions and pairwise circle crossings, inside the square (bounded in number)."""
     step = max(radius / 2.0, side / 200.0)
     g = np.arange(0.0, side + 1e-9, step)
     grid = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
     pts = [grid, bd_xy]
     r = 0.98 * radius
-    diff = bd_xy[None] - bd_xy[:, None]
-    dist = np.linalg.norm(diff, axis=-1)
-    i, j = np.nonzero(np.triu((dist < 2 * r) & (dist > 1e-9), 1))
+    i, j = _close_pairs(bd_xy, 2 * r)
+    if len(i) > MAX_PAIR_CANDIDATES // 3:
+        pick = np.random.default_rng(0).choice(len(i), MAX_PAIR_CANDIDATES // 3, replace=False)
+        i, j = i[pick], j[pick]
     if len(i):
+        diff = bd_xy[j] - bd_xy[i]
+        dist = np.linalg.norm(diff, axis=-1)
         mid = 0.5 * (bd_xy[i] + bd_xy[j])
-        half = np.sqrt(np.maximum(r * r - (dist[i, j] / 2) ** 2, 0.0))[:, None]
-        normal = np.stack([-diff[i, j, 1], diff[i, j, 0]], -1) / dist[i, j][:, None]
+        half = np.sqrt(np.maximum(r * r - (dist / 2) ** 2, 0.0))[:, None]
+        normal = np.stack([-diff[:, 1], diff[:, 0]], -1) / dist[:, None]
         pts += [mid + half * normal, mid - half * normal, mid]
     return np.clip(np.vstack(pts), 0.0, side)
 

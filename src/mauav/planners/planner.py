@@ -217,6 +217,11 @@ def plan_mission(
             # more hover points than the episode allows: the cover plan has the fewest
             method = "cover"
             hover = cover()
+    if len(hover) > config.mdp.max_steps:
+        raise ValueError(
+            f"cannot plan within mdp.max_steps = {config.mdp.max_steps}: the fewest hover points found is "
+            f"{len(hover)} (raise mdp.max_steps)"
+        )
     theta, phi = _initial_angles(env, params, hover)
     length = path_length(start, hover, np.arange(len(hover)))
     return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)

@@ -1,0 +1,166 @@
+"""Bad input through the CLI: each case is one line naming the problem, never a traceback (issue 10)."""
+
+import json
+import os
+
+import pytest
+from click.testing import CliRunner
+
+from mauav.cli import main
+from mauav.experiments.jobs import Job, result_path, run_job
+from mauav.experiments.paper import BUDGETS, experiment_jobs
+
+
+def one_line_error(args, *needles):
+    result = CliRunner().invoke(main, [str(a) for a in args])
+    assert result.exit_code != 0, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit), repr(result.exception)
+    text = result.output.strip()
+    assert len(text.splitlines()) == 1 and "Traceback" not in text, text
+    for needle in needles:
+        assert needle in text, text
+    return text
+
+
+def write(path, text):
+    path.write_text(text)
+    return path
+
+
+# ---------------------------------------------------------------- configuration values
+@pytest.mark.parametrize(
+    ("override", "needle"),
+    [
+        ("scenario.speed_m_s=1e-300", "scenario.speed_m_s"),  # item 10: would overflow float32
+        ("scenario.altitude_m=1e308", "scenario.altitude_m"),
+        ("scenario.num_bds=1e308", "scenario.num_bds"),
+        ("scenario.num_bds=100000", "an integer in [1, 2000]"),  # the planner's candidates stay bounded
+        ("scenario.side_m=inf", "scenario.side_m"),
+        ("radio.carrier_freq_hz=1e300", "radio.carrier_freq_hz"),
+        ("mdp.max_steps=0", "mdp.max_steps"),
+        ("rotor.weight_n=1e30", "rotor.weight_n"),
+    ],
+)
+def test_out_of_range_parameters(override, needle):
+    one_line_error(["link-budget", "--set", override], needle, "is invalid")
+
+
+def test_a_non_string_preset_in_a_file(tmp_path):
+    path = write(tmp_path / "s.toml", "preset = 5\n")
+    one_line_error(["link-budget", "--config", path], "preset = 5 is invalid")
+
+
+@pytest.mark.parametrize(
+    ("override", "needle"),
+    [
+        ("sac.hidden=0", "sac.hidden"),
+        ("sac.hidden=[-4]", "sac.hidden"),
+        ("sac.hidden=abc", "sac.hidden"),
+        ("sac.gamma=nan", "sac.gamma"),
+        ("sac.actor_lr=-1", "sac.actor_lr"),
+        ("sac.batchsize=3", "did you mean 'batch_size'"),
+        ("ac.n_steps=0", "ac.n_steps"),
+    ],
+)
+def test_bad_hyperparameters(tmp_path, override, needle):
+    algo = override.split(".")[0]
+    one_line_error(["train", "--algo", algo, "--set", override, "--out", tmp_path / "x"], needle)
+
+
+# ---------------------------------------------------------------- files
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        ('{"side_m": [200], "bds": []}', "side_m = [200] is invalid"),
+        ('{"side_m": "abc", "bds": []}', "side_m = 'abc' is invalid"),
+        ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
+        ("{", "not valid JSON"),
+    ],
+)
+def test_bad_layout_files_name_the_file(tmp_path, content, needle):
+    path = write(tmp_path / "layout.json", content)
+    text = one_line_error(["plan", "--layout", path], needle)
+    assert "layout.json" in text
+
+
+def test_an_unreadable_layout_file(tmp_path):
+    if not os.path.exists("/proc/self/mem"):
+        pytest.skip("no /proc")
+    one_line_error(["plan", "--layout", "/proc/self/mem"], "cannot be read")
+
+
+def test_a_corrupt_job_result_is_redone_not_fatal(tmp_path):
+    job = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]  # a planner job
+    path = result_path(tmp_path, job)
+    path.parent.mkdir(parents=True)
+    path.write_text("{corrupt")
+    outcome = run_job(job.__dict__ | {}, str(tmp_path))
+    assert outcome["ok"] and not outcome["skipped"]
+    assert json.loads(path.read_text())["evaluations"]
+
+
+def test_a_corrupt_manifest_or_metrics(tmp_path):
+    (tmp_path / "rep").mkdir()
+    write(tmp_path / "rep" / "manifest.json", "{nope")
+    one_line_error(["figures", "--from", tmp_path / "rep"], "manifest.json", "not valid JSON")
+    write(tmp_path / "rep" / "manifest.json", "{}")
+    one_line_error(["figures", "--from", tmp_path / "rep"], "manifest.json", "corrupt")
+    run = tmp_path / "run"
+    run.mkdir()
+    spec = {"algo": "sac", "antenna": "ma", "agent": {}, "scenario": {}, "seeds": 1}
+    write(run / "run.json", json.dumps(spec))
+    write(run / "checkpoint.msgpack", "x")
+    write(run / "metrics.jsonl", "{bad\n")
+    one_line_error(["train", "--resume", "--out", run], "corrupt")
+
+
+def test_altered_checkpoint_metadata(tmp_path):
+    from flax import serialization
+
+    from mauav.experiments.checkpoint import load_checkpoint, save_checkpoint
+
+    path = tmp_path / "c.msgpack"
+    save_checkpoint(path, {"w": [1.0]}, {"windows_done": 1})
+    payload = serialization.msgpack_restore(path.read_bytes())
+    payload["meta"] = json.dumps({"windows_done": 99})
+    path.write_bytes(serialization.msgpack_serialize(payload))
+    from mauav.experiments.checkpoint import CheckpointError
+
+    with pytest.raises(CheckpointError, match="checksum"):
+        load_checkpoint(path, {"w": [1.0]})
+
+
+# ---------------------------------------------------------------- outputs, checked before the work
+def test_outputs_under_a_file_or_unwritable(tmp_path):
+    blocker = write(tmp_path / "file", "x")
+    one_line_error(["train", "--out", blocker / "run"], "a file is in the way")
+    one_line_error(["run", "--out", blocker], "is a file")
+    one_line_error(["reproduce", "--tiny", "--out", blocker / "r"], "a file is in the way")
+    one_line_error(["plan", "--layout-seed", "0", "--save-plan", blocker / "p.json"], "a file is in the way")
+    if os.geteuid() != 0:  # root writes anywhere
+        locked = tmp_path / "ro"
+        locked.mkdir(mode=0o500)
+        one_line_error(["train", "--out", locked / "run"], "permission denied")
+
+
+# ---------------------------------------------------------------- planner inputs
+def test_plan_time_limits_and_step_limit(tmp_path):
+    for value in ("nan", "inf", "-1"):
+        one_line_error(["plan", "--layout-seed", "0", "--time-limit", value], "--time-limit")
+    # item 11: a plan that cannot fit in the episode says so instead of a cut-short "gap"
+    one_line_error(
+        ["plan", "--layout-seed", "0", "--set", "mdp.max_steps=3", "--time-limit", "0.3"],
+        "cannot plan within mdp.max_steps = 3",
+    )
+
+
+@pytest.mark.parametrize("seed", ["-1", str(2**32), "4294967296"])
+def test_layout_seeds_out_of_range(seed):
+    # item 13: seed 2^32 used to be seed 0
+    one_line_error(["plan", "--layout-seed", seed], "layout seed", "[0, 4294967295]")
+
+
+def test_unknown_viewer_source_and_job_kind(tmp_path):
+    one_line_error(["view", tmp_path / "nothing"], "does not exist")
+    with pytest.raises(ValueError, match="job kind"):
+        Job("fly", "ma", {}, 0)

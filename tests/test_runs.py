@@ -1,0 +1,235 @@
+"""Trustworthy training runs: spec-matched resume and extension, exact steps, checkpoints that belong
+to their run, locks, Ctrl-C, divergence, layouts (issue items 1-9, each a test that failed before)."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import mauav.experiments.training_run as training_run
+from mauav.agents.common import IterationMetrics
+from mauav.cli import main
+from mauav.config import ConfigError, preset
+from mauav.experiments.checkpoint import CheckpointError
+from mauav.experiments.main_job import main_jobs
+from mauav.experiments.training_run import (
+    Interrupted,
+    TrainingDiverged,
+    check_finite,
+    evaluate_run,
+    metrics_rows,
+    train_run,
+    write_metrics,
+)
+from mauav.fileio import DirectoryLocked, directory_lock
+
+BASE = [
+    "--set",
+    "scenario.num_bds=3",
+    "--set",
+    "sac.num_envs=2",
+    "--set",
+    "sac.learning_starts=200",
+    "--set",
+    "sac.buffer_size=2000",
+    "--set",
+    "sac.batch_size=32",
+    "--set",
+    "sac.hidden=16,16",
+    "--log-interval",
+    "400",
+    "--quiet",
+]
+
+
+def train(out, *extra):
+    return CliRunner().invoke(main, ["train", "--out", str(out), *BASE, *extra])
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """A finished SAC run of 800 steps (two log windows of 400)."""
+    out = tmp_path_factory.mktemp("runs") / "base"
+    result = train(out, "--steps", "800")
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def rows(out):
+    return [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+
+
+def copy_run(run_dir, tmp_path, name="copy"):
+    dest = tmp_path / name
+    shutil.copytree(run_dir, dest, ignore=shutil.ignore_patterns(".lock"))
+    return dest
+
+
+# ---------------------------------------------------------------- 1: resume only what matches; extend
+def test_resume_refuses_other_options_naming_the_fields(run_dir, tmp_path):
+    out = copy_run(run_dir, tmp_path)
+    for extra, field in (
+        (["--algo", "ac"], "algo: 'sac' -> 'ac'"),
+        (["--antenna", "fpa"], "antenna: 'ma' -> 'fpa'"),
+        (["--seeds", "2"], "seeds: 1 -> 2"),
+        (["--set", "sac.tau=0.01"], "sac.tau: 0.005 -> 0.01"),
+        (["--set", "scenario.side_m=250"], "scenario.side_m: 200.0 -> 250.0"),
+    ):
+        result = train(out, "--resume", *extra)
+        assert result.exit_code != 0 and field in result.output, result.output
+        assert len(result.output.strip().splitlines()) == 1
+    result = train(out, "--resume", "--steps", "400")
+    assert result.exit_code != 0 and "already trained 800 steps" in result.output
+    result = train(out, "--resume")  # the same options: finished, nothing to do
+    assert result.exit_code == 0 and "800 env steps" in result.output
+
+
+def test_resume_with_more_steps_extends_the_run(run_dir, tmp_path):
+    out = copy_run(run_dir, tmp_path)
+    before = rows(out)
+    result = train(out, "--resume", "--steps", "1600")
+    assert result.exit_code == 0, result.output
+    after = rows(out)
+    assert [r["env_steps"] for r in after] == [400, 800, 1200, 1600]
+    strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_s"} for r in rs]  # noqa: E731
+    assert strip(after[:2]) == strip(before)
+    assert json.loads((out / "run.json").read_text())["agent"]["total_steps"] == 1600
+
+
+def test_main_job_keys_its_training_by_the_options():
+    config = preset("paper")
+    a = {j.key() for j in main_jobs(config, 0, 60_000)}
+    b = {j.key() for j in main_jobs(config, 0, 250_000)}
+    c = {j.key() for j in main_jobs(config, 3, 60_000)}
+    plans = {j.key() for j in main_jobs(config, 0, 60_000) if j.kind == "plan"}
+    assert a & b == plans  # other steps: the same plans reused, SAC trained anew
+    assert not a & c  # another layout: nothing reused
+
+
+# ---------------------------------------------------------------- 2: exact steps
+def test_train_runs_exactly_the_steps_asked(tmp_path):
+    result = train(tmp_path / "odd", "--steps", "1000")  # 2 windows of 400 and one of 200
+    assert result.exit_code == 0, result.output
+    assert "1000 env steps" in result.output
+    assert [r["env_steps"] for r in rows(tmp_path / "odd")] == [400, 800, 1000]
+    result = train(tmp_path / "bad", "--steps", "1001")
+    assert result.exit_code != 0 and "sac.total_steps = 1001 is invalid" in result.output
+    result = CliRunner().invoke(
+        main, ["train", "--algo", "ac", "--steps", "7000", "--out", str(tmp_path / "ac")]
+    )
+    assert result.exit_code != 0 and "multiple of num_envs x n_steps = 80" in result.output
+
+
+# ---------------------------------------------------------------- 3: checkpoints belong to their run
+def test_a_checkpoint_of_another_run_or_with_flipped_bytes_is_refused(run_dir, tmp_path):
+    other = tmp_path / "other"
+    assert train(other, "--steps", "800", "--seed-base", "7").exit_code == 0
+    out = copy_run(run_dir, tmp_path)
+    shutil.copy(other / "checkpoint.msgpack", out / "checkpoint.msgpack")
+    with pytest.raises(CheckpointError, match=r"belongs to another run \(seed_base: 0 -> 7\)|seed_base"):
+        evaluate_run(out)
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
+    assert result.exit_code != 0 and "another run" in result.output
+    out = copy_run(run_dir, tmp_path, "flipped")
+    data = bytearray((out / "checkpoint.msgpack").read_bytes())
+    data[len(data) // 2] ^= 0x01
+    (out / "checkpoint.msgpack").write_bytes(bytes(data))
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
+    assert result.exit_code != 0 and "checksum" in result.output and len(result.output.splitlines()) == 1
+
+
+# ---------------------------------------------------------------- 4: one writer per directory
+def test_a_second_writer_of_a_directory_is_refused(tmp_path):
+    out = tmp_path / "locked"
+    with directory_lock(out, "training run"):
+        result = train(out, "--steps", "400")
+        assert result.exit_code != 0 and "another mauav process is using" in result.output
+        with pytest.raises(DirectoryLocked):
+            with directory_lock(out):
+                pass
+    with directory_lock(out):  # released with its holder
+        pass
+
+
+# ---------------------------------------------------------------- 5 and 8: layouts
+def test_a_run_whose_layout_is_gone_is_not_evaluated_elsewhere(run_dir, tmp_path):
+    out = copy_run(run_dir, tmp_path)
+    (out / "layout.json").unlink()
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
+    assert result.exit_code != 0 and "layout.json is missing" in result.output
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out), "--layout-seed", "5"])
+    assert result.exit_code == 0, result.output
+    report = json.loads((out / "evaluation.json").read_text())
+    assert report["seed0"]["layout"] == {"seed": 5}
+
+
+# ---------------------------------------------------------------- 6: no lost work, no false promise
+def test_ctrl_c_saves_what_was_trained_and_says_so(run_dir, tmp_path, monkeypatch):
+    spec = training_run.load_spec(run_dir)
+    calls = {"n": 0}
+    real = training_run.write_metrics
+
+    def interrupt_at_second(out, rows):
+        calls["n"] += 1
+        real(out, rows)
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(training_run, "write_metrics", interrupt_at_second)
+    big = training_run.RunSpec(**{**spec.to_json(), "agent": {**spec.agent, "total_steps": 2000}})
+    with pytest.raises(Interrupted, match="checkpoint at 800 env steps saved"):
+        train_run(big, tmp_path / "cut", progress=False, checkpoint_interval_s=1e9)
+    meta = training_run.read_meta(tmp_path / "cut" / "checkpoint.msgpack")
+    assert meta["windows_done"] == 2
+    # interrupted during the first window: nothing to save, and the message says so
+    monkeypatch.setattr(training_run, "metrics_rows", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt()))
+    with pytest.raises(Interrupted, match="nothing was trained yet"):
+        train_run(big, tmp_path / "early", progress=False)
+    assert not (tmp_path / "early" / "checkpoint.msgpack").exists()
+
+
+def test_the_first_window_is_checkpointed(run_dir, tmp_path, monkeypatch):
+    spec = training_run.load_spec(run_dir)
+    saved = []
+    real = training_run.save_checkpoint
+    monkeypatch.setattr(
+        training_run, "save_checkpoint", lambda p, s, m: (saved.append(m["windows_done"]), real(p, s, m))
+    )
+    big = training_run.RunSpec(**{**spec.to_json(), "agent": {**spec.agent, "total_steps": 1600}})
+    train_run(big, tmp_path / "w", progress=False, checkpoint_interval_s=1e9)
+    assert saved == [1, 4]  # after the first window and at the end, whatever the interval
+
+
+# ---------------------------------------------------------------- 9: divergence
+def test_non_finite_losses_stop_the_run_and_metrics_stay_json(run_dir, tmp_path):
+    spec = training_run.load_spec(run_dir)
+    trainer = training_run.build(spec)[2]
+    n = len(spec.algorithm.metric_names)
+    learner = np.zeros((1, 2, n), np.float32)
+    learner[0, 1, 0] = np.nan
+    metrics = IterationMetrics(
+        episodes=np.ones((1, 2)),
+        return_sum=np.array([[1.0, np.inf]]),
+        mission_time_sum=np.ones((1, 2)),
+        distance_sum=np.ones((1, 2)),
+        all_read=np.ones((1, 2)),
+        all_read_time_sum=np.ones((1, 2)),
+        learner=learner,
+        learned=np.ones((1, 2)),
+    )
+    with pytest.raises(TrainingDiverged, match="critic_loss of seed 0 is not finite in log window 1"):
+        check_finite(metrics, 0, trainer, spec)
+    out_rows = metrics_rows(metrics, 0, trainer, spec, 0.0)
+    assert out_rows[1]["critic_loss"] is None and out_rows[1]["mean_return"] is None
+    write_metrics(tmp_path, out_rows)
+    for line in (tmp_path / "metrics.jsonl").read_text().splitlines():
+        json.loads(line)  # strict JSON: no NaN tokens
+    assert "NaN" not in (tmp_path / "metrics.jsonl").read_text()
+    for bad in ("sac.actor_lr=-1", "sac.actor_lr=1e30", "sac.init_alpha=-1", "sac.total_steps=true"):
+        result = train(tmp_path / "x", "--set", bad)
+        assert result.exit_code != 0 and "is invalid" in result.output, (bad, result.output)
+        assert len(result.output.strip().splitlines()) == 1
+    with pytest.raises(ConfigError):
+        spec.algorithm.make_config({"gamma": "nan"})
