@@ -233,3 +233,106 @@ def test_non_finite_losses_stop_the_run_and_metrics_stay_json(run_dir, tmp_path)
         assert len(result.output.strip().splitlines()) == 1
     with pytest.raises(ConfigError):
         spec.algorithm.make_config({"gamma": "nan"})
+
+
+# ---------------------------------------------------------------- 12: a BD directly below; exact targets
+def test_a_bd_directly_below_costs_only_the_elevation_change():
+    """Hovering over A (plus float32-sized noise in any direction), A then B: the time does not depend on
+    the noise. Turning to A costs only its elevation change; then A -> B turns from the initial azimuth."""
+    import math
+
+    import hand_episodes as hand
+    from mauav.env import make_env
+    from mauav.env.rollout import rollout_actions
+
+    config = hand.config()
+    env, params = make_env(config, "ma", hand.layout())
+    theta_b = math.atan(30.0 / 20.0)  # B is 20 m east of A
+    times = []
+    for dx, dy in ((0.0, 0.0), (1e-4, 0.0), (0.0, 1e-4), (-7e-5, -7e-5)):
+        x, y = 60.0 + dx, 80.0 + dy
+        act = np.array([[0.0, 0.0, theta_b, math.pi, x, y]], np.float32)  # start at B's elevation, azimuth pi
+        traj, _ = rollout_actions(env, params, act)
+        assert traj.served[0][:2].all()
+        times.append(float(traj.ma_time_s[0]))
+    # NumPy reference: greedy order; A first (elevation pi/2 - theta_b, no azimuth), then B (azimuth pi -> 0)
+    v = config.ma.elev_speed_rad_s
+    a_first = (math.pi / 2 - theta_b) / v + max(
+        (math.pi / 2 - theta_b) / v, math.pi / config.ma.azim_speed_rad_s
+    )
+    b_first = max(0.0, math.pi / config.ma.azim_speed_rad_s) + (math.pi / 2 - theta_b) / v
+    assert times == pytest.approx([min(a_first, b_first)] * 4, abs=1e-5)
+
+
+def test_a_planned_target_is_reached_exactly():
+    import hand_episodes as hand
+    from mauav.env import make_env
+    from mauav.env.plan import plan_to_actions
+    from mauav.env.rollout import rollout_actions
+
+    env, params = make_env(hand.config(), "ma", hand.layout())
+    steps = [{"x_m": 61.234567, "y_m": 79.87654}, {"x_m": 150.0, "y_m": 150.0}]
+    traj, _ = rollout_actions(env, params, plan_to_actions(env, params, steps))
+    np.testing.assert_array_equal(
+        traj.positions_m[1:], np.array([[61.234567, 79.87654], [150.0, 150.0]], np.float32)
+    )
+
+
+# ---------------------------------------------------------------- 7: sweep workers and job directories
+def test_a_running_job_directory_is_not_run_twice(tmp_path):
+    from mauav.experiments.jobs import job_dir, result_path, run_job
+    from mauav.experiments.paper import BUDGETS, experiment_jobs
+
+    job = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]
+    with directory_lock(job_dir(tmp_path, job), "job"):
+        outcome = run_job(job.__dict__ | {}, str(tmp_path))
+    assert not outcome["ok"] and outcome.get("busy") and "another mauav process" in outcome["error"]
+    assert not result_path(tmp_path, job).exists()
+
+
+def test_pool_workers_die_with_their_parent(tmp_path):
+    """kill -9 of the process that runs the local engine: its workers go too (they used to run on)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import sys\n"
+        "from mauav.experiments.jobs import run_local\n"
+        "from mauav.experiments.paper import BUDGETS, experiment_jobs\n"
+        "jobs = experiment_jobs('trajectories', BUDGETS['tiny'])['K=20 L=200'][:2]\n"
+        f"run_local(jobs, __import__('pathlib').Path({str(tmp_path / 'out')!r}), workers=2)\n"
+    )
+    parent = subprocess.Popen(
+        [sys.executable, str(script)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+
+    def children(pid):
+        out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True).stdout
+        return [int(p) for p in out.split()]
+
+    deadline = time.monotonic() + 60
+    workers = []
+    while time.monotonic() < deadline and len(workers) < 2:
+        time.sleep(0.5)
+        workers = children(parent.pid)
+    assert len(workers) >= 2, "the pool did not start"
+    time.sleep(2.0)  # let the workers reach their initializer
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 20
+    alive = workers
+    while time.monotonic() < deadline and alive:
+        time.sleep(0.5)
+        alive = [p for p in alive if os.path.exists(f"/proc/{p}") and "Z" not in _state(p)]
+    assert not alive, f"workers {alive} outlived their parent"
+
+
+def _state(pid):
+    try:
+        return open(f"/proc/{pid}/stat").read().split(")")[-1].split()[0]
+    except OSError:
+        return "X"

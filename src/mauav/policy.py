@@ -43,7 +43,7 @@ class LearnedPolicy:
 
 @dataclasses.dataclass(frozen=True)
 class PlanPolicy:
-    """A precomputed plan: physical actions [T, 4] (a_f, a_r, theta_init, phi_init)."""
+    """A precomputed plan: physical actions [T, 4] (a_f, a_r, theta_init, phi_init), or [T, 6] with exact targets."""
 
     name: str
     actions: np.ndarray

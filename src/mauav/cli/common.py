@@ -20,8 +20,8 @@ from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
 from mauav.env import layout_from_seed, load_layout
 from mauav.env.rollout import MissionSummary, Trajectory
-from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.fileio import ensure_writable_dir
+from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.scenario_file import load_scenario
 
 

@@ -34,7 +34,13 @@ from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.backscatter import data_rate_bps, meets_sensitivity, read_time_s
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.energy import mission_energy
-from mauav.physics.geometry import azimuth_rad, distance_3d_m, elevation_rad, horizontal_distance_m
+from mauav.physics.geometry import (
+    azimuth_rad,
+    distance_3d_m,
+    elevation_rad,
+    horizontal_distance_m,
+    pointing_azimuth_rad,
+)
 
 TWO_PI = 2.0 * jnp.pi
 
@@ -64,12 +70,19 @@ class EnvState:
 
 
 class PhysicalAction(struct.PyTreeNode):
-    """An action in physical units: a_f [-], a_r [rad], theta_init [rad], phi_init [rad]."""
+    """An action in physical units: a_f [-], a_r [rad], theta_init [rad], phi_init [rad].
+
+    ``target_x_m``, ``target_y_m`` [m], when finite, are the exact point the move
+    reaches (a plan's hover point; a_f and a_r then only describe it): float32
+    rounding of a_f and a_r cannot move a planned hover point. NaN: move by a_f, a_r.
+    """
 
     a_f: jax.Array
     a_r: jax.Array
     theta_init: jax.Array
     phi_init: jax.Array
+    target_x_m: jax.Array = struct.field(default_factory=lambda: jnp.float32(jnp.nan))
+    target_y_m: jax.Array = struct.field(default_factory=lambda: jnp.float32(jnp.nan))
 
 
 class DataCollectionEnv(Environment[EnvState, EnvParams]):
@@ -171,6 +184,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         # -- move (docs/physics.md reading 9)
         d_u = jnp.clip(act.a_f, 0.0, 1.0) * sc.max_move_m
         target = state.uav_xy_m + d_u * jnp.stack([jnp.cos(act.a_r), jnp.sin(act.a_r)])
+        exact = jnp.stack([act.target_x_m, act.target_y_m]).astype(jnp.float32)
+        target = jnp.where(jnp.all(jnp.isfinite(exact)), exact, target)
         inside = jnp.all((target >= 0.0) & (target <= sc.side_m))
         if cfg.mdp.move_mode == "clip":
             new_xy = jnp.clip(target, 0.0, sc.side_m)
@@ -184,9 +199,9 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         served, theta, phi, d_h, t_read = self._link(state, new_xy, params)
         read_time = jnp.sum(t_read)
 
-        # -- antenna turns (docs/physics.md reading 6; none for a fixed antenna)
+        # -- antenna turns (docs/physics.md reading 6; none for a fixed antenna; no azimuth below)
         sequence, ma_time, ma_energy = self.antenna.reorient(
-            theta, phi, served, act.theta_init, act.phi_init, cfg
+            theta, pointing_azimuth_rad(d_h, phi), served, act.theta_init, act.phi_init, cfg
         )
 
         # -- accounting (docs/physics.md reading 13)

@@ -69,7 +69,11 @@ def _check_step(step: Any, i: int, source: str) -> dict[str, float]:
 
 
 def plan_to_actions(env: DataCollectionEnv, params: EnvParams, steps: list[dict[str, float]]) -> np.ndarray:
-    """Resolve target steps into physical actions [T, 4], following the state step by step."""
+    """Resolve steps into physical actions [T, 6], following the state step by step.
+
+    A target step reaches its (x, y) exactly (the last two columns); an action step
+    has NaN there and moves by its a_f, a_r.
+    """
     sc = params.config.scenario
     _, state = env.reset_env(jax.random.PRNGKey(0), params)
     actions = []
@@ -90,9 +94,10 @@ def plan_to_actions(env: DataCollectionEnv, params: EnvParams, steps: list[dict[
                     first = int(np.flatnonzero(served)[np.argmin(np.asarray(phi)[served])])
                     theta0 = float(theta[first]) if theta0 is None else theta0
                     phi0 = float(phi[first]) if phi0 is None else phi0
-            act = [a_f, a_r, theta0 or 0.0, phi0 or 0.0]
+            act = [a_f, a_r, theta0 or 0.0, phi0 or 0.0, x, y]
         else:
             act = [step["a_f"], step["a_r"], step.get("theta_init", 0.0), step.get("phi_init", 0.0)]
+            act += [math.nan, math.nan]
         actions.append(act)
         phys = PhysicalAction(*(jnp.float32(v) for v in act))
         _, state, _, _terminated, _ = env.jit_step_physical(state, phys, params)

@@ -182,18 +182,23 @@ def rollout_policy(
 def rollout_actions(
     env: DataCollectionEnv, params: EnvParams, actions: np.ndarray, key: jax.Array | None = None
 ) -> tuple[Trajectory, MissionSummary]:
-    """Run a [T, 4] array of physical actions (a_f, a_r, theta_init, phi_init).
+    """Run a [T, 4] array of physical actions (a_f, a_r, theta_init, phi_init), or [T, 6] with the
+    exact targets (x, y) [m] of the moves appended (NaN where a step moves by a_f, a_r only).
 
     Steps after the episode ends are ignored; a plan longer than ``mdp.max_steps``
     is truncated there; a shorter one simply ends after its last step.
     """
-    acts = np.asarray(actions, dtype=np.float32).reshape(-1, 4)
-    if not np.isfinite(acts).all():
+    acts = np.asarray(actions, dtype=np.float32)
+    if acts.ndim == 1 or acts.shape[-1] not in (4, 6):
+        acts = acts.reshape(-1, 4)
+    if acts.shape[1] == 4:
+        acts = np.concatenate([acts, np.full((len(acts), 2), np.nan, np.float32)], axis=1)
+    if not np.isfinite(acts[:, :4]).all() or np.isinf(acts[:, 4:]).any():
         raise ValueError("actions must be finite numbers")
     acts = acts[: int(params.config.mdp.max_steps)]
     if len(acts) == 0:
         raise ValueError("a plan needs at least one step")
-    phys = PhysicalAction(*(jnp.asarray(acts[:, i]) for i in range(4)))
+    phys = PhysicalAction(*(jnp.asarray(acts[:, i]) for i in range(6)))
     key = jax.random.PRNGKey(0) if key is None else key
     initial, (final, outs) = _physical_episode(env, params, phys, key)
     return _finish(env, initial, final, outs)

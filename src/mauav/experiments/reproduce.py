@@ -30,10 +30,14 @@ def reproduce(
     The output directory is locked meanwhile, and each job's directory while it runs.
     """
     with directory_lock(out_dir, "reproduction"):
-        return _reproduce(Path(out_dir), experiments, budget_name, seeds, engine, address, base, echo, progress)
+        return _reproduce(
+            Path(out_dir), experiments, budget_name, seeds, engine, address, base, echo, progress
+        )
 
 
-def _reproduce(root, experiments, budget_name, seeds, engine, address, base, echo, progress) -> dict[str, Any]:
+def _reproduce(
+    root, experiments, budget_name, seeds, engine, address, base, echo, progress
+) -> dict[str, Any]:
     names = list(experiments) or list(EXPERIMENTS)
     for name in names:
         if name not in EXPERIMENTS:

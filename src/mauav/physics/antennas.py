@@ -27,6 +27,8 @@ from mauav.physics.turn_order import serve
 
 TWO_PI = 2.0 * jnp.pi
 HALF_PI = 0.5 * jnp.pi
+STRAIGHT_DOWN_RAD = 1e-6
+"""An initial elevation within this of pi/2 points straight down: its azimuth is undefined."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,9 +99,13 @@ class MovableAntenna(AntennaModel):
         return HALF_PI * unit[0], TWO_PI * unit[1]
 
     def reorient(self, theta, phi, served, theta0, phi0, config):
-        """The configured serving order (docs/physics.md reading 6), eqs. (13)-(14)."""
+        """The configured serving order (docs/physics.md reading 6), eqs. (13)-(14).
+
+        A pointing straight down (theta_init = pi/2) has no azimuth: the first turn
+        costs no azimuth change; a BD whose ``phi`` is NaN (directly below) neither.
+        """
         theta0 = jnp.clip(theta0, 0.0, HALF_PI)
-        phi0 = jnp.mod(phi0, TWO_PI)
+        phi0 = jnp.where(theta0 >= HALF_PI - STRAIGHT_DOWN_RAD, jnp.nan, jnp.mod(phi0, TWO_PI))
         return serve(theta, phi, served, theta0, phi0, config.ma)
 
 

@@ -5,6 +5,10 @@ from jax.typing import ArrayLike
 
 TWO_PI = 2.0 * jnp.pi
 
+BELOW_M = 1e-3
+"""A BD closer than this horizontally [m] is directly below the UAV: its azimuth is undefined
+(docs/physics.md reading 6)."""
+
 
 def horizontal_distance_m(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike) -> jnp.ndarray:
     """d_k [m]: horizontal UAV-BD distance; positions [..., 2] broadcast against each other."""
@@ -21,6 +25,15 @@ def distance_3d_m(horizontal_m: ArrayLike, altitude_m: ArrayLike) -> jnp.ndarray
 def elevation_rad(horizontal_m: ArrayLike, altitude_m: ArrayLike) -> jnp.ndarray:
     """theta_k = atan(H / d_k) [rad] in (0, pi/2], eq. (1); pi/2 straight below the UAV."""
     return jnp.arctan2(jnp.asarray(altitude_m), jnp.asarray(horizontal_m))
+
+
+def pointing_azimuth_rad(horizontal_m: ArrayLike, azimuth: ArrayLike) -> jnp.ndarray:
+    """The azimuth [rad] the antenna turns to: NaN (undefined, any azimuth will do) for a BD directly below.
+
+    Turning to a BD within ``BELOW_M`` horizontally costs only the elevation
+    change, so the arrival point's float32 noise cannot change the turning time.
+    """
+    return jnp.where(jnp.asarray(horizontal_m) < BELOW_M, jnp.nan, jnp.asarray(azimuth))
 
 
 def azimuth_rad(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike) -> jnp.ndarray:

@@ -19,12 +19,17 @@ TWO_PI = 2.0 * jnp.pi
 def turn_angles_rad(
     theta_from: ArrayLike, phi_from: ArrayLike, theta_to: ArrayLike, phi_to: ArrayLike, ma: MAParams
 ) -> tuple[jnp.ndarray, jnp.ndarray]:
-    """(|dtheta|, |dphi|) [rad] of one turn; |dphi| <= pi when ``ma.azimuth_wrap``."""
+    """(|dtheta|, |dphi|) [rad] of one turn; |dphi| <= pi when ``ma.azimuth_wrap``.
+
+    An undefined azimuth (NaN: a BD directly below, or a pointing straight down)
+    costs no azimuth change (docs/physics.md reading 6).
+    """
+    phi_from, phi_to = jnp.asarray(phi_from), jnp.asarray(phi_to)
     d_theta = jnp.abs(jnp.asarray(theta_to) - jnp.asarray(theta_from))
-    d_phi = jnp.abs(jnp.asarray(phi_to) - jnp.asarray(phi_from))
+    d_phi = jnp.abs(phi_to - phi_from)
     if ma.azimuth_wrap:
         d_phi = jnp.minimum(d_phi, TWO_PI - d_phi)
-    return d_theta, d_phi
+    return d_theta, jnp.where(jnp.isnan(phi_to) | jnp.isnan(phi_from), 0.0, d_phi)
 
 
 def reorientation_time_s(d_theta: ArrayLike, d_phi: ArrayLike, ma: MAParams) -> jnp.ndarray:

@@ -47,7 +47,7 @@ def _sequential_order(theta, phi, mask, theta0, phi0, ma: MAParams, greedy: bool
         return (
             i + 1,
             next_theta,
-            next_phi,
+            jnp.where(jnp.isnan(next_phi), cur_phi, next_phi),  # a BD below leaves the azimuth as it was
             remaining & ~hot,
             jnp.where(slots == i, idx, seq),
             t_sum + t,
@@ -132,10 +132,22 @@ def sequence_cost(
     seq: jax.Array, theta: jax.Array, phi: jax.Array, theta0: jax.Array, phi0: jax.Array, ma: MAParams
 ) -> tuple[jax.Array, jax.Array]:
     """(total turning time [s], total turning energy [J]) of serving ``seq`` from (theta0, phi0)."""
-    valid = seq >= 0
-    idx = jnp.maximum(seq, 0)
-    to_theta, to_phi = theta[idx], phi[idx]
-    from_theta = jnp.concatenate([jnp.asarray(theta0, theta.dtype)[None], to_theta[:-1]])
-    from_phi = jnp.concatenate([jnp.asarray(phi0, phi.dtype)[None], to_phi[:-1]])
-    t, e = _turn_cost(from_theta, from_phi, to_theta, to_phi, ma)
-    return jnp.sum(jnp.where(valid, t, 0.0)), jnp.sum(jnp.where(valid, e, 0.0))
+
+    def turn(carry, k):
+        cur_theta, cur_phi, t_sum, e_sum = carry
+        valid = k >= 0
+        to_theta, to_phi = theta[jnp.maximum(k, 0)], phi[jnp.maximum(k, 0)]
+        t, e = _turn_cost(cur_theta, cur_phi, to_theta, to_phi, ma)
+        new_phi = jnp.where(jnp.isnan(to_phi), cur_phi, to_phi)  # a BD below leaves the azimuth
+        carry = (
+            jnp.where(valid, to_theta, cur_theta),
+            jnp.where(valid, new_phi, cur_phi),
+            t_sum + jnp.where(valid, t, 0.0),
+            e_sum + jnp.where(valid, e, 0.0),
+        )
+        return carry, None
+
+    zero = jnp.zeros((), theta.dtype)
+    start = (jnp.asarray(theta0, theta.dtype), jnp.asarray(phi0, phi.dtype), zero, zero)
+    (_, _, t_sum, e_sum), _ = jax.lax.scan(turn, start, seq)
+    return t_sum, e_sum

@@ -27,7 +27,6 @@ from mauav.physics.antennas import AntennaModel
 from mauav.planners.readability import readable_matrix
 from mauav.planners.tour import open_tour, path_length
 
-
 MAX_PAIR_CANDIDATES = 30_000
 """At most this many circle-crossing candidates (a seeded sample beyond it): memory stays bounded in K."""
 

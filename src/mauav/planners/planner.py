@@ -115,8 +115,9 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
             for x in start_turn_times(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg, env.antenna)
         )
         best = int(np.argmin(t)) if mask.any() else None
-        thetas.append(float(theta[best]) if best is not None else 0.0)
-        phis.append(float(phi[best]) if best is not None else 0.0)
+        below = best is not None and np.isnan(phi[best])  # a BD directly below: point straight down
+        thetas.append(0.5 * np.pi if below else (float(theta[best]) if best is not None else 0.0))
+        phis.append(0.0 if below or best is None else float(phi[best]))
         read |= mask
     return np.asarray(thetas), np.asarray(phis)
 
