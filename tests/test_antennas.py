@@ -95,3 +95,15 @@ def test_a_toy_antenna_runs_through_env_link_budget_planner_and_bound(toy):
     _, state = env.reset(jax.random.key(1), params)
     _obs, state, reward, _done, info = env.step_env(jax.random.key(2), state, np.zeros(4, np.float32), params)
     assert np.isfinite(float(reward)) and float(info["ma_time_s"]) == 0.0
+
+
+def test_every_antenna_has_a_gymnasium_id(toy):
+    import gymnasium
+
+    import mauav
+
+    assert set(mauav.BUILTIN_GYM_IDS) <= set(ANTENNAS)
+    for name in ANTENNAS:
+        env_id = mauav.BUILTIN_GYM_IDS.get(name, f"mauav/MAUAV-{ANTENNAS[name].label}-v0")
+        assert env_id in gymnasium.registry
+    assert "mauav/MAUAV-INSTANT-v0" in gymnasium.registry

@@ -48,3 +48,30 @@ def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
     assert "0 kept, 2 broken" in result.stdout, result.stdout
     assert "toy.physics.link -> toy.env" in result.stdout
     assert "toy.agents.io_use -> json" in result.stdout
+
+
+def _imports_after(code: str) -> set[str]:
+    script = f"import sys\n{code}\nprint(' '.join(sorted(m.split('.')[0] for m in sys.modules)))"
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    return set(result.stdout.split())
+
+
+@pytest.mark.parametrize(
+    "command",
+    ["", "run", "link-budget", "simulate", "plan", "train", "evaluate", "reproduce", "figures", "view"],
+)
+def test_help_starts_no_jax(command):
+    """`mauav --help` and every `mauav X --help` import neither JAX nor the learning stack (help is instant)."""
+    args = [command, "--help"] if command else ["--help"]
+    loaded = _imports_after(
+        f"from mauav.cli import main\ntry:\n    main({args!r})\nexcept SystemExit:\n    pass"
+    )
+    assert not loaded & {"jax", "flax", "optax", "gymnax", "matplotlib"}, loaded & {"jax", "flax", "optax"}
+
+
+def test_link_budget_does_not_import_the_learning_stack():
+    loaded = _imports_after(
+        "from mauav.cli import main\ntry:\n    main(['link-budget', '--json'])\nexcept SystemExit:\n    pass"
+    )
+    assert "jax" in loaded and not loaded & {"flax", "optax", "gymnax"}

@@ -49,20 +49,30 @@ def _is_concrete_number(value: Any) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def _pytree_config(cls: type) -> type:
-    """Make ``cls`` a frozen dataclass registered as a pytree.
+_REGISTERED: set[type] = set()
+
+
+def _ensure_pytree(cls: type) -> None:
+    """Register ``cls`` as a JAX pytree the first time one is built (so importing this module stays JAX-free).
 
     Fields listed in ``cls._META`` (options and shape-defining integers) are
-    static; all other fields are leaves.
+    static; all other fields are leaves. No instance can reach JAX before its
+    constructor ran, so registering there is always in time.
     """
-    cls = dataclasses.dataclass(frozen=True)(cls)
+    if cls in _REGISTERED:
+        return
+    import jax
+
     names = [f.name for f in dataclasses.fields(cls)]
     meta = [n for n in names if n in cls._META]
     data = [n for n in names if n not in cls._META]
-    import jax  # local: keep this module importable for docs tooling
-
     jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)
-    return cls
+    _REGISTERED.add(cls)
+
+
+def _pytree_config(cls: type) -> type:
+    """Make ``cls`` a frozen dataclass that is a JAX pytree (registered when first built)."""
+    return dataclasses.dataclass(frozen=True)(cls)
 
 
 class _Section:
@@ -72,6 +82,7 @@ class _Section:
     _META: typing.ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
+        _ensure_pytree(type(self))
         for name, allowed in OPTION_VALUES.get(self._SECTION, {}).items():
             value = getattr(self, name)
             if value not in allowed:
@@ -405,6 +416,9 @@ class Config:
     ma: MAParams = dataclasses.field(default_factory=MAParams)
     rotor: RotorParams = dataclasses.field(default_factory=RotorParams)
     mdp: MDPParams = dataclasses.field(default_factory=MDPParams)
+
+    def __post_init__(self) -> None:
+        _ensure_pytree(type(self))
 
     def with_overrides(self, overrides: dict[str, Any]) -> "Config":
         """Return a copy with ``{"section.field": value}`` overrides applied.

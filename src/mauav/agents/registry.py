@@ -8,11 +8,16 @@ registered here with :func:`register_algorithm`.
 
 import dataclasses
 import difflib
+import importlib
 from collections.abc import Callable
 from typing import Any
 
-from mauav.agents import ac, sac
 from mauav.config import ConfigError, coerce_field
+
+
+def _resolve(path: str) -> Any:
+    module, _, attribute = path.partition(":")
+    return getattr(importlib.import_module(module), attribute)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,14 +28,22 @@ class Algorithm:
     """Registry key, on the command line and in files (``"sac"``)."""
     label: str
     """Display name (``"SAC"``)."""
-    config_class: type
-    """Frozen dataclass of the hyperparameters; it validates itself and has ``total_steps``
-    and ``steps_per_iteration``."""
-    make: Callable[[Any, Any, Any], tuple[Callable, Callable, Callable]]
-    """``make(config, env, env_params) -> (init, iteration, act)``, pure functions of the train state."""
+    config_path: str
+    """``"module:Class"`` of the hyperparameters, a frozen dataclass that validates itself and has
+    ``total_steps`` and ``steps_per_iteration`` (imported when first needed: the registry is light)."""
+    make_path: str
+    """``"module:function"``: ``make(config, env, env_params) -> (init, iteration, act)``."""
     metric_names: tuple[str, ...]
     """Names of the learner metrics of each iteration, in the order ``iteration`` reports them."""
     description: str = ""
+
+    @property
+    def config_class(self) -> type:
+        return _resolve(self.config_path)
+
+    @property
+    def make(self) -> Callable[[Any, Any, Any], tuple[Callable, Callable, Callable]]:
+        return _resolve(self.make_path)
 
     def make_config(self, values: dict[str, Any] | None = None) -> Any:
         """The hyperparameters of ``values`` (strings are parsed); unknown names give the closest one."""
@@ -89,8 +102,8 @@ register_algorithm(
     Algorithm(
         name="sac",
         label="SAC",
-        config_class=sac.SACConfig,
-        make=sac.make_sac,
+        config_path="mauav.agents.sac:SACConfig",
+        make_path="mauav.agents.sac:make_sac",
         metric_names=("critic_loss", "actor_loss", "alpha_loss", "alpha"),
         description="Soft Actor-Critic (paper Algorithm 1)",
     )
@@ -99,8 +112,8 @@ register_algorithm(
     Algorithm(
         name="ac",
         label="AC",
-        config_class=ac.ACConfig,
-        make=ac.make_ac,
+        config_path="mauav.agents.ac:ACConfig",
+        make_path="mauav.agents.ac:make_ac",
         metric_names=("policy_loss", "value_loss", "policy_entropy"),
         description="plain advantage actor-critic (the paper's AC baseline)",
     )

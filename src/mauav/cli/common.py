@@ -7,22 +7,22 @@ input errors become one-line usage errors and Ctrl-C one line that says how
 to resume.
 """
 
-import dataclasses
 import functools
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
-from mauav.env import layout_from_seed, load_layout
-from mauav.env.rollout import MissionSummary, Trajectory
 from mauav.fileio import ensure_writable_dir
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.scenario_file import load_scenario
+
+if TYPE_CHECKING:
+    from mauav.env.rollout import MissionSummary, Trajectory
 
 
 class UserError(click.ClickException):
@@ -128,54 +128,88 @@ def config_options(agents: bool = False) -> Callable[[Callable[..., Any]], Calla
 
 
 def hyperparameter_help() -> str:
-    """Every algorithm's hyperparameters with their defaults and docstrings (for an epilog)."""
+    """Every algorithm's hyperparameters with their defaults and docstrings (for an epilog).
+
+    Read from the config classes' source, without importing them (help stays fast).
+    """
     lines = ["\b", "Hyperparameters (--set ALGO.FIELD=VALUE, or an [ALGO] table in --config):"]
     for algorithm in ALGORITHMS.values():
         lines.append(f"  [{algorithm.name}] {algorithm.description}")
-        docs = field_docstrings(algorithm.config_class)
-        for field in dataclasses.fields(algorithm.config_class):
-            default = field.default
-            shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
-            lines.append(f"    {algorithm.name}.{field.name} = {shown}: {docs.get(field.name, '')}")
+        for name, default, doc in source_fields(algorithm.config_path):
+            lines.append(f"    {algorithm.name}.{name} = {default}: {doc}")
     return "\n".join(lines)
 
 
-def field_docstrings(cls: type) -> dict[str, str]:
-    """The string literal under each field of a dataclass's source (its attribute docstring)."""
+def source_fields(path: str) -> list[tuple[str, str, str]]:
+    """(name, default as written, docstring) of each field of the dataclass ``"module:Class"``, from its source."""
     import ast
-    import inspect
+    import importlib.util
     import itertools
-    import textwrap
 
-    try:
-        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
-    except (OSError, TypeError):
-        return {}
-    body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
-    out = {}
+    module, _, name = path.partition(":")
+    spec = importlib.util.find_spec(module)
+    if spec is None or spec.origin is None:
+        return []
+    tree = ast.parse(Path(spec.origin).read_text())
+    cls = next((n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == name), None)
+    if cls is None:
+        return []
+    out = []
+    body = [*cls.body, ast.Pass()]
     for node, after in itertools.pairwise(body):
+        if not isinstance(node, ast.AnnAssign) or not isinstance(node.target, ast.Name):
+            continue
+        if "ClassVar" in ast.unparse(node.annotation) or node.value is None:
+            continue
+        doc = ""
         if (
-            isinstance(node, ast.AnnAssign)
-            and isinstance(node.target, ast.Name)
-            and isinstance(after, ast.Expr)
+            isinstance(after, ast.Expr)
             and isinstance(after.value, ast.Constant)
             and isinstance(after.value.value, str)
         ):
-            out[node.target.id] = " ".join(after.value.value.split())
+            doc = " ".join(after.value.value.split())
+        default = ast.unparse(node.value).replace("_", "")
+        if default.startswith("(") and default.endswith(")"):
+            default = default[1:-1].replace(" ", "")
+        out.append((node.target.id, default, doc))
     return out
 
 
 # ---------------------------------------------------------------- shared options
-def antenna_option(func: Callable[..., Any]) -> Callable[..., Any]:
-    """--antenna NAME, one of the registered antenna models."""
-    names = ", ".join(f"{m.name} ({m.description})" for m in ANTENNAS.values())
-    return click.option(
-        "--antenna",
-        type=click.Choice(antenna_names()),
-        default=DEFAULT_ANTENNA,
-        show_default=True,
-        help=f"Antenna model: {names}.",
-    )(func)
+class RegistryChoice(click.Choice):
+    """A choice among a registry's names, read when an option is parsed (antennas registered late count)."""
+
+    def __init__(self, names: Callable[[], Sequence[str]], extra: Sequence[str] = ()) -> None:
+        self._names = names
+        self._extra = tuple(extra)
+        self.case_sensitive = True
+
+    @property
+    def choices(self) -> tuple[str, ...]:  # type: ignore[override]
+        return (*self._names(), *self._extra)
+
+    @choices.setter
+    def choices(self, value: Sequence[str]) -> None:  # click may assign; the registry stays the truth
+        pass
+
+
+def antenna_option(
+    func: Callable[..., Any] | None = None, *, extra: Sequence[str] = (), default: str | None = None
+) -> Any:
+    """--antenna NAME, one of the registered antenna models (plus ``extra`` names, e.g. "all")."""
+
+    def decorate(f: Callable[..., Any]) -> Callable[..., Any]:
+        names = ", ".join(f"{m.name} ({m.description})" for m in ANTENNAS.values())
+        more = f", or {', '.join(extra)}" if extra else ""
+        return click.option(
+            "--antenna",
+            type=RegistryChoice(antenna_names, extra),
+            default=default or DEFAULT_ANTENNA,
+            show_default=True,
+            help=f"Antenna model: {names}{more}.",
+        )(f)
+
+    return decorate(func) if func is not None else decorate
 
 
 def algorithm_option(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -183,7 +217,7 @@ def algorithm_option(func: Callable[..., Any]) -> Callable[..., Any]:
     names = ", ".join(f"{a.name} ({a.description})" for a in ALGORITHMS.values())
     return click.option(
         "--algo",
-        type=click.Choice(algorithm_names()),
+        type=RegistryChoice(algorithm_names),
         default=algorithm_names()[0],
         show_default=True,
         help=f"Learning algorithm: {names}.",
@@ -224,6 +258,8 @@ def resolve_layout(
     config: Config, layout_file: str | None, layout_seed: int | None, default_seed: int | None = None
 ):
     """The layout named by --layout or --layout-seed (exactly one, unless a default seed is given)."""
+    from mauav.env.layout import layout_from_seed, load_layout
+
     if layout_file is not None and layout_seed is not None:
         raise UserError("give either --layout or --layout-seed, not both")
     if layout_file is not None:
@@ -246,7 +282,7 @@ def echo_json(data: Any) -> None:
     click.echo(json.dumps(data, indent=2))
 
 
-def format_summary(summary: MissionSummary, title: str) -> str:
+def format_summary(summary: "MissionSummary", title: str) -> str:
     """Human-readable mission breakdown."""
     e = summary.energy_j
     status = "all BDs read" if summary.all_read else f"only {summary.bds_read} of {summary.num_bds} BDs read"
@@ -272,7 +308,7 @@ def format_summary(summary: MissionSummary, title: str) -> str:
     return "\n".join(lines)
 
 
-def trajectory_report(traj: Trajectory, summary: MissionSummary, **extra: Any) -> dict:
+def trajectory_report(traj: "Trajectory", summary: "MissionSummary", **extra: Any) -> dict:
     """The JSON of one flown mission: its summary, its trajectory and any extra fields."""
     return {"summary": summary.to_dict(), "trajectory": traj.to_dict(), **extra}
 

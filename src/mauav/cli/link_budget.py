@@ -1,21 +1,27 @@
 """``mauav link-budget``: what the chosen parameters imply for each antenna."""
 
+from typing import TYPE_CHECKING
+
 import click
 
-from mauav.cli.common import Config, config_options, echo_json, friendly_errors, json_option
+from mauav.cli.common import Config, antenna_option, config_options, echo_json, friendly_errors, json_option
 from mauav.physics.antennas import ANTENNAS, antenna_names
-from mauav.physics.link import RATE_DISTANCES_M, LinkBudget, link_budget
+
+if TYPE_CHECKING:
+    from mauav.physics.link import LinkBudget
 
 
-def _radius_text(lb: LinkBudget, altitude_m: float) -> str:
+def _radius_text(lb: "LinkBudget", altitude_m: float) -> str:
     if lb.coverage_radius_m is None:
         return f"reads nothing ({lb.binding_constraint} fails even at 0 m, H = {altitude_m:g} m)"
     text = f"{lb.coverage_radius_m:.2f} ({lb.binding_constraint} binds)"
     return text if lb.contiguous else text + ", not contiguous"
 
 
-def format_table(budgets: list[LinkBudget], config: Config, preset_label: str) -> str:
+def format_table(budgets: "list[LinkBudget]", config: Config, preset_label: str) -> str:
     """The human-readable link-budget table."""
+    from mauav.physics.link import RATE_DISTANCES_M
+
     h = config.scenario.altitude_m
     rows: list[tuple[str, list[str]]] = [
         ("coverage radius [m]", [_radius_text(b, h) for b in budgets]),
@@ -48,18 +54,14 @@ def format_table(budgets: list[LinkBudget], config: Config, preset_label: str) -
 
 @click.command("link-budget")
 @config_options()
-@click.option(
-    "--antenna",
-    type=click.Choice([*antenna_names(), "all"]),
-    default="all",
-    show_default=True,
-    help="One antenna model, or all of them side by side.",
-)
+@antenna_option(extra=("all",), default="all")
 @json_option
 @click.pass_context
 @friendly_errors
 def link_budget_command(ctx: click.Context, config: Config, antenna: str, as_json: bool) -> None:
     """Coverage radius, powers, SNR and rates of each antenna model (the MA and the FPA)."""
+    from mauav.physics.link import link_budget
+
     antennas = list(antenna_names()) if antenna == "all" else [antenna]
     budgets = [link_budget(config, a) for a in antennas]
     label = ctx.params.get("preset_name") or "paper"

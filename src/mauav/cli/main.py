@@ -1,21 +1,45 @@
-"""Entry point of the ``mauav`` console script."""
+"""Entry point of the ``mauav`` console script.
 
+Commands are imported when they run (or show their help), so ``mauav --help``
+starts no JAX: each command's module imports what it needs.
+"""
+
+import importlib
 import sys
 
 import click
 
 from mauav import __version__
-from mauav.cli.link_budget import link_budget_command
-from mauav.cli.plan import plan_command
-from mauav.cli.reproduce import figures_command, reproduce_command
-from mauav.cli.run import run_command
-from mauav.cli.simulate import simulate_command
-from mauav.cli.train import evaluate_command, train_command
-from mauav.cli.view import view_command
+
+COMMANDS = {
+    "run": ("mauav.cli.run:run_command", "Train SAC (MA and FPA), run the planner and baselines on one layout, and report them side by side."),
+    "link-budget": ("mauav.cli.link_budget:link_budget_command", "Coverage radius, powers, SNR and rates of each antenna model."),
+    "simulate": ("mauav.cli.simulate:simulate_command", "Evaluate a plan (actions or hover points) under the package's physics."),
+    "plan": ("mauav.cli.plan:plan_command", "Plan hover points and a tour; report the mission, the lower bound and the gap."),
+    "train": ("mauav.cli.train:train_command", "Train a learning algorithm (SAC or AC) with one antenna model (MA or FPA)."),
+    "evaluate": ("mauav.cli.train:evaluate_command", "Deterministic evaluation of a trained run (each seed)."),
+    "reproduce": ("mauav.cli.reproduce:reproduce_command", "Run the paper's experiments as independent jobs and write REPORT.md."),
+    "figures": ("mauav.cli.reproduce:figures_command", "Redraw every figure and REPORT.md from saved data (never trains)."),
+    "view": ("mauav.cli.view:view_command", "Write the mission viewer (one self-contained HTML page) of a run or a trajectory."),
+}  # fmt: skip
+"""Command name -> ("module:attribute", one line for ``mauav --help``)."""
 
 
-class OneLineErrors(click.Group):
-    """The command group, with click's own usage errors on one line too (usage hint folded in)."""
+class LazyCommands(click.Group):
+    """The command group: commands load on first use; click's usage errors print on one line."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name not in COMMANDS:
+            return None
+        module, _, attribute = COMMANDS[name][0].partition(":")
+        return getattr(importlib.import_module(module), attribute)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        with formatter.section("Commands"):
+            formatter.write_dl([(name, short) for name, (_, short) in COMMANDS.items()])
 
     def main(self, *args, standalone_mode: bool = True, **kwargs):  # type: ignore[override]
         if not standalone_mode:
@@ -35,21 +59,11 @@ class OneLineErrors(click.Group):
         sys.exit(code if isinstance(code, int) else 0)
 
 
-@click.group(cls=OneLineErrors, context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=LazyCommands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="mauav")
 def main() -> None:
     """Movable-antenna UAV data collection from backscatter sensors."""
 
-
-main.add_command(run_command)
-main.add_command(link_budget_command)
-main.add_command(simulate_command)
-main.add_command(plan_command)
-main.add_command(train_command)
-main.add_command(evaluate_command)
-main.add_command(reproduce_command)
-main.add_command(figures_command)
-main.add_command(view_command)
 
 if __name__ == "__main__":
     main()

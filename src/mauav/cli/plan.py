@@ -3,7 +3,6 @@
 import math
 
 import click
-import jax
 
 from mauav.cli.common import (
     Config,
@@ -19,10 +18,7 @@ from mauav.cli.common import (
     resolve_layout,
     trajectory_report,
 )
-from mauav.env import make_env
 from mauav.fileio import write_json_atomic
-from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_mission
-from mauav.policy import PlanPolicy
 
 
 @click.command("plan")
@@ -77,6 +73,12 @@ def plan_command(
     as_json: bool,
 ) -> None:
     """Plan hover points and a tour; report the mission, the lower bound and the gap."""
+    import jax
+
+    from mauav.env import make_env
+    from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_mission
+    from mauav.policy import PlanPolicy
+
     if time_limit is not None and not (math.isfinite(time_limit) and 0 < time_limit <= 86400):
         raise UserError(
             f"--time-limit = {time_limit} is invalid: allowed is a number of seconds in (0, 86400]"

@@ -11,9 +11,7 @@ from mauav.cli.common import (
     out_option,
     quiet_option,
 )
-from mauav.experiments.figures import draw_all
 from mauav.experiments.paper import EXPERIMENTS
-from mauav.experiments.reproduce import reproduce
 
 
 @click.command("reproduce")
@@ -53,6 +51,8 @@ def reproduce_command(
 
     Finished jobs are skipped on rerun; a failed job is reported and does not stop the others.
     """
+    from mauav.experiments.reproduce import reproduce
+
     echo = (lambda *_: None) if quiet else click.echo
     try:
         result = reproduce(
@@ -73,4 +73,6 @@ def reproduce_command(
 @friendly_errors
 def figures_command(source: str) -> None:
     """Redraw every figure and REPORT.md from saved data (never trains)."""
+    from mauav.experiments.figures import draw_all
+
     click.echo(f"report -> {draw_all(source)}")

@@ -13,7 +13,6 @@ from mauav.cli.common import (
     out_option,
     quiet_option,
 )
-from mauav.experiments.main_job import results_table, run_main_job
 
 
 @click.command("run")
@@ -34,6 +33,8 @@ def run_command(
 
     Rerunning with the same --out resumes an interrupted run.
     """
+    from mauav.experiments.main_job import results_table, run_main_job
+
     if seeds < 1 or (sac_steps is not None and sac_steps < 1):
         raise UserError("--seeds and --sac-steps must be >= 1")
     echo = (lambda *_: None) if quiet else click.echo

@@ -1,7 +1,6 @@
 """``mauav simulate``: run a plan through the environment and print the mission breakdown."""
 
 import click
-import jax
 
 from mauav.cli.common import (
     Config,
@@ -16,9 +15,6 @@ from mauav.cli.common import (
     resolve_layout,
     trajectory_report,
 )
-from mauav.env import make_env
-from mauav.env.plan import load_plan, plan_to_actions
-from mauav.env.rollout import rollout_actions
 from mauav.fileio import write_json_atomic
 
 
@@ -45,6 +41,12 @@ def simulate_command(
     as_json: bool,
 ) -> None:
     """Evaluate a plan (actions or hover points) under the package's physics."""
+    import jax
+
+    from mauav.env import make_env
+    from mauav.env.plan import load_plan, plan_to_actions
+    from mauav.env.rollout import rollout_actions
+
     check_output_file(save_trajectory)
     steps = load_plan(plan_file)
     layout = resolve_layout(config, layout_file, layout_seed)

@@ -2,6 +2,7 @@
 
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
@@ -23,15 +24,10 @@ from mauav.cli.common import (
     resolve_layout,
     trajectory_report,
 )
-from mauav.experiments.training_run import (
-    Interrupted,
-    RunSpec,
-    evaluate_run,
-    load_spec,
-    run_layout,
-    train_run,
-)
 from mauav.fileio import write_json_atomic
+
+if TYPE_CHECKING:
+    from mauav.experiments.training_run import RunSpec
 
 
 @click.command("train", epilog=hyperparameter_help())
@@ -75,6 +71,12 @@ def train_command(
 
     With --resume, the options given must match the saved run (a larger --steps extends it).
     """
+    from mauav.experiments.training_run import (
+        Interrupted,
+        RunSpec,
+        train_run,
+    )
+
     if seeds < 1:
         raise UserError(f"--seeds = {seeds} is invalid: allowed is an integer >= 1")
     if log_interval < 1:
@@ -134,10 +136,12 @@ def _given(ctx: click.Context, name: str) -> bool:
 
 def _resumed_spec(
     ctx: click.Context, out: Path, config: Config, agent_values: dict, steps: int | None
-) -> RunSpec:
+) -> "RunSpec":
     """The saved run's spec with every option given on this command line applied (to compare or extend)."""
     if not (out / "run.json").is_file():
         raise UserError(f"nothing to resume in {str(out)!r}: no run.json")
+    from mauav.experiments.training_run import load_spec
+
     saved = load_spec(out)
     changes: dict = {field: ctx.params[name] for name, field in _RESUME_OPTIONS.items() if _given(ctx, name)}
     if _given(ctx, "layout_file"):
@@ -165,6 +169,12 @@ def _resumed_spec(
 @friendly_errors
 def evaluate_command(run_dir: str, layout_file: str | None, layout_seed: int | None, as_json: bool) -> None:
     """Deterministic evaluation of a trained run (each seed); trajectories saved for plotting."""
+    from mauav.experiments.training_run import (
+        evaluate_run,
+        load_spec,
+        run_layout,
+    )
+
     spec = load_spec(Path(run_dir))
     layout = None
     if layout_file is not None or layout_seed is not None:

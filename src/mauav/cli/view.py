@@ -5,8 +5,6 @@ from pathlib import Path
 import click
 
 from mauav.cli.common import check_output_file, friendly_errors
-from mauav.experiments.missions import load_missions
-from mauav.experiments.viewer import render_html
 from mauav.fileio import write_text_atomic
 
 
@@ -33,6 +31,9 @@ def view_command(source: Path, out: Path | None) -> None:
     page opens offline from disk: map, hover points, MA turns, a step slider
     and play button, time and energy by part, every method's totals.
     """
+    from mauav.experiments.missions import load_missions
+    from mauav.experiments.viewer import render_html
+
     out = out or default_output(source)
     check_output_file(str(out))
     missions = load_missions(source)

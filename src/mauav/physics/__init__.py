@@ -5,62 +5,44 @@ knows nothing of environments or learning (it sits below both). All are jit- and
 vmap-safe.
 """
 
-from mauav.physics.backscatter import (
-    backscatter_efficiency_db,
-    bd_received_power_dbm,
-    data_rate_bps,
-    meets_sensitivity,
-    read_time_s,
-    reader_received_power_dbm,
-    snr_db,
-)
-from mauav.physics.channel import (
-    free_space_loss_db,
-    los_probability,
-    mean_path_loss_db,
-    power_gain,
-)
-from mauav.physics.energy import MissionEnergy, mission_energy
-from mauav.physics.geometry import (
-    azimuth_rad,
-    distance_3d_m,
-    elevation_rad,
-    horizontal_distance_m,
-)
-from mauav.physics.link import LinkBudget, link_budget
-from mauav.physics.propulsion import (
-    blade_profile_power_w,
-    hover_power_w,
-    induced_power_w,
-    propulsion_power_w,
-)
-from mauav.physics.reorientation import reorientation_energy_j, reorientation_time_s, turn_angles_rad
+import importlib
+from typing import Any
 
-__all__ = [
-    "LinkBudget",
-    "MissionEnergy",
-    "azimuth_rad",
-    "backscatter_efficiency_db",
-    "bd_received_power_dbm",
-    "blade_profile_power_w",
-    "data_rate_bps",
-    "distance_3d_m",
-    "elevation_rad",
-    "free_space_loss_db",
-    "horizontal_distance_m",
-    "hover_power_w",
-    "induced_power_w",
-    "link_budget",
-    "los_probability",
-    "mean_path_loss_db",
-    "meets_sensitivity",
-    "mission_energy",
-    "power_gain",
-    "propulsion_power_w",
-    "read_time_s",
-    "reader_received_power_dbm",
-    "reorientation_energy_j",
-    "reorientation_time_s",
-    "snr_db",
-    "turn_angles_rad",
-]
+_WHERE = {
+    "LinkBudget": "mauav.physics.link",
+    "MissionEnergy": "mauav.physics.energy",
+    "azimuth_rad": "mauav.physics.geometry",
+    "backscatter_efficiency_db": "mauav.physics.backscatter",
+    "bd_received_power_dbm": "mauav.physics.backscatter",
+    "blade_profile_power_w": "mauav.physics.propulsion",
+    "data_rate_bps": "mauav.physics.backscatter",
+    "distance_3d_m": "mauav.physics.geometry",
+    "elevation_rad": "mauav.physics.geometry",
+    "free_space_loss_db": "mauav.physics.channel",
+    "horizontal_distance_m": "mauav.physics.geometry",
+    "hover_power_w": "mauav.physics.propulsion",
+    "induced_power_w": "mauav.physics.propulsion",
+    "link_budget": "mauav.physics.link",
+    "los_probability": "mauav.physics.channel",
+    "mean_path_loss_db": "mauav.physics.channel",
+    "meets_sensitivity": "mauav.physics.backscatter",
+    "mission_energy": "mauav.physics.energy",
+    "power_gain": "mauav.physics.channel",
+    "propulsion_power_w": "mauav.physics.propulsion",
+    "read_time_s": "mauav.physics.backscatter",
+    "reader_received_power_dbm": "mauav.physics.backscatter",
+    "reorientation_energy_j": "mauav.physics.reorientation",
+    "reorientation_time_s": "mauav.physics.reorientation",
+    "snr_db": "mauav.physics.backscatter",
+    "turn_angles_rad": "mauav.physics.reorientation",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """Import the submodule of ``name`` on first use (importing :mod:`mauav.physics` stays light)."""
+    if name not in _WHERE:
+        raise AttributeError(f"module 'mauav.physics' has no attribute {name!r}")
+    return getattr(importlib.import_module(_WHERE[name]), name)
+
+
+__all__ = sorted(_WHERE)

@@ -17,16 +17,16 @@ and hashable, so they can be static arguments of ``jax.jit``.
 """
 
 import dataclasses
-from typing import Any, ClassVar
-
-import jax
-import jax.numpy as jnp
+import math
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from mauav.config import Config
-from mauav.physics.turn_order import serve
 
-TWO_PI = 2.0 * jnp.pi
-HALF_PI = 0.5 * jnp.pi
+if TYPE_CHECKING:
+    import jax
+
+TWO_PI = 2.0 * math.pi
+HALF_PI = 0.5 * math.pi
 STRAIGHT_DOWN_RAD = 1e-6
 """An initial elevation within this of pi/2 points straight down: its azimuth is undefined."""
 
@@ -58,25 +58,29 @@ class AntennaModel:
         """G_TR [dBi] under ``config``."""
         raise NotImplementedError
 
-    def pointing(self, unit: jax.Array) -> tuple[jax.Array, jax.Array]:
+    def pointing(self, unit: "jax.Array") -> "tuple[jax.Array, jax.Array]":
         """(theta_init [rad], phi_init [rad]) from the pointing dimensions, each mapped to [0, 1]."""
+        import jax.numpy as jnp
+
         zero = jnp.zeros((), jnp.float32)
         return zero, zero
 
     def reorient(
         self,
-        theta: jax.Array,
-        phi: jax.Array,
-        served: jax.Array,
-        theta0: jax.Array,
-        phi0: jax.Array,
+        theta: "jax.Array",
+        phi: "jax.Array",
+        served: "jax.Array",
+        theta0: "jax.Array",
+        phi0: "jax.Array",
         config: Config,
-    ) -> tuple[jax.Array, jax.Array, jax.Array]:
+    ) -> "tuple[jax.Array, jax.Array, jax.Array]":
         """Serve the BDs ``served`` [K] (elevations ``theta``, azimuths ``phi`` [rad]) from (theta0, phi0).
 
         Returns the [K] serving sequence (-1 padded), the turning time [s] and energy [J].
         A fixed antenna does not turn: no sequence, zero time and energy.
         """
+        import jax.numpy as jnp
+
         k = served.shape[0]
         zero = jnp.zeros((), jnp.float32)
         return -jnp.ones(k, jnp.int32), zero, zero
@@ -94,7 +98,7 @@ class MovableAntenna(AntennaModel):
     def gain_dbi(self, config: Config) -> Any:
         return config.radio.gain_ma_dbi
 
-    def pointing(self, unit: jax.Array) -> tuple[jax.Array, jax.Array]:
+    def pointing(self, unit: "jax.Array") -> "tuple[jax.Array, jax.Array]":
         """theta_init = (pi/2) u_0 in [0, pi/2], phi_init = 2 pi u_1 in [0, 2 pi] (action (17))."""
         return HALF_PI * unit[0], TWO_PI * unit[1]
 
@@ -104,6 +108,10 @@ class MovableAntenna(AntennaModel):
         A pointing straight down (theta_init = pi/2) has no azimuth: the first turn
         costs no azimuth change; a BD whose ``phi`` is NaN (directly below) neither.
         """
+        import jax.numpy as jnp
+
+        from mauav.physics.turn_order import serve
+
         theta0 = jnp.clip(theta0, 0.0, HALF_PI)
         phi0 = jnp.where(theta0 >= HALF_PI - STRAIGHT_DOWN_RAD, jnp.nan, jnp.mod(phi0, TWO_PI))
         return serve(theta, phi, served, theta0, phi0, config.ma)
@@ -134,6 +142,9 @@ def register_antenna(model: AntennaModel) -> AntennaModel:
     if model.name in ANTENNAS and ANTENNAS[model.name] != model:
         raise ValueError(f"an antenna named {model.name!r} is already registered")
     ANTENNAS[model.name] = model
+    from mauav import BUILTIN_GYM_IDS, register_gym_id
+
+    register_gym_id(model.name, BUILTIN_GYM_IDS.get(model.name, f"mauav/MAUAV-{model.label}-v0"))
     return model
 
 
