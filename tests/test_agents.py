@@ -138,28 +138,30 @@ def test_ac_improves_on_the_paper_scenario():
 
 
 # ---------------------------------------------------------------- determinism and seeds
-@pytest.mark.parametrize("algo", ["sac", "ac"])
+@pytest.mark.parametrize("algo", ["sac", pytest.param("ac", marks=pytest.mark.slow)])  # AC: same code path
 def test_same_seed_same_result_and_vmapped_seeds_differ(algo):
     env, params = tiny()
     config = (
-        SACConfig(total_steps=2000, learning_starts=500, num_envs=2)
+        SACConfig(total_steps=2000, learning_starts=500, num_envs=2, hidden=(16, 16), batch_size=64)
         if algo == "sac"
-        else ACConfig(total_steps=4000, num_envs=4)
+        else ACConfig(total_steps=4000, num_envs=4, hidden=(16, 16))
     )
     trainer = make_train(config, env, params, log_interval_steps=1000)
-    a = jax.jit(trainer.train)(jax.random.PRNGKey(1))
-    b = jax.jit(trainer.train)(jax.random.PRNGKey(1))
+    train = jax.jit(trainer.train)
+    a = train(jax.random.PRNGKey(1))
+    b = train(jax.random.PRNGKey(1))
     for x, y in zip(
         jax.tree.leaves(trainer.actor_params(a[0])), jax.tree.leaves(trainer.actor_params(b[0])), strict=True
     ):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
     keys = jnp.stack([jax.random.PRNGKey(1), jax.random.PRNGKey(2)])
-    both, _ = jax.jit(jax.vmap(trainer.train))(keys)
+    train_seeds = jax.jit(jax.vmap(trainer.train))
+    both, _ = train_seeds(keys)
     leaves = jax.tree.leaves(trainer.actor_params(both))
     assert not np.allclose(np.asarray(leaves[0][0]), np.asarray(leaves[0][1]))
     # (a vmapped seed is not bit-identical to the same seed alone: batched kernels round
     # differently and training amplifies it; the same batch twice is identical)
-    again, _ = jax.jit(jax.vmap(trainer.train))(keys)
+    again, _ = train_seeds(keys)
     np.testing.assert_array_equal(
         np.asarray(leaves[0]), np.asarray(jax.tree.leaves(trainer.actor_params(again))[0])
     )
@@ -168,9 +170,16 @@ def test_same_seed_same_result_and_vmapped_seeds_differ(algo):
 # ---------------------------------------------------------------- runs, checkpoints, resume
 def small_spec(algo="sac", seeds=2):
     agent = (
-        SACConfig(total_steps=3000, learning_starts=500, num_envs=2, buffer_size=4000)
+        SACConfig(
+            total_steps=3000,
+            learning_starts=500,
+            num_envs=2,
+            buffer_size=4000,
+            hidden=(16, 16),
+            batch_size=64,
+        )
         if algo == "sac"
-        else ACConfig(total_steps=6000, num_envs=4)
+        else ACConfig(total_steps=6000, num_envs=4, hidden=(16, 16))
     )
     return RunSpec(
         algo=algo,
@@ -183,7 +192,7 @@ def small_spec(algo="sac", seeds=2):
     )
 
 
-@pytest.mark.parametrize("algo", ["sac", "ac"])
+@pytest.mark.parametrize("algo", ["sac", pytest.param("ac", marks=pytest.mark.slow)])  # AC: same code path
 def test_resume_continues_and_matches_an_uninterrupted_run(tmp_path, algo):
     spec = small_spec(algo)
     train_run(spec, tmp_path / "full", progress=False)

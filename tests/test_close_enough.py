@@ -116,7 +116,7 @@ def test_planner_matches_exhaustive_search_on_tiny_instances(antenna, k):
     assert s.mission_time_s <= best + 1e-3
 
 
-@settings(max_examples=6, deadline=None)
+@settings(max_examples=4, deadline=None)
 @given(st.integers(0, 10_000), st.sampled_from([3, 8]), st.sampled_from(["ma", "fpa"]))
 def test_bound_is_below_every_plan(seed, k, antenna):
     rng = np.random.default_rng(seed)

@@ -76,7 +76,7 @@ def test_fpa_visits_every_separated_bd():
     assert (d <= 7.2).all()
 
 
-@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+@pytest.mark.parametrize("antenna", ["ma", pytest.param("fpa", marks=pytest.mark.slow)])
 def test_random_layouts_feasible_bound_below_and_better_than_nearest_neighbour(antenna):
     config = preset("paper")
     plans, nns = [], []

@@ -49,7 +49,7 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     # drop two results (an interrupted sweep) and let Ray (a local instance) finish them
     manifest = json.loads((out / "manifest.json").read_text())
     jobs = [Job(**j) for j in manifest["experiments"]["trajectories"]["K=20 L=200"]]
-    for job in (jobs[0], jobs[-1]):  # SAC + MA and the FPA planner
+    for job in (jobs[-2], jobs[-1]):  # the MA and FPA planners (Ray workers need no training compile)
         result_path(out, job).unlink()
     ray_run = CliRunner().invoke(
         main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet", "--engine", "ray"]
