@@ -14,7 +14,7 @@ from click.testing import CliRunner
 import hand_episodes as hand
 import numpy_reference as ref
 from mauav.cli import main
-from mauav.env import DataCollectionEnv, LayoutError, layout_from_seed, load_layout, save_layout
+from mauav.env import DataCollectionEnv, LayoutError, layout_from_seed, load_layout, make_env, save_layout
 from mauav.env.core import PhysicalAction
 from mauav.env.plan import PlanError, load_plan, plan_to_actions
 from mauav.env.rollout import rollout_actions, rollout_policy
@@ -345,3 +345,31 @@ def test_physical_step_matches_normalised_step():
     a = env.step_env(None, state, u, params)
     b = env.step_physical(state, PhysicalAction(phys.a_f, phys.a_r, phys.theta_init, phys.phi_init), params)
     np.testing.assert_allclose(np.asarray(a[0]), np.asarray(b[0]))
+
+
+# ---------------------------------------------------------------- learning options (docs/agents.md study)
+def test_relative_observation_is_the_displacement_to_each_bd():
+    config = hand.config(**{"mdp.observation": "relative"})
+    env, params = make_env(config, "ma", hand.layout())
+    obs, _ = env.reset(jax.random.PRNGKey(0), params)
+    d_max = 200.0 * math.sqrt(2.0)
+    expect = np.concatenate([[0.0, 0.0], [0, 0, 0], hand.BD_XY[:, 0] / d_max, hand.BD_XY[:, 1] / d_max])
+    np.testing.assert_allclose(np.asarray(obs), expect, atol=1e-6)
+    assert float(np.min(env.observation_space(params).low)) == -1.0 and env.obs_dim == obs.shape[0]
+
+
+def test_shaping_telescopes_to_the_start_potential():
+    """With gamma = 1, the shaped return minus the paper's return is -Phi(s0) = w d_nearest / v_u."""
+    import jax.numpy as jnp
+
+    from mauav.env.plan import plan_to_actions
+    from mauav.env.rollout import rollout_actions
+
+    returns = {}
+    for w in (0.0, 2.0):
+        config = hand.config(**{"mdp.shaping": w, "mdp.gamma": 1.0})
+        env, params = make_env(config, "ma", hand.layout())
+        acts = plan_to_actions(env, params, hand.MA_PLAN)
+        returns[w] = rollout_actions(env, params, acts)[1].episode_return
+    nearest = float(jnp.min(jnp.linalg.norm(jnp.asarray(hand.BD_XY), axis=1)))
+    assert returns[2.0] - returns[0.0] == pytest.approx(2.0 * nearest / 10.0, rel=1e-4)

@@ -135,7 +135,7 @@ OPTION_VALUES: dict[str, dict[str, tuple[Any, ...]]] = {
         "turn_order": ("greedy", "index", "optimal"),
     },
     "rotor": {"p0_includes_solidity": (True, False)},
-    "mdp": {"move_mode": ("clip", "reject")},
+    "mdp": {"move_mode": ("clip", "reject"), "observation": ("paper", "relative")},
 }
 """Allowed values of every option (the readings of docs/physics.md), by section and field."""
 
@@ -371,7 +371,7 @@ class MDPParams(_Section):
     """Reward and episode settings of the MDP (Sec. III-B, Table I, docs/physics.md readings 9-11)."""
 
     _SECTION = "mdp"
-    _META = ("move_mode", "max_steps")
+    _META = ("move_mode", "max_steps", "observation")
 
     reward_per_bd: float = 50.0
     """r_bs [s]: reward per BD read in a step (Table I)."""
@@ -383,11 +383,18 @@ class MDPParams(_Section):
     """Step limit after which an episode is truncated (docs/physics.md reading 11). Static: it sets scan lengths."""
     move_mode: str = "clip"
     """'clip' the new position to the square (default) or 'reject' the move (docs/physics.md reading 9)."""
+    observation: str = "paper"
+    """'paper': azimuths as phi / 2 pi (reading 12); 'relative': each BD's displacement (dx, dy) / d_max
+    instead of (phi / 2 pi, d / d_max), with no jump across the +x direction (docs/agents.md, study)."""
+    shaping: float = 0.0
+    """w [-] of the potential-based shaping gamma Phi(s') - Phi(s), Phi = -w (distance to the nearest
+    unread BD) / v_u [s]; 0 (default) is the paper's reward (Ng et al. 1999: the optimal policy is unchanged)."""
 
     def _validate(self) -> None:
         self._finite("reward_per_bd", "reward_finish")
         self._between(-1e6, 1e6, "reward_per_bd", "reward_finish", low_open=False)
         self._check("gamma", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
+        self._between(0.0, 100.0, "shaping", low_open=False)
         if (
             not isinstance(self.max_steps, int)
             or isinstance(self.max_steps, bool)

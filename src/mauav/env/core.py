@@ -142,7 +142,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         return spaces.Box(-1.0, 1.0, (self.action_dim,), jnp.float32)
 
     def observation_space(self, params: EnvParams | None = None) -> spaces.Box:
-        return spaces.Box(0.0, 1.0, (self.obs_dim,), jnp.float32)
+        relative = params is not None and params.config.mdp.observation == "relative"
+        return spaces.Box(-1.0 if relative else 0.0, 1.0, (self.obs_dim,), jnp.float32)
 
     # ------------------------------------------------------------------ reset
     def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[jax.Array, EnvState]:
@@ -216,12 +217,14 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         if sc.battery_j is not None:
             battery_empty = jnp.sum(energy_so_far) > sc.battery_j
 
-        # -- reward (docs/physics.md reading 10)
+        # -- reward (docs/physics.md reading 10), plus the optional potential-based shaping
         reward = (
             cfg.mdp.reward_per_bd * n_served
             + cfg.mdp.reward_finish * all_read.astype(jnp.float32)
             - step_time
         )
+        before = self._potential(horizontal_distance_m(state.uav_xy_m, layout.bd_xy_m), state.read, cfg)
+        reward = reward + cfg.mdp.gamma * self._potential(d_h, read, cfg) - before  # w = 0: adds nothing
         new_state = EnvState(
             uav_xy_m=new_xy,
             read=read,
@@ -254,7 +257,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             "episode_energy_j": jnp.sum(energy_so_far),
             "episode_bds_read": jnp.sum(read),
         }
-        obs = self._observation(new_xy, read, phi, d_h, sc)
+        obs = self._observation(new_xy, read, phi, d_h, cfg)
         return obs, new_state, reward.astype(jnp.float32), terminated, info
 
     def link_state(
@@ -294,12 +297,25 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         bd = state.layout.bd_xy_m
         phi = azimuth_rad(state.uav_xy_m, bd)
         d_h = horizontal_distance_m(state.uav_xy_m, bd)
-        return self._observation(state.uav_xy_m, state.read, phi, d_h, params.config.scenario)
+        return self._observation(state.uav_xy_m, state.read, phi, d_h, params.config)
 
     @staticmethod
-    def _observation(xy_m, read, phi, d_h, sc) -> jax.Array:
-        obs = jnp.concatenate([xy_m / sc.side_m, read.astype(jnp.float32), phi / TWO_PI, d_h / sc.max_move_m])
+    def _observation(xy_m, read, phi, d_h, cfg) -> jax.Array:
+        sc = cfg.scenario
+        head = [xy_m / sc.side_m, read.astype(jnp.float32)]
+        if cfg.mdp.observation == "relative":
+            scale = d_h / sc.max_move_m
+            obs = jnp.concatenate([*head, scale * jnp.cos(phi), scale * jnp.sin(phi)])
+            return jnp.clip(obs, -1.0, 1.0).astype(jnp.float32)
+        obs = jnp.concatenate([*head, phi / TWO_PI, d_h / sc.max_move_m])
         return jnp.clip(obs, 0.0, 1.0).astype(jnp.float32)
+
+    @staticmethod
+    def _potential(d_h: jax.Array, read: jax.Array, cfg: Config) -> jax.Array:
+        """Phi = -w (distance to the nearest unread BD) / v_u [s]; 0 once every BD is read."""
+        nearest = jnp.min(jnp.where(read, jnp.inf, d_h))
+        nearest = jnp.where(jnp.all(read), 0.0, nearest)
+        return -cfg.mdp.shaping * nearest / cfg.scenario.speed_m_s
 
     @partial(jax.jit, static_argnames=("self",))
     def jit_step_physical(self, state: EnvState, act: PhysicalAction, params: EnvParams):

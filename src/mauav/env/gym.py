@@ -70,7 +70,8 @@ class GymnasiumEnv(gymnasium.Env):
             config, antenna, layout_seed=layout_seed, random_layouts=random_layouts
         )
         self.action_space = spaces.Box(-1.0, 1.0, (self.jax_env.action_dim,), np.float32)
-        self.observation_space = spaces.Box(0.0, 1.0, (self.jax_env.obs_dim,), np.float32)
+        low = -1.0 if config.mdp.observation == "relative" else 0.0
+        self.observation_space = spaces.Box(low, 1.0, (self.jax_env.obs_dim,), np.float32)
         self._packer = _StatePacker(self.jax_env, self.params)
         self._reset = jax.jit(self._packed_reset)
         self._step = jax.jit(self._packed_step)
