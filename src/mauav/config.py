@@ -266,17 +266,6 @@ class RadioParams(_Section):
             "xi_db",
             low_open=False,
         )
-        self._finite(
-            "eta_los_db",
-            "eta_nlos_db",
-            "gain_ma_dbi",
-            "gain_fpa_dbi",
-            "gain_bd_dbi",
-            "noise_dbm",
-            "reader_sensitivity_dbm",
-            "bd_sensitivity_dbm",
-            "xi_db",
-        )
         if self.xi_model == "linear":
             self._positive("polarization_mismatch", "modulation_factor", "on_object_penalty")
         else:
