@@ -17,7 +17,7 @@ import click
 
 from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
-from mauav.fileio import ensure_writable_dir
+from mauav.fileio import ensure_writable_dir, write_json_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.scenario_file import load_scenario
 
@@ -232,6 +232,17 @@ def quiet_option(func: Callable[..., Any]) -> Callable[..., Any]:
     return click.option("--quiet", is_flag=True, help="No progress bars or progress lines.")(func)
 
 
+def save_trajectory_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    """--save-trajectory FILE: the flown mission as JSON (see :func:`save_trajectory`)."""
+    return click.option(
+        "--save-trajectory",
+        "save_trajectory_file",
+        type=click.Path(dir_okay=False),
+        default=None,
+        help="Write the flown mission, step by step, as JSON (mauav view reads it).",
+    )(func)
+
+
 def out_option(
     default: str, help: str = "Output directory."
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
@@ -313,6 +324,23 @@ def trajectory_report(traj: "Trajectory", summary: "MissionSummary", **extra: An
     return {"summary": summary.to_dict(), "trajectory": traj.to_dict(), **extra}
 
 
+def save_trajectory(
+    path: str | None,
+    traj: "Trajectory",
+    summary: "MissionSummary",
+    antenna: str,
+    method: str,
+    config: Config,
+    **extra: Any,
+) -> None:
+    """Write the mission file ``mauav view`` reads (nothing when ``path`` is None)."""
+    if path:
+        report = trajectory_report(
+            traj, summary, antenna=antenna, method=method, config=config.to_dict(), **extra
+        )
+        write_json_atomic(path, report)
+
+
 __all__ = [
     "Config",
     "UserError",
@@ -330,5 +358,7 @@ __all__ = [
     "out_option",
     "quiet_option",
     "resolve_layout",
+    "save_trajectory",
+    "save_trajectory_option",
     "trajectory_report",
 ]

@@ -16,7 +16,8 @@ from mauav.cli.common import (
     json_option,
     layout_options,
     resolve_layout,
-    trajectory_report,
+    save_trajectory,
+    save_trajectory_option,
 )
 from mauav.fileio import write_json_atomic
 
@@ -51,12 +52,7 @@ from mauav.fileio import write_json_atomic
 @click.option(
     "--save-plan", type=click.Path(dir_okay=False), default=None, help="Write the plan (simulate's format)."
 )
-@click.option(
-    "--save-trajectory",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Write the flown mission as JSON (mauav view reads it).",
-)
+@save_trajectory_option
 @json_option
 @friendly_errors
 def plan_command(
@@ -69,7 +65,7 @@ def plan_command(
     method: str,
     solver: str,
     save_plan: str | None,
-    save_trajectory: str | None,
+    save_trajectory_file: str | None,
     as_json: bool,
 ) -> None:
     """Plan hover points and a tour; report the mission, the lower bound and the gap."""
@@ -88,7 +84,7 @@ def plan_command(
             f"--bound-time = {bound_time} is invalid: allowed is a number of seconds in [0, 86400]"
         )
     check_output_file(save_plan)
-    check_output_file(save_trajectory)
+    check_output_file(save_trajectory_file)
     layout = resolve_layout(config, layout_file, layout_seed)
     options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
     plan = plan_mission(config, layout, antenna, options)
@@ -109,18 +105,9 @@ def plan_command(
         "planning_time_s": plan.planning_time_s,
         "method": plan.method,
     }
-    if save_trajectory:
-        write_json_atomic(
-            save_trajectory,
-            trajectory_report(
-                traj,
-                summary,
-                antenna=antenna,
-                method=label,
-                config=config.to_dict(),
-                lower_bound_s=bound.mission_time_s,
-            ),
-        )
+    save_trajectory(
+        save_trajectory_file, traj, summary, antenna, label, config, lower_bound_s=bound.mission_time_s
+    )
     if as_json:
         echo_json(report)
         return
@@ -137,5 +124,5 @@ def plan_command(
         click.echo("  gap to the bound         n/a (the mission did not finish)")
     if save_plan:
         click.echo(f"plan -> {save_plan}")
-    if save_trajectory:
-        click.echo(f"trajectory -> {save_trajectory}")
+    if save_trajectory_file:
+        click.echo(f"trajectory -> {save_trajectory_file}")

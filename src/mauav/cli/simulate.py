@@ -13,9 +13,9 @@ from mauav.cli.common import (
     json_option,
     layout_options,
     resolve_layout,
-    trajectory_report,
+    save_trajectory,
+    save_trajectory_option,
 )
-from mauav.fileio import write_json_atomic
 
 
 @click.command("simulate")
@@ -23,12 +23,7 @@ from mauav.fileio import write_json_atomic
 @click.option("--plan", "plan_file", required=True, type=click.Path(dir_okay=False), help="Plan JSON file.")
 @layout_options
 @antenna_option
-@click.option(
-    "--save-trajectory",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Write the per-step trajectory as JSON (mauav view reads it).",
-)
+@save_trajectory_option
 @json_option
 @friendly_errors
 def simulate_command(
@@ -37,7 +32,7 @@ def simulate_command(
     layout_file: str | None,
     layout_seed: int | None,
     antenna: str,
-    save_trajectory: str | None,
+    save_trajectory_file: str | None,
     as_json: bool,
 ) -> None:
     """Evaluate a plan (actions or hover points) under the package's physics."""
@@ -47,17 +42,13 @@ def simulate_command(
     from mauav.env.plan import load_plan, plan_to_actions
     from mauav.env.rollout import rollout_actions
 
-    check_output_file(save_trajectory)
+    check_output_file(save_trajectory_file)
     steps = load_plan(plan_file)
     layout = resolve_layout(config, layout_file, layout_seed)
     env, params = make_env(config, antenna, layout)
     actions = plan_to_actions(env, params, steps)
     traj, summary = rollout_actions(env, params, actions, jax.random.PRNGKey(0))
-    if save_trajectory:
-        report = trajectory_report(
-            traj, summary, antenna=antenna, method=f"plan + {env.antenna.label}", config=config.to_dict()
-        )
-        write_json_atomic(save_trajectory, report)
+    save_trajectory(save_trajectory_file, traj, summary, antenna, f"plan + {env.antenna.label}", config)
     if as_json:
         echo_json(summary.to_dict())
     else:

@@ -48,11 +48,11 @@ def _digest(state_bytes: bytes, meta_text: str) -> str:
 
 
 def read_meta(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """The metadata of a checkpoint (without building its state)."""
-    return _read(path)[0]
+    """The metadata of a checkpoint (checksum verified; the state is not deserialised)."""
+    return _read(path, with_state=False)[0]
 
 
-def _read(path: str | os.PathLike[str]) -> tuple[dict[str, Any], Any]:
+def _read(path: str | os.PathLike[str], with_state: bool = True) -> tuple[dict[str, Any], Any]:
     file = Path(path)
     if not file.is_file():
         raise CheckpointError(f"checkpoint {str(file)!r} does not exist")
@@ -77,7 +77,7 @@ def _read(path: str | os.PathLike[str]) -> tuple[dict[str, Any], Any]:
         meta = json.loads(meta_text)
         if not isinstance(meta, dict):
             raise TypeError
-        state = serialization.msgpack_restore(state_bytes)
+        state = serialization.msgpack_restore(state_bytes) if with_state else None
     except Exception:
         raise CheckpointError(f"checkpoint {str(file)!r} is corrupt: bad metadata or state") from None
     return meta, state

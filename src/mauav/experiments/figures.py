@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from mauav.config import ConfigError
-from mauav.experiments.jobs import Job, load_result
+from mauav.experiments.jobs import Job, best_evaluation, load_result
 from mauav.experiments.plots import plot_trajectories, save_figure
 from mauav.experiments.stats import summarize
 from mauav.fileio import read_document, write_json_atomic, write_text_atomic
@@ -168,7 +168,7 @@ def figure_trajectories(manifest, root: Path, figdir: Path) -> list[str]:
         if result is None:
             continue
         evals = result["evaluations"]
-        best = min(range(len(evals)), key=lambda i: (not evals[i]["all_read"], evals[i]["mission_time_s"]))
+        best = best_evaluation(evals)
         e = evals[best]
         status = "" if e["all_read"] else f", only {e['bds_read']}/{e['num_bds']} read"
         trajs[name] = result["trajectories"][best] | {

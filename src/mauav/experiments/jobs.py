@@ -86,15 +86,22 @@ class Job:
         return f"{self.method.label} K={sc['num_bds']} L={sc['side_m']:g} layout={self.layout_seed}"
 
 
-def _valid_result(path: Path) -> bool:
-    """A result file that exists and reads as JSON (a corrupt one is redone)."""
+def _read_result(path: Path) -> dict[str, Any] | None:
+    """The result in ``path``, or None when it is missing or corrupt (a corrupt one is redone)."""
     if not path.is_file():
-        return False
+        return None
     try:
-        json.loads(path.read_text())
+        return json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError, OSError):
-        return False
-    return True
+        return None
+
+
+def best_evaluation(evaluations: list[dict[str, Any]]) -> int:
+    """Index of the best of a job's evaluations: the quickest that read every BD, else the quickest."""
+    return min(
+        range(len(evaluations)),
+        key=lambda i: (not evaluations[i]["all_read"], evaluations[i]["mission_time_s"]),
+    )
 
 
 def job_dir(root: Path, job: Job) -> Path:
@@ -111,7 +118,7 @@ def run_job(job_dict: dict[str, Any], root: str, progress: bool = False) -> dict
     out = job_dir(Path(root), job)
     try:
         with directory_lock(out, "job"):
-            if _valid_result(out / "result.json"):
+            if _read_result(out / "result.json") is not None:
                 return {"key": job.key(), "ok": True, "error": None, "skipped": True}
             write_json_atomic(out / "job.json", dataclasses.asdict(job))
             result = _learn(job, out, progress) if job.kind == "learn" else _plan(job)
@@ -278,14 +285,12 @@ def pending_jobs(jobs: Iterable[Job], root: Path) -> list[Job]:
     seen, out = set(), []
     for job in jobs:
         key = job.key()
-        if key not in seen and not _valid_result(result_path(root, job)):
+        if key not in seen and _read_result(result_path(root, job)) is None:
             seen.add(key)
             out.append(job)
     return out
 
 
 def load_result(root: Path, job: Job) -> dict[str, Any] | None:
-    path = result_path(root, job)
-    if not _valid_result(path):
-        return None
-    return json.loads(path.read_text())
+    """The job's result, or None when it has none yet (or a corrupt one, to be redone)."""
+    return _read_result(result_path(root, job))

@@ -84,15 +84,8 @@ def _from_main_job(root: Path) -> list[Mission]:
     return missions
 
 
-def _best(evaluations: list[dict[str, Any]]) -> int:
-    return min(
-        range(len(evaluations)),
-        key=lambda i: (not evaluations[i]["all_read"], evaluations[i]["mission_time_s"]),
-    )
-
-
 def _from_reproduction(root: Path) -> list[Mission]:
-    from mauav.experiments.jobs import Job, load_result
+    from mauav.experiments.jobs import Job, best_evaluation, load_result
 
     manifest = _read_json(root / "manifest.json")
     experiments = manifest.get("experiments", {})
@@ -106,7 +99,7 @@ def _from_reproduction(root: Path) -> list[Mission]:
         result = load_result(root, job)
         if result is None or not result.get("trajectories"):
             continue  # not run (yet), or failed: nothing to show
-        best = _best(result["evaluations"])
+        best = best_evaluation(result["evaluations"])
         config = _config(job.scenario)
         missions.append(
             _mission(job.method.label, job.antenna, result["trajectories"][best], config, str(root))

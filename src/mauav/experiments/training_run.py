@@ -320,8 +320,8 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
     # (a run.json without a checkpoint is a run interrupted before its first checkpoint: start over)
     _env, params, trainer = build(spec, layout)
     if resume:
-        saved_trainer = build(saved, layout)[2]
         if spec.agent["total_steps"] != saved.agent["total_steps"]:
+            saved_trainer = build(saved, layout)[2]  # the saved run's windows, to see whether it can grow
             done_w = int(meta["windows_done"])
             if saved_trainer.tail_steps and done_w >= saved_trainer.total_windows:
                 raise ConfigError(
@@ -350,7 +350,7 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
     run_chunk = jax.jit(jax.vmap(trainer.run_windows, in_axes=(0, None, None)), static_argnums=1)
     run_last = jax.jit(jax.vmap(trainer.run_last, in_axes=(0, None)))
     if resume:
-        state, meta = load_run_state(out, saved, saved_trainer)
+        state, meta = load_run_state(out, saved, trainer)  # total_steps does not change the state's shape
         done_windows = int(meta["windows_done"])
         rows = [r for r in read_metrics(out) if r["window"] < done_windows]
         wall0 = float(meta.get("wall_s", 0.0))
