@@ -1,6 +1,7 @@
 """Training throughput, memory and time to quality of our agents, with Stable-Baselines3 beside them.
 
 Usage: python benchmarks/train_throughput.py [--steps 4000] [--skip-sb3] [--skip-default-run]
+       python benchmarks/train_throughput.py --time-to-quality [--sb3-budget-s 900]
 
 1. our SAC, one environment, one gradient update per env step: env steps/s per
    seed for 64-64 and 256-256 networks (timed after the warm-up);
@@ -10,7 +11,14 @@ Usage: python benchmarks/train_throughput.py [--steps 4000] [--skip-sb3] [--skip
    (needs ``pip install torch==2.13.0 stable-baselines3``), and the ratio;
 4. the default ``mauav train`` run (SAC + MA, K = 20, L = 200, fixed layout):
    peak memory, wall time, and the wall-clock at which its mission time first
-   came within 5% of its final value.
+   came within 5% of its final value;
+5. ``--time-to-quality`` (only that): the wall time until the deterministic
+   policy reads every BD with a mission at most 1.10x the planner's (SAC + MA,
+   paper layout, layout seed 0): ours in the guided setup (its planning time
+   included) against Stable-Baselines3 SAC with its default settings on
+   ``mauav/MAUAV-MA-v0``, one run each, side by side on this machine. The
+   evaluations themselves are not counted. SB3 stops at ``--sb3-budget-s``;
+   if it has not reached the quality by then, the ratio printed is a lower bound.
 """
 
 import argparse
@@ -135,6 +143,107 @@ def default_run() -> dict:
         shutil.rmtree(out, ignore_errors=True)
 
 
+QUALITY = 1.10
+
+
+def planner_mission_s(layout_seed: int = 0) -> float:
+    from mauav.env.layout import layout_from_seed
+    from mauav.env.rollout import rollout_actions
+    from mauav.planners import plan_actions, plan_mission
+
+    config = preset("paper")
+    layout = layout_from_seed(layout_seed, config.scenario)
+    plan = plan_mission(config, layout, "ma")
+    env, params = make_env(config, "ma", layout)
+    return rollout_actions(env, params, plan_actions(config, layout, "ma", plan))[1].mission_time_s
+
+
+def ours_time_to_quality(goal_s: float, max_steps: int = 300_000, window: int = 5_000) -> dict:
+    """Guided SAC + MA, one seed: train window by window, evaluate deterministically after each."""
+    from mauav.experiments.setups import SETUPS, apply_setup
+    from mauav.experiments.training_run import RunSpec, build
+    from mauav.policy import LearnedPolicy
+
+    config, agents = apply_setup(SETUPS["guided"], preset("paper"), ("sac",))
+    agent = {**agents["sac"], "total_steps": max_steps}
+    spec = RunSpec("sac", "ma", agent, config.to_dict(), log_interval_steps=window)
+    t0 = time.perf_counter()
+    env, params, trainer = build(spec)  # plans the prior data: counted
+    state = jax.jit(trainer.init)(jax.random.PRNGKey(0))
+    step = jax.jit(trainer.run_windows, static_argnums=1)
+    trained_s, evaluated = time.perf_counter() - t0, []
+    for w in range(trainer.full_windows):
+        t1 = time.perf_counter()
+        state, _ = step(state, 1, w)
+        jax.block_until_ready(state)
+        trained_s += time.perf_counter() - t1
+        policy = LearnedPolicy("ours", trainer.act, trainer.actor_params(state))
+        summary = policy.rollout(env, params, jax.random.PRNGKey(0))[1]
+        evaluated.append((trainer.window_end_steps(w), summary.all_read, summary.mission_time_s))
+        if summary.all_read and summary.mission_time_s <= goal_s:
+            return {
+                "reached": True,
+                "wall_s": trained_s,
+                "steps": evaluated[-1][0],
+                "mission_s": evaluated[-1][2],
+            }
+    return {"reached": False, "wall_s": trained_s, "steps": max_steps, "mission_s": evaluated[-1][2]}
+
+
+def sb3_time_to_quality(goal_s: float, budget_s: float, every: int = 5_000) -> dict | None:
+    """SB3 SAC with its defaults on mauav/MAUAV-MA-v0: learn ``every`` steps, evaluate deterministically."""
+    try:
+        import gymnasium
+        from stable_baselines3 import SAC
+    except ImportError:
+        return None
+    env, probe = gymnasium.make("mauav/MAUAV-MA-v0"), gymnasium.make("mauav/MAUAV-MA-v0")
+    model = SAC("MlpPolicy", env, seed=0, device="cpu")
+    trained_s, steps, best = 0.0, 0, None
+    while trained_s < budget_s:
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=every, reset_num_timesteps=False)
+        trained_s += time.perf_counter() - t0
+        steps += every
+        obs, _ = probe.reset(seed=0)
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = probe.step(action)
+            done = terminated or truncated
+        mission = float(info["episode_mission_time_s"])
+        if terminated and (best is None or mission < best):
+            best = mission
+        if terminated and mission <= goal_s:
+            return {"reached": True, "wall_s": trained_s, "steps": steps, "mission_s": mission}
+    return {"reached": False, "wall_s": trained_s, "steps": steps, "mission_s": best}
+
+
+def time_to_quality(sb3_budget_s: float) -> None:
+    planner = planner_mission_s()
+    goal = QUALITY * planner
+    print(f"planner + MA on layout seed 0: {planner:.2f} s; quality: all read, mission <= {goal:.2f} s")
+    ours = ours_time_to_quality(goal)
+    state = "reached" if ours["reached"] else "NOT reached"
+    print(
+        f"mauav SAC (guided setup): {state} after {ours['steps']} steps, {ours['wall_s']:.1f} s wall "
+        f"(mission {ours['mission_s']:.2f} s)"
+    )
+    sb3 = sb3_time_to_quality(goal, sb3_budget_s)
+    if sb3 is None:
+        print("Stable-Baselines3 not installed (pip install torch==2.13.0 stable-baselines3): skipped")
+        return
+    found = f"best all-read mission {sb3['mission_s']:.2f} s" if sb3["mission_s"] else "never read every BD"
+    if sb3["reached"]:
+        print(f"SB3 SAC defaults: reached after {sb3['steps']} steps, {sb3['wall_s']:.1f} s wall")
+        print(f"time to quality: mauav is {sb3['wall_s'] / ours['wall_s']:.1f}x faster")
+    else:
+        print(f"SB3 SAC defaults: NOT reached in {sb3['wall_s']:.0f} s ({sb3['steps']} steps; {found})")
+        print(
+            f"time to quality: mauav is more than {sb3['wall_s'] / ours['wall_s']:.1f}x faster (a lower bound)"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=4000)
@@ -142,7 +251,12 @@ def main() -> None:
     parser.add_argument("--skip-default-run", action="store_true")
     parser.add_argument("--skip-pinned", action="store_true")
     parser.add_argument("--sb3-repeats", type=int, default=2, help="SB3 is timed this many times; best kept.")
+    parser.add_argument("--time-to-quality", action="store_true", help="Only the time-to-quality comparison.")
+    parser.add_argument("--sb3-budget-s", type=float, default=900.0, help="SB3's training time limit there.")
     args = parser.parse_args()
+    if args.time_to_quality:
+        time_to_quality(args.sb3_budget_s)
+        return
     print(
         f"jax {jax.__version__} on {jax.devices()[0].platform}, {os.cpu_count()} cores; "
         f"SAC, 1 env, 1 update per env step, batch 256, K = 20"

@@ -373,3 +373,39 @@ def test_shaping_telescopes_to_the_start_potential():
         returns[w] = rollout_actions(env, params, acts)[1].episode_return
     nearest = float(jnp.min(jnp.linalg.norm(jnp.asarray(hand.BD_XY), axis=1)))
     assert returns[2.0] - returns[0.0] == pytest.approx(2.0 * nearest / 10.0, rel=1e-4)
+
+
+def test_target_action_reaches_its_point_and_from_physical_inverts_it():
+    config = hand.config(**{"mdp.action": "target"})
+    env, params = make_env(config, "ma", hand.layout())
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    u = np.array([-0.6, 0.2, 0.4, -0.8], np.float32)  # (x, y) = (40, 120) m
+    _, moved, _, _, info = env.step_env(None, state, u, params)
+    np.testing.assert_allclose(np.asarray(moved.uav_xy_m), [40.0, 120.0], atol=1e-4)
+    assert float(info["distance_m"]) == pytest.approx(math.hypot(40.0, 120.0), rel=1e-5)
+    phys = env.to_physical(u, state, params)
+    assert float(phys.a_f) == pytest.approx(math.hypot(40.0, 120.0) / (200.0 * math.sqrt(2.0)), rel=1e-5)
+    np.testing.assert_allclose(np.asarray(env.from_physical(phys, params)), u, atol=1e-5)
+    polar_env, polar_params = make_env(hand.config(), "ma", hand.layout())
+    polar = polar_env.to_physical(u)
+    np.testing.assert_allclose(np.asarray(polar_env.from_physical(polar, polar_params)), u, atol=1e-5)
+    with pytest.raises(ValueError, match="needs the state"):
+        env.to_physical(u, None, params)
+
+
+def test_plan_transitions_replay_the_plan_through_the_agent_actions():
+    from mauav.env.plan import plan_to_actions, plan_transitions
+    from mauav.env.rollout import rollout_actions
+
+    for action_mode in ("polar", "target"):
+        env, params = make_env(hand.config(**{"mdp.action": action_mode}), "ma", hand.layout())
+        acts = plan_to_actions(env, params, hand.MA_PLAN)
+        data = plan_transitions(env, params, acts)
+        summary = rollout_actions(env, params, acts)[1]
+        assert data["terminated"][-1] == 1.0 and data["terminated"][:-1].sum() == 0
+        # the target action reaches the plan's points exactly; the polar one only within float32
+        # rounding, which on this hand layout (a BD at the edge of a turn) costs 1 s of turning
+        tolerance = 1e-4 if action_mode == "target" else 1.0 / 600
+        assert float(np.sum(data["reward"])) == pytest.approx(summary.episode_return, rel=tolerance)
+        np.testing.assert_array_equal(data["obs"][1:], data["next_obs"][:-1])
+        assert data["action"].shape == (len(acts), 4) and np.all(np.abs(data["action"]) <= 1.0)

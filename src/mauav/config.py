@@ -135,7 +135,11 @@ OPTION_VALUES: dict[str, dict[str, tuple[Any, ...]]] = {
         "turn_order": ("greedy", "index", "optimal"),
     },
     "rotor": {"p0_includes_solidity": (True, False)},
-    "mdp": {"move_mode": ("clip", "reject"), "observation": ("paper", "relative")},
+    "mdp": {
+        "move_mode": ("clip", "reject"),
+        "observation": ("paper", "relative"),
+        "action": ("polar", "target"),
+    },
 }
 """Allowed values of every option (the readings of docs/physics.md), by section and field."""
 
@@ -360,7 +364,7 @@ class MDPParams(_Section):
     """Reward and episode settings of the MDP (Sec. III-B, Table I, docs/physics.md readings 9-11)."""
 
     _SECTION = "mdp"
-    _META = ("move_mode", "max_steps", "observation")
+    _META = ("move_mode", "max_steps", "observation", "action")
 
     reward_per_bd: float = 50.0
     """r_bs [s]: reward per BD read in a step (Table I)."""
@@ -375,6 +379,10 @@ class MDPParams(_Section):
     observation: str = "paper"
     """'paper': azimuths as phi / 2 pi (reading 12); 'relative': each BD's displacement (dx, dy) / d_max
     instead of (phi / 2 pi, d / d_max), with no jump across the +x direction (docs/agents.md, study)."""
+    action: str = "polar"
+    """'polar': the paper's move (a_f, a_r) of eq. (17)-(18) (reading 9); 'target': the first two action
+    values are the hover point (x, y) / L itself, reached exactly (a_f and a_r follow from it;
+    docs/agents.md, study)."""
     shaping: float = 0.0
     """w [-] of the potential-based shaping gamma Phi(s') - Phi(s), Phi = -w (distance to the nearest
     unread BD) / v_u [s]; 0 (default) is the paper's reward (Ng et al. 1999: the optimal policy is unchanged)."""

@@ -43,6 +43,15 @@ def number(low: float, high: float, low_open: bool = False) -> Rule:
     return check, f"a number in {bracket}{low:g}, {high:g}]"
 
 
+def choice(*allowed: Any) -> Rule:
+    """One of ``allowed`` (compared with its type: True is not 1)."""
+
+    def ok(v: Any) -> bool:
+        return any(type(v) is type(a) and v == a for a in allowed)
+
+    return ok, "one of " + ", ".join(repr(a) for a in allowed)
+
+
 def widths() -> Rule:
     """A non-empty sequence of layer widths in [1, 4096]."""
 

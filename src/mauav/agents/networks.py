@@ -10,15 +10,17 @@ LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
 class MLP(nn.Module):
-    """ReLU multilayer perceptron with a linear output layer."""
+    """ReLU multilayer perceptron with a linear output layer (LayerNorm before each ReLU if asked)."""
 
     hidden: Sequence[int]
     out: int
+    layer_norm: bool = False
 
     @nn.compact
     def __call__(self, x: jax.Array) -> jax.Array:
         for width in self.hidden:
-            x = nn.relu(nn.Dense(width)(x))
+            x = nn.Dense(width)(x)
+            x = nn.relu(nn.LayerNorm()(x) if self.layer_norm else x)
         return nn.Dense(self.out)(x)
 
 
@@ -41,6 +43,7 @@ class TwinCritic(nn.Module):
     """Two independent Q(s, a) networks evaluated together; returns [2, ...]."""
 
     hidden: Sequence[int]
+    layer_norm: bool = False
 
     @nn.compact
     def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
@@ -53,7 +56,7 @@ class TwinCritic(nn.Module):
             out_axes=0,
             axis_size=2,
         )
-        return twin(self.hidden, 1)(x)[..., 0]
+        return twin(self.hidden, 1, self.layer_norm)(x)[..., 0]
 
 
 class ValueNet(nn.Module):

@@ -8,6 +8,9 @@ scatters that copy the whole buffer at every step (measured: 3x slower at
 100k transitions).
 """
 
+import dataclasses
+from collections.abc import Callable
+
 import jax
 import jax.numpy as jnp
 from flax import struct
@@ -59,3 +62,15 @@ def replay_sample(buf: Replay, size: jax.Array, key: jax.Array, batch_size: int)
     """Uniform sample of ``batch_size`` of the first ``size`` stored transitions."""
     idx = jax.random.randint(key, (batch_size,), 0, jnp.maximum(size, 1))
     return buf.obs[idx], buf.action[idx], buf.reward[idx], buf.next_obs[idx], buf.terminated[idx]
+
+
+@dataclasses.dataclass(frozen=True)
+class PriorData:
+    """Fixed prior transitions (e.g. a planner's mission) and, optionally, a guide for behaviour cloning.
+
+    ``guide(obs [B, obs_dim]) -> (action [B, act_dim], defined [B] bool)``: a
+    demonstrator's action at any observed state (jittable).
+    """
+
+    transitions: Replay
+    guide: Callable[[jax.Array], tuple[jax.Array, jax.Array]] | None = None

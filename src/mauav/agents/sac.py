@@ -12,6 +12,14 @@ Equations (paper Sec. III-C; the objective with entropy is eq. (20)):
 - actor loss     E[alpha log pi(a|s) - min_i Q_i(s, a)], a ~ pi(.|s) reparameterised (eq. (22));
 - temperature    J(alpha) = E[-alpha (log pi(a|s) + H_target)], H_target = -dim(A) (eq. (23));
 - targets        theta'_i <- tau theta_i + (1 - tau) theta'_i.
+
+Beyond the paper (docs/agents.md, study), all off by default: prior data, a
+fixed set of transitions (a planner's mission) from which a share of every
+batch is drawn (symmetric sampling as in RLPD, Ball et al. 2023); a
+behaviour-cloning term  bc_weight E_s[|tanh(mu(s)) - a_guide(s)|^2]  added to the
+actor loss over every sampled state s (as in TD3+BC, Fujimoto and Gu 2021, with
+the demonstrator queried at the agent's own states as in DAgger, Ross et al.
+2011); LayerNorm in the critics.
 """
 
 import dataclasses
@@ -26,6 +34,7 @@ from mauav.agents.common import (
     EpisodeStats,
     IterationMetrics,
     check_hyperparameters,
+    choice,
     episode_stats_init,
     integer,
     number,
@@ -33,7 +42,7 @@ from mauav.agents.common import (
     widths,
 )
 from mauav.agents.networks import GaussianActor, TwinCritic, squashed_sample
-from mauav.agents.replay import Replay, replay_add, replay_init, replay_sample
+from mauav.agents.replay import PriorData, Replay, replay_add, replay_init, replay_sample
 from mauav.config import ConfigError
 
 
@@ -62,7 +71,9 @@ class SACConfig:
     init_alpha: float = 0.1
     """Initial entropy coefficient alpha."""
     target_entropy: float | None = None
-    """H_target; None means -dim(A) (paper Sec. III-C)."""
+    """H_target; None means -target_entropy_scale dim(A) (paper Sec. III-C: -dim(A))."""
+    target_entropy_scale: float = 1.0
+    """H_target = -target_entropy_scale dim(A) when target_entropy is None (1: the paper's)."""
     batch_size: int = 256
     """Minibatch size of each update."""
     buffer_size: int = 100_000
@@ -71,6 +82,18 @@ class SACConfig:
     """Environment steps of uniform random actions before updates begin."""
     reward_scale: float = 0.01
     """Rewards (seconds, up to ~1,500 per episode) are multiplied by this for learning."""
+    critic_layer_norm: bool = False
+    """LayerNorm after each hidden layer of the critics (as in RLPD)."""
+    prior_data: str = "none"
+    """'none', or 'planner': the planner's mission on the training layout as fixed prior transitions."""
+    prior_fraction: float = 0.5
+    """Share of each batch drawn from the prior data (RLPD's symmetric sampling: 0.5)."""
+    prior_margin_m: float = 1.0
+    """The prior mission's visit points stay this far [m] inside the readable discs, so that a policy
+    within this of them still reads every BD."""
+    bc_weight: float = 0.0
+    """Weight of the behaviour-cloning term E_s[|tanh(mu(s)) - a_guide(s)|^2] in the actor loss, a_guide the
+    prior data's guide (the planner's plan continued from s), over every sampled state s."""
 
     _OPTIONAL: ClassVar[tuple[str, ...]] = ("target_entropy",)
 
@@ -90,10 +113,16 @@ class SACConfig:
                 "alpha_lr": number(0, 1, low_open=True),
                 "init_alpha": number(0, 1e3, low_open=True),
                 "target_entropy": number(-1e3, 1e3),
+                "target_entropy_scale": number(0, 100),
                 "batch_size": integer(1, 1 << 16),
                 "buffer_size": integer(1),
                 "learning_starts": integer(0),
                 "reward_scale": number(0, 1e3, low_open=True),
+                "critic_layer_norm": choice(False, True),
+                "prior_data": choice("none", "planner"),
+                "prior_fraction": number(0, 1, low_open=True),
+                "prior_margin_m": number(0, 100),
+                "bc_weight": number(0, 1e6),
             },
         )
         if self.total_steps % self.num_envs:
@@ -132,18 +161,38 @@ class SACState:
     episodes: EpisodeStats
     key: jax.Array
     env_steps: jax.Array  # environment steps taken so far (all envs)
+    prior: Replay | None = None  # the fixed prior transitions (reward scaled), with prior_data
+    prior_size: jax.Array | None = None  # how many of them are real (the rest is padding)
 
 
-def make_sac(config: SACConfig, env, env_params):
-    """Build (init, iteration, act) for ``env``: pure functions of the train state."""
+def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None):
+    """Build (init, iteration, act) for ``env``: pure functions of the train state.
+
+    ``prior``: the prior transitions (unscaled rewards; ``terminated`` 1 where the
+    mission ends) and guide, required with ``config.prior_data`` other than 'none'.
+    """
     act_dim = env.action_dim
     obs_dim = env.obs_dim
+    use_prior = config.prior_data != "none"
+    if use_prior and prior is None:
+        raise ConfigError(f"sac.prior_data = {config.prior_data!r} needs the prior transitions")
+    if not use_prior and prior is not None:
+        raise ConfigError("prior transitions were given but sac.prior_data = 'none'")
+    if use_prior and config.bc_weight > 0 and prior.guide is None:
+        raise ConfigError(f"sac.bc_weight = {config.bc_weight} needs a guide in the prior data")
+    guide = prior.guide if use_prior else None
+    if use_prior:
+        num_prior = prior.transitions.capacity
+        prior = prior.transitions.replace(reward=prior.transitions.reward * config.reward_scale)
+        prior_batch = min(config.batch_size - 1, max(1, round(config.prior_fraction * config.batch_size)))
     actor = GaussianActor(config.hidden, act_dim)
-    critic = TwinCritic(config.hidden)
+    critic = TwinCritic(config.hidden, config.critic_layer_norm)
     actor_tx = optax.adam(config.actor_lr)
     critic_tx = optax.adam(config.critic_lr)
     alpha_tx = optax.adam(config.alpha_lr)
-    target_entropy = -float(act_dim) if config.target_entropy is None else config.target_entropy
+    target_entropy = (
+        -config.target_entropy_scale * act_dim if config.target_entropy is None else config.target_entropy
+    )
     n = config.num_envs
 
     def init(key: jax.Array) -> SACState:
@@ -167,12 +216,23 @@ def make_sac(config: SACConfig, env, env_params):
             episodes=episode_stats_init(n),
             key=key,
             env_steps=jnp.zeros((), jnp.int32),
+            prior=prior if use_prior else None,
+            prior_size=jnp.asarray(num_prior, jnp.int32) if use_prior else None,
         )
+
+    def sample(ts: SACState, replay: Replay, size: jax.Array, key: jax.Array):
+        """A batch: all online, or ``prior_batch`` prior transitions first, then online ones."""
+        if not use_prior:
+            return replay_sample(replay, size, key, config.batch_size)
+        k_prior, k_online = jax.random.split(key)
+        prior = replay_sample(ts.prior, ts.prior_size, k_prior, prior_batch)
+        online = replay_sample(replay, size, k_online, config.batch_size - prior_batch)
+        return tuple(jnp.concatenate([p, o]) for p, o in zip(prior, online, strict=True))
 
     def update(ts: SACState, replay: Replay, size: jax.Array, key: jax.Array) -> tuple[SACState, jax.Array]:
         # ``ts`` carries no replay here (see ``learn``); the data come from ``replay``
         k_batch, k_next, k_pi = jax.random.split(key, 3)
-        obs, action, reward, next_obs, terminated = replay_sample(replay, size, k_batch, config.batch_size)
+        obs, action, reward, next_obs, terminated = sample(ts, replay, size, k_batch)
         alpha = jnp.exp(ts.log_alpha)
 
         # critic: regress both Q's on the soft Bellman target
@@ -191,9 +251,15 @@ def make_sac(config: SACConfig, env, env_params):
 
         # actor: maximise min Q - alpha log pi through the reparameterised sample
         def actor_loss(params):
-            a, logp = squashed_sample(*actor.apply(params, obs), k_pi)
+            mean, log_std = actor.apply(params, obs)
+            a, logp = squashed_sample(mean, log_std, k_pi)
             q = jnp.min(critic.apply(critic_params, obs, a), axis=0)
-            return jnp.mean(alpha * logp - q), logp
+            loss = jnp.mean(alpha * logp - q)
+            if guide is not None and config.bc_weight > 0:  # behaviour cloning toward the guide
+                target, defined = guide(obs)
+                error = jnp.sum((jnp.tanh(mean) - jax.lax.stop_gradient(target)) ** 2, axis=-1)
+                loss = loss + config.bc_weight * jnp.mean(jnp.where(defined, error, 0.0))
+            return loss, logp
 
         (loss_pi, logp), grads = jax.value_and_grad(actor_loss, has_aux=True)(ts.actor_params)
         updates, actor_opt = actor_tx.update(grads, ts.actor_opt, ts.actor_params)

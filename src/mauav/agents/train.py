@@ -57,12 +57,15 @@ class Trainer:
         return state, metrics
 
 
-def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000) -> Trainer:
+def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000, prior: Any = None) -> Trainer:
     """Build the trainer of ``config`` (any registered algorithm's config) for ``env`` with ``env_params``.
 
     ``config.total_steps`` must be a whole number of iterations (the configs check it).
+    ``prior``: fixed prior transitions (a :class:`~mauav.agents.replay.Replay`), for an
+    algorithm whose config asks for them.
     """
-    init, iteration, act = algorithm_of(config).make(config, env, env_params)
+    extra = {} if prior is None else {"prior": prior}
+    init, iteration, act = algorithm_of(config).make(config, env, env_params, **extra)
     per_iter = config.steps_per_iteration
     total_iters = max(1, config.total_steps // per_iter)
     iters_per_window = min(max(1, log_interval_steps // per_iter), total_iters)

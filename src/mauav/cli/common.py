@@ -61,16 +61,22 @@ def interruptible(message: str) -> Callable[[Callable[..., Any]], Callable[..., 
 
 
 # ---------------------------------------------------------------- configuration
-def config_options(agents: bool = False) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+def config_options(
+    agents: bool = False, setup_default: str | None = None
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """--preset, --config and --set, resolved into ``config`` (and ``agent_values`` if ``agents``).
 
     With ``agents`` the same file tables (``[sac]``) and overrides
     (``--set sac.batch_size=512``) carry the algorithms' hyperparameters:
     ``agent_values`` maps each algorithm to its raw values. Other commands
-    ignore such tables in a shared file and refuse such overrides.
+    ignore such tables in a shared file and refuse such overrides. With
+    ``setup_default`` there is a ``--setup`` option (a learning setup of
+    ``experiments/setups.py``), applied after the file and before ``--set``.
     """
 
     def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        if setup_default is not None:
+            func = setup_option(setup_default)(func)
         extra = (
             " or an algorithm's hyperparameter, e.g. --set sac.batch_size=512 (see the list below)"
             if agents
@@ -114,6 +120,10 @@ def config_options(agents: bool = False) -> Callable[[Callable[..., Any]], Calla
                         raise UserError(
                             f"--set {item!r}: hyperparameters apply to `mauav train` and `mauav run` only"
                         )
+            if setup_default is not None:
+                from mauav.experiments.setups import SETUPS
+
+                overrides = SETUPS[kwargs["setup"]].with_user_overrides(overrides)
             try:
                 config, extras = load_scenario(config_file, overrides, preset_name, algorithm_names())
             except ConfigError as err:
@@ -125,6 +135,25 @@ def config_options(agents: bool = False) -> Callable[[Callable[..., Any]], Calla
         return wrapper
 
     return decorate
+
+
+SETUP_NAMES = {
+    "paper": "the paper's MDP (polar moves) and plain SAC/AC",
+    "guided": "target hover-point actions, and SAC learns from the planner's mission",
+}
+"""The learning setups of ``experiments/setups.py`` (names only: help stays light; a test keeps them equal)."""
+
+
+def setup_option(default: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """``--setup NAME``: a learning setup (its overrides come after --config and before --set)."""
+    listing = "; ".join(f"{name}: {text}" for name, text in SETUP_NAMES.items())
+    return click.option(
+        "--setup",
+        type=click.Choice(list(SETUP_NAMES)),
+        default=default,
+        show_default=True,
+        help=f"Learning setup ({listing}), applied after --config and before --set (docs/agents.md).",
+    )
 
 
 def hyperparameter_help() -> str:

@@ -10,6 +10,7 @@ from mauav.cli.common import (
     interruptible,
     out_option,
     quiet_option,
+    setup_option,
 )
 from mauav.experiments.paper import EXPERIMENTS
 
@@ -29,6 +30,7 @@ from mauav.experiments.paper import EXPERIMENTS
 @click.option("--default-budget", "budget", flag_value="default", default=True, hidden=True)
 @click.option("--tiny", "budget", flag_value="tiny", hidden=True, help="Smoke-test budget.")
 @click.option("--seeds", type=int, default=None, help="Seeds per point (overrides the budget's).")
+@setup_option("guided")
 @click.option("--engine", type=click.Choice(["local", "ray"]), default="local", show_default=True)
 @click.option(
     "--ray-address", default=None, help="Address of a running Ray cluster (default: a local instance)."
@@ -42,6 +44,7 @@ def reproduce_command(
     experiments: tuple[str, ...],
     budget: str,
     seeds: int | None,
+    setup: str,
     engine: str,
     ray_address: str | None,
     out: str,
@@ -56,7 +59,7 @@ def reproduce_command(
     echo = (lambda *_: None) if quiet else click.echo
     try:
         result = reproduce(
-            out, list(experiments), budget, seeds, engine, ray_address, config, echo, not quiet
+            out, list(experiments), budget, seeds, engine, ray_address, config, echo, not quiet, setup
         )
     except RuntimeError as err:
         raise UserError(str(err)) from None

@@ -18,7 +18,12 @@ from mauav.cli.common import (
 @click.command("run")
 @config_options()
 @click.option("--layout-seed", type=int, default=0, show_default=True, help="The fixed layout's seed.")
-@click.option("--sac-steps", type=int, default=None, help="SAC env steps per seed (default 250,000).")
+@click.option(
+    "--sac-steps",
+    type=int,
+    default=None,
+    help="SAC env steps per seed, both setups (default: guided 100,000, paper 250,000).",
+)
 @click.option(
     "--seeds", type=int, default=1, show_default=True, help="SAC seeds (vmapped); the best is reported."
 )
@@ -29,7 +34,8 @@ from mauav.cli.common import (
 def run_command(
     config: Config, layout_seed: int, sac_steps: int | None, seeds: int, out: str, quiet: bool
 ) -> None:
-    """Train SAC (MA and FPA), run the planner and baselines on one layout, and report them side by side.
+    """Train SAC (MA and FPA; guided and paper setups), run the planner and baselines on one layout,
+    and report them side by side.
 
     Rerunning with the same --out resumes an interrupted run.
     """

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 
 
 @click.command("train", epilog=hyperparameter_help())
-@config_options(agents=True)
+@config_options(agents=True, setup_default="paper")
 @algorithm_option
 @antenna_option
 @click.option(
@@ -66,6 +66,7 @@ def train_command(
     resume: bool,
     log_interval: int,
     quiet: bool,
+    setup: str,
 ) -> None:
     """Train a learning algorithm (SAC or AC) with one antenna model (MA or FPA).
 
@@ -146,7 +147,7 @@ def _resumed_spec(
     changes: dict = {field: ctx.params[name] for name, field in _RESUME_OPTIONS.items() if _given(ctx, name)}
     if _given(ctx, "layout_file"):
         changes["layout_seed"] = None  # a layout file: compared through the saved layout.json
-    if any(_given(ctx, n) for n in ("preset_name", "config_file", "overrides")):
+    if any(_given(ctx, n) for n in ("preset_name", "config_file", "overrides", "setup")):
         changes["scenario"] = config.to_dict()
     algo = changes.get("algo", saved.algo)
     if algo != saved.algo:

@@ -164,17 +164,46 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         return self.get_obs(state, params), state
 
     # ------------------------------------------------------------------ step
-    def to_physical(self, action: jax.Array) -> PhysicalAction:
-        """Map an agent action in [-1, 1]^d (clipped first) to physical units."""
+    def to_physical(
+        self, action: jax.Array, state: EnvState | None = None, params: EnvParams | None = None
+    ) -> PhysicalAction:
+        """Map an agent action in [-1, 1]^d (clipped first) to physical units.
+
+        With ``mdp.action = "polar"`` (the paper's, eq. (17)) the first two values are
+        a_f and a_r / 2 pi; with ``"target"`` they are the hover point (x, y) / L, which
+        the move reaches exactly (``state`` and ``params`` are then needed for a_f, a_r).
+        """
         u = jnp.clip(jnp.asarray(action, jnp.float32), -1.0, 1.0)
         unit = 0.5 * (u + 1.0)  # [0, 1]
         theta_init, phi_init = self.antenna.pointing(unit[2:])
-        return PhysicalAction(unit[0], TWO_PI * unit[1], theta_init, phi_init)
+        if params is None or params.config.mdp.action == "polar":
+            return PhysicalAction(unit[0], TWO_PI * unit[1], theta_init, phi_init)
+        if state is None:
+            raise ValueError('mdp.action = "target" needs the state to map an action')
+        sc = params.config.scenario
+        target = unit[:2] * sc.side_m
+        delta = target - state.uav_xy_m
+        a_f = jnp.minimum(jnp.hypot(delta[0], delta[1]) / sc.max_move_m, 1.0)
+        a_r = jnp.mod(jnp.arctan2(delta[1], delta[0]), TWO_PI)
+        return PhysicalAction(a_f, a_r, theta_init, phi_init, target[0], target[1])
+
+    def from_physical(self, act: PhysicalAction, params: EnvParams) -> jax.Array:
+        """The agent action in [-1, 1]^d of a physical action (the inverse of :meth:`to_physical`).
+
+        With ``mdp.action = "target"`` the action's exact target must be finite.
+        """
+        pointing = self.antenna.unit_pointing(act.theta_init, act.phi_init)
+        if params.config.mdp.action == "polar":
+            head = jnp.stack([jnp.clip(act.a_f, 0.0, 1.0), jnp.mod(act.a_r, TWO_PI) / TWO_PI])
+        else:
+            head = jnp.stack([act.target_x_m, act.target_y_m]) / params.config.scenario.side_m
+        unit = jnp.concatenate([head, pointing]).astype(jnp.float32)
+        return jnp.clip(2.0 * unit - 1.0, -1.0, 1.0)
 
     def step_env(
         self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
     ) -> tuple[jax.Array, EnvState, jax.Array, jax.Array, dict[str, Any]]:
-        return self.step_physical(state, self.to_physical(action), params)
+        return self.step_physical(state, self.to_physical(action, state, params), params)
 
     def step_physical(
         self, state: EnvState, act: PhysicalAction, params: EnvParams

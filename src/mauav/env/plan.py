@@ -15,6 +15,7 @@ Targets must lie inside the square [0, L]^2.
 
 import math
 import os
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -102,3 +103,83 @@ def plan_to_actions(env: DataCollectionEnv, params: EnvParams, steps: list[dict[
         phys = PhysicalAction(*(jnp.float32(v) for v in act))
         _, state, _, _terminated, _ = env.jit_step_physical(state, phys, params)
     return np.asarray(actions, dtype=np.float32)
+
+
+def plan_transitions(env: DataCollectionEnv, params: EnvParams, actions: np.ndarray) -> dict[str, np.ndarray]:
+    """The transitions (obs, action, reward, next_obs, terminated) of physical actions [T, 6] with exact targets,
+    replayed through the agent's action space (:meth:`DataCollectionEnv.from_physical`).
+
+    What the agent's action does, not the plan, decides each transition: a move the
+    agent's action space cannot express exactly lands where that action takes it.
+    Stops when the episode terminates or truncates.
+    """
+    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+    obs = env.get_obs(state, params)
+    rows: dict[str, list] = {"obs": [], "action": [], "reward": [], "next_obs": [], "terminated": []}
+    for act in np.asarray(actions, dtype=np.float32):
+        agent_action = env.from_physical(PhysicalAction(*(jnp.float32(v) for v in act)), params)
+        next_obs, state, reward, terminated, _ = _agent_step(env, state, agent_action, params)
+        for name, value in zip(rows, (obs, agent_action, reward, next_obs, terminated), strict=True):
+            rows[name].append(np.asarray(value, np.float32))
+        obs = next_obs
+        if bool(terminated) or bool(env.is_truncated(state, params)):
+            break
+    return {name: np.stack(values) for name, values in rows.items()}
+
+
+@partial(jax.jit, static_argnames=("env",))
+def _agent_step(env: DataCollectionEnv, state, action, params):
+    return env.step_env(None, state, action, params)
+
+
+def plan_guide_data(env: DataCollectionEnv, params: EnvParams, actions: np.ndarray) -> dict[str, list]:
+    """A plan's hover points, initial pointing and the BDs each reads in the plan's own rollout.
+
+    The data of :func:`make_plan_guide` (JSON-ready).
+    """
+    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+    guide: dict[str, list] = {"x_m": [], "y_m": [], "theta_init": [], "phi_init": [], "serves": []}
+    for act in np.asarray(actions, dtype=np.float32):
+        phys = PhysicalAction(*(jnp.float32(v) for v in act))
+        _, state, _, terminated, info = env.jit_step_physical(state, phys, params)
+        x, y = (float(v) for v in np.asarray(info["hover_xy_m"]))
+        for name, value in zip(guide, (x, y, float(act[2]), float(act[3])), strict=False):
+            guide[name].append(value)
+        guide["serves"].append(np.asarray(info["served"], bool).tolist())
+        if bool(terminated):
+            break
+    return guide
+
+
+def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, Any]):
+    """``guide(obs [B, obs_dim]) -> (action [B, d], defined [B])``: the plan continued from any state.
+
+    From an observed state the guide's action goes to the first hover point of the
+    plan that reads a BD still unread there, with the plan's initial pointing, in
+    the agent's action space (so off the plan it heads back to what is left of it);
+    ``defined`` is False where every BD is read. It reads the position and the read
+    flags from the observation (the first 2 + K values, in either observation mode).
+    """
+    k = env.num_bds
+    side = params.config.scenario.side_m
+    serves = jnp.asarray(np.asarray(guide["serves"], bool).reshape(-1, k))
+    points = jnp.asarray(np.stack([guide["x_m"], guide["y_m"]], axis=-1), jnp.float32)
+    theta = jnp.asarray(guide["theta_init"], jnp.float32)
+    phi = jnp.asarray(guide["phi_init"], jnp.float32)
+
+    def one(obs):
+        here = obs[:2] * side
+        todo = jnp.any(serves & (obs[None, 2 : 2 + k] < 0.5), axis=-1)  # [H]
+        i = jnp.argmax(todo)  # the first plan point with work left
+        delta = points[i] - here
+        act = PhysicalAction(
+            jnp.minimum(jnp.hypot(delta[0], delta[1]) / params.config.scenario.max_move_m, 1.0),
+            jnp.mod(jnp.arctan2(delta[1], delta[0]), 2.0 * jnp.pi),
+            theta[i],
+            phi[i],
+            points[i, 0],
+            points[i, 1],
+        )
+        return env.from_physical(act, params), jnp.any(todo)
+
+    return jax.vmap(one)

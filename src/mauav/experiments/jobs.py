@@ -37,17 +37,19 @@ class Method:
     antenna: str  # a registered antenna's name
     algo: str | None = None  # a registered algorithm's name, for learn
     planner: str | None = None  # a key of PLANNERS, for plan
+    setup: str | None = None  # a learning setup shown in the label (None: not shown)
 
     @property
     def label(self) -> str:
-        """``"SAC + MA"``, ``"planner + FPA"``."""
+        """``"SAC + MA"``, ``"SAC (paper) + MA"``, ``"planner + FPA"``."""
         from mauav.physics.antennas import get_antenna
 
         antenna = get_antenna(self.antenna).label
         if self.kind == "learn":
             from mauav.agents.registry import get_algorithm
 
-            return f"{get_algorithm(self.algo).label} + {antenna}"
+            shown = f" ({self.setup})" if self.setup else ""
+            return f"{get_algorithm(self.algo).label}{shown} + {antenna}"
         return f"{PLANNERS[self.planner or 'cetsp']} + {antenna}"
 
 
@@ -64,6 +66,7 @@ class Job:
     seeds: int = 1  # seeds trained together (vmapped) in one learn job
     log_interval_steps: int = 5_000
     planner: str | None = None  # for plan jobs: a key of PLANNERS (None: the close-enough planner)
+    setup: str | None = None  # learn jobs: a learning setup named in the label (None: not named)
 
     def __post_init__(self) -> None:
         if self.kind not in ("learn", "plan"):
@@ -79,7 +82,9 @@ class Job:
 
     @property
     def method(self) -> Method:
-        return Method(self.kind, self.antenna, self.algo, self.planner if self.kind == "plan" else None)
+        return Method(
+            self.kind, self.antenna, self.algo, self.planner if self.kind == "plan" else None, self.setup
+        )
 
     def label(self) -> str:
         sc = self.scenario["scenario"]

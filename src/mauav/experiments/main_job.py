@@ -1,7 +1,8 @@
 """``mauav run``: the main job on the paper's scenario, every method side by side.
 
-On one fixed layout it trains SAC with the MA and with the FPA, evaluates
-them deterministically, runs the planner (MA and FPA), the nearest-neighbour
+On one fixed layout it trains SAC with the MA and with the FPA, in the
+default (guided) setup and in the paper's (``setups.py``), evaluates them
+deterministically, runs the planner (MA and FPA), the nearest-neighbour
 baseline and the lower bound, and writes ``results.json``, ``REPORT.md`` and a
 trajectory figure into the run directory. It is a small experiment: the same
 :class:`~mauav.experiments.jobs.Job` s as ``mauav reproduce`` run one after
@@ -19,6 +20,7 @@ from mauav.config import Config
 from mauav.experiments.jobs import Job, job_dir, load_result, run_job
 from mauav.experiments.missions import load_missions
 from mauav.experiments.plots import plot_trajectories
+from mauav.experiments.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
 
@@ -32,14 +34,26 @@ PAPER = {
 def main_jobs(
     config: Config, layout_seed: int = 0, sac_steps: int | None = None, seeds: int = 1
 ) -> list[Job]:
-    """SAC and the planner with every registered antenna, and the nearest-neighbour baseline (MA)."""
+    """SAC in the default (guided) and the paper setup and the planner with every registered antenna,
+    and the nearest-neighbour baseline (MA).
+
+    The guided jobs come first, labelled "SAC + MA"; the paper's "SAC (paper) + MA".
+    ``sac_steps`` sets both setups' steps (default: each setup's own).
+    """
     sac = get_algorithm("sac")
-    agent = sac.config_dict(sac.make_config({} if sac_steps is None else {"total_steps": sac_steps}))
+    jobs = []
+    for name, shown in ((DEFAULT_SETUP, None), (SETUP_PAPER, SETUP_PAPER)):
+        setup_config, agents = apply_setup(get_setup(name), config, (sac.name,))
+        values = dict(agents[sac.name])
+        if sac_steps is not None:
+            values["total_steps"] = sac_steps
+        agent = sac.config_dict(sac.make_config(values))
+        scenario = setup_config.to_dict()
+        jobs += [
+            Job("learn", antenna, scenario, layout_seed, algo="sac", agent=agent, seeds=seeds, setup=shown)
+            for antenna in ANTENNAS
+        ]
     scenario = config.to_dict()
-    jobs = [
-        Job("learn", antenna, scenario, layout_seed, algo="sac", agent=agent, seeds=seeds)
-        for antenna in ANTENNAS
-    ]
     jobs += [Job("plan", antenna, scenario, layout_seed) for antenna in ANTENNAS]
     jobs.append(Job("plan", DEFAULT_ANTENNA, scenario, layout_seed, planner="nearest"))
     return jobs
@@ -94,14 +108,17 @@ def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) ->
         trajectories[name] = result["trajectories"][best] | {
             "label": f"{name}: {summary['distance_m']:.0f} m, {summary['mission_time_s']:.1f} s{status}"
         }
+    planned = {j.antenna: methods[j.method.label] for j in jobs if j.kind == "plan" and j.planner is None}
     for m in methods.values():
         bound_s = bounds[m["antenna"]]["mission_time_s"]
         m["gap_to_bound"] = (m["mission_time_s"] - bound_s) / bound_s
+        m["vs_planner"] = m["mission_time_s"] / planned[m["antenna"]]["mission_time_s"]
     results = {
         "mauav_version": __version__,
         "layout_seed": layout_seed,
         "config": config.to_dict(),
-        "sac": jobs[0].agent,
+        "sac": jobs[0].agent,  # the default (guided) setup's hyperparameters
+        "sac_paper": next(j.agent for j in jobs if j.setup == SETUP_PAPER),
         "methods": methods,
         "lower_bound": bounds,
         "paper": PAPER,
@@ -120,22 +137,23 @@ def results_table(results: dict[str, Any]) -> str:
     """The comparison table (Markdown)."""
     head = (
         "| method | all read | mission time [s] | flying [s] | MA [s] | reading [s] | energy [J] | "
-        "flight / hover / comm / MA [J] | distance [m] | hover points | gap to bound |"
+        "flight / hover / comm / MA [J] | distance [m] | hover points | gap to bound | / planner |"
     )
-    lines = [head, "|" + "---|" * 11]
+    lines = [head, "|" + "---|" * 12]
     for name, m in results["methods"].items():
         e = m["energy_j"]
         status = "yes" if m["all_read"] else f"**no** ({m['bds_read']}/{m['num_bds']})"
         gap = f"{m['gap_to_bound']:.1%}" if m["all_read"] else "n/a (did not finish)"
+        ratio = f"{m['vs_planner']:.3f}" if m["all_read"] else "–"
         lines.append(
             f"| {name} | {status} | {m['mission_time_s']:.2f} | {m['fly_time_s']:.2f} | {m['ma_time_s']:.2f} | "
             f"{m['read_time_s']:.3f} | {m['total_energy_j']:.0f} | {e['flight']:.0f} / {e['hover']:.0f} / "
-            f"{e['comm']:.2f} / {e['ma']:.1f} | {m['distance_m']:.1f} | {m['hover_points']} | {gap} |"
+            f"{e['comm']:.2f} / {e['ma']:.1f} | {m['distance_m']:.1f} | {m['hover_points']} | {gap} | {ratio} |"
         )
     for ant, b in results["lower_bound"].items():
         lines.append(
             f"| lower bound ({ANTENNAS[ant].label}) | – | {b['mission_time_s']:.2f} | {b['fly_time_s']:.2f} | 0 | "
-            f"{b['read_time_s']:.3f} | – | – | {b['distance_m']:.1f} | – | – |"
+            f"{b['read_time_s']:.3f} | – | – | {b['distance_m']:.1f} | – | – | – |"
         )
     return "\n".join(lines)
 
@@ -147,8 +165,10 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             "# mauav main job",
             "",
             f"Paper scenario (K = {results['config']['scenario']['num_bds']}, L = {results['config']['scenario']['side_m']:g} m), "
-            f"layout seed {results['layout_seed']}, mauav {results['mauav_version']}. SAC: "
-            f"{results['sac']['total_steps']} env steps per seed; learned policies evaluated deterministically.",
+            f"layout seed {results['layout_seed']}, mauav {results['mauav_version']}. SAC (guided setup: "
+            "target actions, learning from the planner's mission): "
+            f"{results['sac']['total_steps']} env steps per seed; SAC (paper setup): "
+            f"{results['sac_paper']['total_steps']}; learned policies evaluated deterministically.",
             "",
             results_table(results),
             "",

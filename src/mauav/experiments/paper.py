@@ -18,6 +18,7 @@ from typing import Any
 from mauav.agents.registry import get_algorithm
 from mauav.config import Config, ConfigError, preset
 from mauav.experiments.jobs import Job
+from mauav.experiments.setups import SETUP_PAPER, apply_setup, get_setup
 
 EXPERIMENTS = ("curves", "vs-k", "vs-l", "trajectories", "headline")
 K_VALUES = (10, 15, 20, 25, 30)
@@ -52,17 +53,22 @@ def _scenario(k: int = 20, side: float = 200.0, base: Config | None = None) -> d
     return base.with_overrides({"scenario.num_bds": k, "scenario.side_m": side}).to_dict()
 
 
-def _agent(algo: str, budget: Budget) -> dict[str, Any]:
+def _agent(algo: str, budget: Budget, setup_values: dict[str, Any] | None = None) -> dict[str, Any]:
     algorithm = get_algorithm(algo)
-    values: dict[str, Any] = {"total_steps": budget.steps[algo]}
+    values: dict[str, Any] = {**(setup_values or {}), "total_steps": budget.steps[algo]}
     defaults = algorithm.config_class()
     if hasattr(defaults, "learning_starts"):  # a short budget must still learn
         values["learning_starts"] = min(defaults.learning_starts, budget.steps[algo] // 4)
     return algorithm.config_dict(algorithm.make_config(values))
 
 
-def method_jobs(scenario: dict[str, Any], layout_seed: int, budget: Budget) -> list[Job]:
-    """Every method on one scenario and layout."""
+def method_jobs(
+    scenario: dict[str, Any], layout_seed: int, budget: Budget, setup: str = SETUP_PAPER
+) -> list[Job]:
+    """Every method on one scenario and layout; the learners in the learning ``setup``."""
+    learn_config, setup_agents = apply_setup(
+        get_setup(setup), Config.from_dict(scenario), tuple(a for a, _ in LEARNED)
+    )
     jobs = []
     for algo, antenna in LEARNED:
         log = max(1_000, budget.steps[algo] // 20)
@@ -70,10 +76,10 @@ def method_jobs(scenario: dict[str, Any], layout_seed: int, budget: Budget) -> l
             Job(
                 kind="learn",
                 antenna=antenna,
-                scenario=scenario,
+                scenario=learn_config.to_dict(),
                 layout_seed=layout_seed,
                 algo=algo,
-                agent=_agent(algo, budget),
+                agent=_agent(algo, budget, setup_agents[algo]),
                 seeds=budget.seeds,
                 log_interval_steps=log,
             )
@@ -82,20 +88,20 @@ def method_jobs(scenario: dict[str, Any], layout_seed: int, budget: Budget) -> l
     return jobs
 
 
-def experiment_jobs(name: str, budget: Budget, base: Config | None = None) -> dict[str, list[Job]]:
-    """The jobs of experiment ``name``, grouped by point (``"K=10"``, ``"layout=3"``, ...)."""
+def experiment_jobs(
+    name: str, budget: Budget, base: Config | None = None, setup: str = SETUP_PAPER
+) -> dict[str, list[Job]]:
+    """The jobs of experiment ``name`` in the learning ``setup``, grouped by point (``"K=10"``, ...)."""
+    point = lambda scenario, layout: method_jobs(scenario, layout, budget, setup)  # noqa: E731
     if name in ("curves", "trajectories"):
-        return {"K=20 L=200": method_jobs(_scenario(base=base), FIG5_LAYOUT, budget)}
+        return {"K=20 L=200": point(_scenario(base=base), FIG5_LAYOUT)}
     if name == "vs-k":
-        return {f"K={k}": method_jobs(_scenario(k, base=base), FIG5_LAYOUT, budget) for k in K_VALUES}
+        return {f"K={k}": point(_scenario(k, base=base), FIG5_LAYOUT) for k in K_VALUES}
     if name == "vs-l":
-        return {
-            f"L={side:g}": method_jobs(_scenario(side=side, base=base), FIG5_LAYOUT, budget)
-            for side in L_VALUES
-        }
+        return {f"L={side:g}": point(_scenario(side=side, base=base), FIG5_LAYOUT) for side in L_VALUES}
     if name == "headline":
         seeds = [FIG5_LAYOUT, *range(100, 100 + budget.held_out_layouts)]
-        return {f"layout={s}": method_jobs(_scenario(base=base), s, budget) for s in seeds}
+        return {f"layout={s}": point(_scenario(base=base), s) for s in seeds}
     raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS)}")
 
 

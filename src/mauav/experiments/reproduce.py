@@ -11,6 +11,7 @@ from mauav.config import Config, ConfigError
 from mauav.experiments.figures import draw_all
 from mauav.experiments.jobs import pending_jobs, run_local, run_ray
 from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
+from mauav.experiments.setups import DEFAULT_SETUP
 from mauav.fileio import directory_lock, write_json_atomic
 
 
@@ -24,6 +25,7 @@ def reproduce(
     base: Config | None = None,
     echo: Callable[[str], Any] = print,
     progress: bool = True,
+    setup: str = DEFAULT_SETUP,
 ) -> dict[str, Any]:
     """Run the experiments into ``out_dir`` (skipping finished jobs) and write REPORT.md.
 
@@ -31,12 +33,12 @@ def reproduce(
     """
     with directory_lock(out_dir, "reproduction"):
         return _reproduce(
-            Path(out_dir), experiments, budget_name, seeds, engine, address, base, echo, progress
+            Path(out_dir), experiments, budget_name, seeds, engine, address, base, echo, progress, setup
         )
 
 
 def _reproduce(
-    root, experiments, budget_name, seeds, engine, address, base, echo, progress
+    root, experiments, budget_name, seeds, engine, address, base, echo, progress, setup
 ) -> dict[str, Any]:
     names = list(experiments) or list(EXPERIMENTS)
     for name in names:
@@ -45,11 +47,12 @@ def _reproduce(
     if engine not in ("local", "ray"):
         raise ConfigError(f"--engine {engine!r} is invalid: allowed is local or ray")
     budget = budget_for(budget_name, seeds)
-    grouped = {name: experiment_jobs(name, budget, base) for name in names}
+    grouped = {name: experiment_jobs(name, budget, base, setup) for name in names}
     all_jobs = [job for points in grouped.values() for jobs in points.values() for job in jobs]
     manifest = {
         "mauav_version": __version__,
         "budget": dataclasses.asdict(budget),
+        "setup": setup,
         "fig5_layout": FIG5_LAYOUT,
         "experiments": {
             n: {p: [dataclasses.asdict(j) for j in jobs] for p, jobs in pts.items()}

@@ -37,6 +37,7 @@ from mauav.env import (
     save_layout,
 )
 from mauav.experiments.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
+from mauav.experiments.prior_data import PRIOR_FILE, load_or_make_prior, uses_prior
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.scenario_file import dumps_toml
@@ -81,13 +82,25 @@ class RunSpec:
         return dataclasses.asdict(self)
 
 
-def build(spec: RunSpec, layout: Layout | None = None) -> tuple[DataCollectionEnv, EnvParams, Trainer]:
-    """Environment, its params and the trainer of ``spec``."""
+def build(
+    spec: RunSpec, layout: Layout | None = None, out: Path | None = None
+) -> tuple[DataCollectionEnv, EnvParams, Trainer]:
+    """Environment, its params and the trainer of ``spec``.
+
+    An agent with prior data gets the run's ``prior.json`` in ``out`` (planned and
+    written there first if it is missing; see ``prior_data.py``).
+    """
     config = spec.config()
     env, params = make_env(
         config, spec.antenna, layout, layout_seed=spec.layout_seed or 0, random_layouts=spec.random_layouts
     )
-    trainer = make_train(spec.agent_config(), env, params, spec.log_interval_steps)
+    agent = spec.agent_config()
+    prior = None
+    if uses_prior(agent):
+        if spec.random_layouts:
+            raise ConfigError(f"{spec.algo}.prior_data = {agent.prior_data!r} needs a fixed layout")
+        prior = load_or_make_prior(out, env, params, agent.prior_margin_m)
+    trainer = make_train(agent, env, params, spec.log_interval_steps, prior=prior)
     return env, params, trainer
 
 
@@ -318,10 +331,15 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
     elif ckpt.is_file():
         raise ConfigError(f"{str(out)!r} already holds a run: pass --resume, or choose another --out")
     # (a run.json without a checkpoint is a run interrupted before its first checkpoint: start over)
-    _env, params, trainer = build(spec, layout)
+    if not resume:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / PRIOR_FILE).unlink(missing_ok=True)  # a fresh run plans its own prior data
+    _env, params, trainer = build(spec, layout, out)
     if resume:
         if spec.agent["total_steps"] != saved.agent["total_steps"]:
-            saved_trainer = build(saved, layout)[2]  # the saved run's windows, to see whether it can grow
+            saved_trainer = build(saved, layout, out)[
+                2
+            ]  # the saved run's windows, to see whether it can grow
             done_w = int(meta["windows_done"])
             if saved_trainer.tail_steps and done_w >= saved_trainer.total_windows:
                 raise ConfigError(
@@ -431,7 +449,7 @@ def evaluate_run(out_dir: str | Path, layout: Layout | None = None) -> list[tupl
         layout = run_layout(out, spec)
         if layout is None:  # trained on random layouts: evaluate on the layout of seed 0
             layout = layout_from_seed(0, spec.config().scenario)
-    env, params, trainer = build(spec, layout)
+    env, params, trainer = build(spec, layout, out)
     state, _ = load_run_state(out, spec, trainer)
     actor = trainer.actor_params(state)
     results = []

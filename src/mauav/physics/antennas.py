@@ -65,6 +65,17 @@ class AntennaModel:
         zero = jnp.zeros((), jnp.float32)
         return zero, zero
 
+    def unit_pointing(self, theta_init: "jax.Array", phi_init: "jax.Array") -> "jax.Array":
+        """The pointing dimensions in [0, 1] [pointing_dims] of (theta_init, phi_init): :meth:`pointing` inverted.
+
+        Needed to turn a plan into agent actions (a steerable model must define it).
+        """
+        import jax.numpy as jnp
+
+        if self.steerable:
+            raise NotImplementedError(f"the {self.label} antenna model does not define unit_pointing")
+        return jnp.zeros((self.pointing_dims,), jnp.float32)
+
     def reorient(
         self,
         theta: "jax.Array",
@@ -101,6 +112,12 @@ class MovableAntenna(AntennaModel):
     def pointing(self, unit: "jax.Array") -> "tuple[jax.Array, jax.Array]":
         """theta_init = (pi/2) u_0 in [0, pi/2], phi_init = 2 pi u_1 in [0, 2 pi] (action (17))."""
         return HALF_PI * unit[0], TWO_PI * unit[1]
+
+    def unit_pointing(self, theta_init, phi_init):
+        import jax.numpy as jnp
+
+        theta = jnp.clip(jnp.asarray(theta_init, jnp.float32), 0.0, HALF_PI)
+        return jnp.stack([theta / HALF_PI, jnp.mod(jnp.asarray(phi_init, jnp.float32), TWO_PI) / TWO_PI])
 
     def reorient(self, theta, phi, served, theta0, phi0, config):
         """The configured serving order (docs/physics.md reading 6), eqs. (13)-(14).

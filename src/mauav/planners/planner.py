@@ -70,6 +70,8 @@ class PlannerOptions:
     keep: int = 24
     """Close-enough search: shortest distinct tours ranked by mission time (the best 3 are refined)."""
     seed: int = 0
+    margin_m: float = _MARGIN_M
+    """Visit points stay this far [m] inside the readable radius (at least the float32 guard, 2 mm)."""
 
     def resolved_time_limit(self, num_bds: int) -> float:
         return float(self.time_limit_s) if self.time_limit_s is not None else 1.0 + 0.1 * num_bds
@@ -184,6 +186,11 @@ def plan_mission(
             options.refine_passes,
         )
 
+    margin = max(float(options.margin_m), _MARGIN_M)
+    if not margin < radius:
+        raise ValueError(
+            f"margin_m = {options.margin_m} is invalid: allowed is less than the radius {radius:.3f} m"
+        )
     method = options.method if contiguous else "cover"
     if method == "cover":
         hover = cover()
@@ -191,7 +198,7 @@ def plan_mission(
         search = TourSearch(
             bd_xy,
             start,
-            radius - _MARGIN_M,
+            radius - margin,
             float(sc.side_m),
             options.window,
             seed=options.seed,
@@ -208,9 +215,7 @@ def plan_mission(
         candidates = []
         for n, tour in enumerate(ranked[:3]):
             share = (refine_until - time.perf_counter()) / max(3 - n, 1)
-            visits = model.refine(
-                tour.order, tour.visits_xy_m, radius - _MARGIN_M, time.perf_counter() + share
-            )
+            visits = model.refine(tour.order, tour.visits_xy_m, radius - margin, time.perf_counter() + share)
             candidates.append((model.mission_time(tour.order, visits), tour.order, visits))
         _, order, visits = min(candidates, key=lambda c: c[0])
         hover = _verified_hover_points(env, params, model, order, visits)

@@ -1,0 +1,74 @@
+"""Learning setups: named sets of MDP options and hyperparameters, applied before the user's ``--set``.
+
+- ``paper``: the paper's MDP (polar move (a_f, a_r), eqs. (16)-(19)) and plain
+  SAC (Algorithm 1) / AC: nothing changed.
+- ``guided`` (the default of ``mauav run``, ``train`` and ``reproduce``): the
+  agent names its hover point directly (``mdp.action = "target"``, for every
+  algorithm, so SAC against AC stays fair), and SAC learns from the planner's
+  mission on its layout: those transitions are half of every batch
+  (``sac.prior_data = "planner"``, RLPD-style), its actor is also pulled toward
+  the plan continued from each sampled state (``sac.bc_weight``) and its
+  critics have LayerNorm. AC stays a plain advantage actor-critic.
+
+docs/agents.md ("Study") has the measurements that chose them.
+"""
+
+import dataclasses
+
+SETUP_PAPER = "paper"
+
+
+@dataclasses.dataclass(frozen=True)
+class Setup:
+    """A named learning setup: ``--set`` overrides applied before the user's own."""
+
+    name: str
+    description: str
+    overrides: tuple[str, ...] = ()
+
+    def with_user_overrides(self, overrides: tuple[str, ...]) -> tuple[str, ...]:
+        """This setup's overrides, then ``overrides`` (which win)."""
+        return (*self.overrides, *overrides)
+
+
+SETUPS: dict[str, Setup] = {
+    "paper": Setup("paper", "the paper's MDP (polar moves) and plain SAC/AC"),
+    "guided": Setup(
+        "guided",
+        "target hover-point actions; SAC learns from the planner's mission (prior data, guide, LayerNorm)",
+        (
+            "mdp.action=target",
+            "sac.prior_data=planner",
+            "sac.bc_weight=100",
+            "sac.critic_layer_norm=true",
+            "sac.total_steps=100000",
+        ),
+    ),
+}
+DEFAULT_SETUP = "guided"
+
+
+def get_setup(name: str) -> Setup:
+    from mauav.config import ConfigError
+
+    if name not in SETUPS:
+        raise ConfigError(f"setup {name!r} is unknown: allowed is one of {', '.join(SETUPS)}")
+    return SETUPS[name]
+
+
+def apply_setup(setup: Setup, config, agent_sections: tuple[str, ...]):
+    """``config`` with the setup's scenario overrides, and the setup's hyperparameters by algorithm.
+
+    Returns ``(config, {algorithm: {field: raw value}})``; ``agent_sections`` are the
+    algorithm names (their ``--set`` sections).
+    """
+    from mauav.scenario_file import parse_overrides
+
+    scenario, agents = {}, {name: {} for name in agent_sections}
+    for key, value in parse_overrides(setup.overrides).items():
+        section, _, field = key.partition(".")
+        if section in agents:
+            agents[section][field] = value
+        else:
+            scenario[key] = value
+    return config.with_overrides(scenario), agents

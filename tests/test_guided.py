@@ -1,0 +1,127 @@
+"""Learning from the planner (docs/agents.md, study): prior transitions in the replay, a guide that
+continues the plan from any state, behaviour cloning toward it, and the prior data of a run on disk."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import hand_episodes as hand
+from mauav.agents.replay import PriorData, Replay
+from mauav.agents.sac import SACConfig
+from mauav.agents.train import make_train
+from mauav.cli import main
+from mauav.config import ConfigError
+from mauav.env import make_env
+from mauav.env.plan import make_plan_guide, plan_guide_data, plan_to_actions, plan_transitions
+from mauav.policy import LearnedPolicy
+
+
+def hand_prior(antenna="ma"):
+    config = hand.config(**{"mdp.action": "target", "mdp.max_steps": 10})
+    env, params = make_env(config, antenna, hand.layout())
+    plan = hand.MA_PLAN if antenna == "ma" else hand.FPA_PLAN
+    acts = plan_to_actions(env, params, plan)
+    data = plan_transitions(env, params, acts)
+    guide = make_plan_guide(env, params, plan_guide_data(env, params, acts))
+    transitions = Replay(**{k: jnp.asarray(v) for k, v in data.items()})
+    return env, params, PriorData(transitions, guide)
+
+
+def test_the_guide_follows_the_plan_and_returns_to_what_is_left():
+    _, _, prior = hand_prior("fpa")
+    obs = prior.transitions.obs
+    action, defined = prior.guide(obs)
+    np.testing.assert_allclose(np.asarray(action), np.asarray(prior.transitions.action), atol=1e-6)
+    assert bool(jnp.all(defined))
+    # BD A (the first plan point's) unread but B and C read, the UAV anywhere: back to A's point
+    off_plan = np.asarray(obs[-1]).copy()
+    off_plan[:2] = [0.9, 0.1]
+    off_plan[2:5] = [0.0, 1.0, 1.0]
+    back, _ = prior.guide(jnp.asarray(off_plan)[None])
+    np.testing.assert_allclose(np.asarray(back[0]), np.asarray(prior.transitions.action[0]), atol=1e-6)
+    done = off_plan.copy()
+    done[2:5] = 1.0
+    assert not bool(prior.guide(jnp.asarray(done)[None])[1][0])
+
+
+def test_guided_sac_imitates_the_plan_and_reads_every_bd():
+    env, params, prior = hand_prior("ma")
+    config = SACConfig(
+        total_steps=3000, num_envs=2, learning_starts=200, batch_size=64, buffer_size=3000,
+        hidden=(32, 32), updates_per_step=1.0, prior_data="planner", bc_weight=100.0,
+        critic_layer_norm=True,
+    )  # fmt: skip
+    trainer = make_train(config, env, params, log_interval_steps=1000, prior=prior)
+    state, _ = jax.jit(trainer.train)(jax.random.PRNGKey(0))
+    action = trainer.act(state.actor_params, prior.transitions.obs, None)
+    # within 0.5 m of the planned hover points (1 action unit = 100 m)
+    assert float(jnp.max(jnp.abs(action[:, :2] - prior.transitions.action[:, :2]))) < 5e-3
+    summary = LearnedPolicy("guided", trainer.act, state.actor_params).rollout(
+        env, params, jax.random.PRNGKey(0)
+    )[1]
+    assert summary.all_read and summary.steps == 2
+
+
+def test_prior_data_options_are_checked():
+    env, params, prior = hand_prior("ma")
+    with pytest.raises(ConfigError, match="needs the prior transitions"):
+        make_train(SACConfig(prior_data="planner"), env, params)
+    with pytest.raises(ConfigError, match=r"sac\.prior_data = 'none'"):
+        make_train(SACConfig(), env, params, prior=prior)
+    with pytest.raises(ConfigError, match="needs a guide"):
+        make_train(
+            SACConfig(prior_data="planner", bc_weight=1.0), env, params, prior=PriorData(prior.transitions)
+        )
+    with pytest.raises(ConfigError, match=r"sac\.prior_data = 'expert' is invalid: allowed is one of 'none'"):
+        SACConfig(prior_data="expert")
+    with pytest.raises(ConfigError, match=r"sac\.critic_layer_norm = 1 is invalid"):
+        SACConfig(critic_layer_norm=1)
+
+
+GUIDED = [
+    "--set", "scenario.num_bds=3", "--set", "mdp.action=target", "--set", "sac.num_envs=2",
+    "--set", "sac.learning_starts=200", "--set", "sac.buffer_size=2000", "--set", "sac.batch_size=32",
+    "--set", "sac.hidden=16,16", "--set", "sac.prior_data=planner", "--set", "sac.bc_weight=10",
+    "--log-interval", "400", "--quiet",
+]  # fmt: skip
+
+
+def test_a_run_keeps_its_prior_data_and_refuses_a_corrupt_one(tmp_path):
+    out = tmp_path / "guided"
+    train = lambda *extra: CliRunner().invoke(main, ["train", "--out", str(out), *GUIDED, *extra])  # noqa: E731
+    result = train("--steps", "400")
+    assert result.exit_code == 0, result.output
+    prior = json.loads((out / "prior.json").read_text())
+    assert prior["source"] == "planner" and prior["all_read"] and len(prior["reward"]) >= 1
+    before = (out / "prior.json").read_bytes()
+    result = train("--steps", "800", "--resume")
+    assert result.exit_code == 0, result.output
+    assert (out / "prior.json").read_bytes() == before  # the run keeps the data it started with
+    (out / "prior.json").write_text('{"obs": [[1, 2]]}')
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
+    assert result.exit_code != 0
+    assert "prior data" in result.output and len(result.output.strip().splitlines()) == 1
+    result = CliRunner().invoke(main, ["train", "--out", str(tmp_path / "r"), *GUIDED, "--random-layouts"])
+    assert result.exit_code != 0 and "needs a fixed layout" in result.output
+
+
+def test_setups_apply_before_the_users_overrides_and_the_cli_lists_them_all():
+    from mauav.cli.common import SETUP_NAMES
+    from mauav.config import preset
+    from mauav.experiments.main_job import main_jobs
+    from mauav.experiments.setups import SETUPS, apply_setup
+
+    assert {n: s.description for n, s in SETUPS.items()}.keys() == SETUP_NAMES.keys()
+    config, agents = apply_setup(SETUPS["guided"], preset("paper"), ("sac", "ac"))
+    assert config.mdp.action == "target" and agents["sac"]["prior_data"] == "planner" and agents["ac"] == {}
+    assert SETUPS["guided"].with_user_overrides(("mdp.action=polar",))[-1] == "mdp.action=polar"
+    jobs = main_jobs(preset("paper"))
+    learn = {j.method.label: j for j in jobs if j.kind == "learn"}
+    assert set(learn) == {"SAC + MA", "SAC + FPA", "SAC (paper) + MA", "SAC (paper) + FPA"}
+    assert learn["SAC + MA"].agent["prior_data"] == "planner"
+    assert learn["SAC (paper) + MA"].agent.get("prior_data") == "none"
+    assert learn["SAC (paper) + MA"].scenario["mdp"]["action"] == "polar"
