@@ -20,10 +20,10 @@ from mauav.env.plan import make_plan_guide, plan_guide_data, plan_to_actions, pl
 from mauav.policy import LearnedPolicy
 
 
-def hand_prior(antenna="ma"):
+def hand_prior(antenna="ma", plan=None):
     config = hand.config(**{"mdp.action": "target", "mdp.max_steps": 10})
     env, params = make_env(config, antenna, hand.layout())
-    plan = hand.MA_PLAN if antenna == "ma" else hand.FPA_PLAN
+    plan = plan or (hand.MA_PLAN if antenna == "ma" else hand.FPA_PLAN)
     acts = plan_to_actions(env, params, plan)
     data = plan_transitions(env, params, acts)
     guide = make_plan_guide(env, params, plan_guide_data(env, params, acts))
@@ -32,7 +32,8 @@ def hand_prior(antenna="ma"):
 
 
 def test_the_guide_follows_the_plan_and_returns_to_what_is_left():
-    _, _, prior = hand_prior("fpa")
+    # the FPA plan, its first point 2 m from BD A (60, 80) (still within the 7.17 m disc)
+    _, _, prior = hand_prior("fpa", [{"x_m": 62.0, "y_m": 80.0}, *hand.FPA_PLAN[1:]])
     obs = prior.transitions.obs
     action, defined = prior.guide(obs)
     np.testing.assert_allclose(np.asarray(action), np.asarray(prior.transitions.action), atol=1e-6)
@@ -43,6 +44,11 @@ def test_the_guide_follows_the_plan_and_returns_to_what_is_left():
     off_plan[2:5] = [0.0, 1.0, 1.0]
     back, _ = prior.guide(jnp.asarray(off_plan)[None])
     np.testing.assert_allclose(np.asarray(back[0]), np.asarray(prior.transitions.action[0]), atol=1e-6)
+    # near A's plan point (62, 80) but A unread (the point was missed): right above A instead
+    missed = off_plan.copy()
+    missed[:2] = [62.5 / 200.0, 80.0 / 200.0]
+    at_bd, _ = prior.guide(jnp.asarray(missed)[None])
+    np.testing.assert_allclose(np.asarray(at_bd[0, :2]) * 100.0 + 100.0, hand.BD_XY[0], atol=1e-3)
     done = off_plan.copy()
     done[2:5] = 1.0
     assert not bool(prior.guide(jnp.asarray(done)[None])[1][0])

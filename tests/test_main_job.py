@@ -16,6 +16,8 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
     assert set(results["methods"]) == {
         "SAC + MA",
         "SAC + FPA",
+        "SAC (paper) + MA",
+        "SAC (paper) + FPA",
         "planner + MA",
         "planner + FPA",
         "nearest neighbour + MA",
@@ -25,15 +27,17 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
         assert (out / name).is_file()
     page = (out / "mission.html").read_text()
     assert (
-        page.count('<path class="path" data-method=') == 5
+        page.count('<path class="path" data-method=') == 7
         and "(mission.html)" in (out / "REPORT.md").read_text()
     )
     viewed = CliRunner().invoke(main, ["view", str(out), "--out", str(tmp_path / "again.html")])
-    assert viewed.exit_code == 0 and "5 mission(s)" in viewed.output
+    assert viewed.exit_code == 0 and "7 mission(s)" in viewed.output
     checkpoints = sorted(out.glob("jobs/*/run/checkpoint.msgpack"))
-    assert len(checkpoints) == 2  # SAC + MA and SAC + FPA, run as the reproduction's jobs
+    assert len(checkpoints) == 4  # SAC + MA and SAC + FPA in both setups, run as the reproduction's jobs
+    assert len(sorted(out.glob("jobs/*/run/prior.json"))) == 2  # the guided runs' planner missions
     report = (out / "REPORT.md").read_text()
     assert "| planner + MA | yes |" in report and "lower bound (MA)" in report
+    assert results["methods"]["planner + MA"]["vs_planner"] == 1.0
     assert "SAC + FPA" in result.output
     # a second run finds the finished training runs and does not train again
     mtimes = [c.stat().st_mtime for c in checkpoints]

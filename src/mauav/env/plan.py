@@ -132,6 +132,10 @@ def _agent_step(env: DataCollectionEnv, state, action, params):
     return env.step_env(None, state, action, params)
 
 
+RECOVER_WITHIN_M = 2.0
+"""A plan guide that finds the UAV this close [m] to a plan point whose BD is unread sends it above the BD."""
+
+
 def plan_guide_data(env: DataCollectionEnv, params: EnvParams, actions: np.ndarray) -> dict[str, list]:
     """A plan's hover points, initial pointing and the BDs each reads in the plan's own rollout.
 
@@ -157,6 +161,8 @@ def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, 
     From an observed state the guide's action goes to the first hover point of the
     plan that reads a BD still unread there, with the plan's initial pointing, in
     the agent's action space (so off the plan it heads back to what is left of it);
+    from within ``RECOVER_WITHIN_M`` of that point (it was reached, but not close
+    enough) it goes right above the first such BD instead, pointing straight down;
     ``defined`` is False where every BD is read. It reads the position and the read
     flags from the observation (the first 2 + K values, in either observation mode).
     """
@@ -167,18 +173,25 @@ def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, 
     theta = jnp.asarray(guide["theta_init"], jnp.float32)
     phi = jnp.asarray(guide["phi_init"], jnp.float32)
 
+    bd_xy = jnp.asarray(params.layout.bd_xy_m, jnp.float32)
+
     def one(obs):
         here = obs[:2] * side
-        todo = jnp.any(serves & (obs[None, 2 : 2 + k] < 0.5), axis=-1)  # [H]
+        unread = obs[2 : 2 + k] < 0.5
+        todo = jnp.any(serves & unread[None], axis=-1)  # [H]
         i = jnp.argmax(todo)  # the first plan point with work left
-        delta = points[i] - here
+        # already there and a BD of it still unread (the point was missed): go right above that BD
+        stuck = jnp.hypot(*(points[i] - here)) < RECOVER_WITHIN_M
+        missed = bd_xy[jnp.argmax(serves[i] & unread)]
+        target = jnp.where(stuck, missed, points[i])
+        delta = target - here
         act = PhysicalAction(
             jnp.minimum(jnp.hypot(delta[0], delta[1]) / params.config.scenario.max_move_m, 1.0),
             jnp.mod(jnp.arctan2(delta[1], delta[0]), 2.0 * jnp.pi),
-            theta[i],
-            phi[i],
-            points[i, 0],
-            points[i, 1],
+            jnp.where(stuck, 0.5 * jnp.pi, theta[i]),  # straight down at the BD
+            jnp.where(stuck, 0.0, phi[i]),
+            target[0],
+            target[1],
         )
         return env.from_physical(act, params), jnp.any(todo)
 

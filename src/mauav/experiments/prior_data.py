@@ -22,6 +22,9 @@ from mauav.fileio import read_document, write_json_atomic
 from mauav.physics.link import coverage_radius_m
 
 PRIOR_FILE = "prior.json"
+PLAN_TIME_FACTOR = 3.0
+"""The prior mission's planner gets this many times its default search time: the learner copies
+the prior, so a tour the time-limited search left worse than usual costs every seed."""
 FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
 
 
@@ -46,7 +49,8 @@ def planner_transitions(env: DataCollectionEnv, params: EnvParams, margin_m: flo
             f"no prior data: the {env.antenna.label} can read no BD under this configuration"
         )
     margin = min(margin_m, 0.5 * radius)  # a small disc keeps half its radius
-    plan = plan_mission(config, params.layout, env.antenna, PlannerOptions(margin_m=margin))
+    limit = PLAN_TIME_FACTOR * PlannerOptions().resolved_time_limit(config.scenario.num_bds)
+    plan = plan_mission(config, params.layout, env.antenna, PlannerOptions(limit, margin_m=margin))
     actions = plan_to_actions(env, params, plan.steps())
     data = plan_transitions(env, params, actions)
     return {

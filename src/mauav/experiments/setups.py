@@ -7,8 +7,10 @@
   algorithm, so SAC against AC stays fair), and SAC learns from the planner's
   mission on its layout: those transitions are half of every batch
   (``sac.prior_data = "planner"``, RLPD-style), its actor is also pulled toward
-  the plan continued from each sampled state (``sac.bc_weight``) and its
-  critics have LayerNorm. AC stays a plain advantage actor-critic.
+  the plan continued from each sampled state (``sac.bc_weight``), its critics
+  have LayerNorm and its entropy target is -3 dim(A) (an exploration of about
+  a metre rather than ten, for discs of 7 m). AC stays a plain advantage
+  actor-critic.
 
 docs/agents.md ("Study") has the measurements that chose them.
 """
@@ -41,6 +43,7 @@ SETUPS: dict[str, Setup] = {
             "sac.prior_data=planner",
             "sac.bc_weight=100",
             "sac.critic_layer_norm=true",
+            "sac.target_entropy_scale=3",
             "sac.total_steps=100000",
         ),
     ),

@@ -192,10 +192,30 @@ def load_spec(out: Path) -> RunSpec:
         raise ConfigError(f"{str(path)!r} is corrupt: {err}") from None
 
 
+def _with_defaults(spec: RunSpec) -> dict[str, Any]:
+    """``spec`` as JSON with every agent and scenario field a later version added at its default
+    (so a run saved before a field existed still matches a request that leaves it at its default)."""
+    data = spec.to_json()
+    try:
+        algorithm = get_algorithm(spec.algo)
+        data["agent"] = {**algorithm.config_dict(algorithm.config_class()), **data["agent"]}
+    except (ConfigError, TypeError):
+        pass
+    try:
+        full = Config.from_dict(data["scenario"]).to_dict()
+        data["scenario"] = {s: {**full.get(s, {}), **data["scenario"].get(s, {})} for s in full}
+    except (ConfigError, TypeError, AttributeError):
+        pass
+    return data
+
+
 def spec_differences(saved: RunSpec, requested: RunSpec) -> list[str]:
-    """``"field: saved -> requested"`` for every field that differs (the agent's total_steps aside)."""
+    """``"field: saved -> requested"`` for every field that differs (the agent's total_steps aside).
+
+    A field missing from either (saved by an earlier version) counts as its default.
+    """
     out = []
-    a, b = saved.to_json(), requested.to_json()
+    a, b = _with_defaults(saved), _with_defaults(requested)
     for key in a:
         if key == "agent":
             agent_a = {k: v for k, v in a[key].items() if k != "total_steps"}
