@@ -32,8 +32,8 @@ def hand_prior(antenna="ma", plan=None):
 
 
 def test_the_guide_follows_the_plan_and_returns_to_what_is_left():
-    # the FPA plan, its first point 2 m from BD A (60, 80) (still within the 7.17 m disc)
-    _, _, prior = hand_prior("fpa", [{"x_m": 62.0, "y_m": 80.0}, *hand.FPA_PLAN[1:]])
+    # the FPA plan, its first point 5 m from BD A (60, 80) (still within the 7.17 m disc)
+    _, _, prior = hand_prior("fpa", [{"x_m": 65.0, "y_m": 80.0}, *hand.FPA_PLAN[1:]])
     obs = prior.transitions.obs
     action, defined = prior.guide(obs)
     np.testing.assert_allclose(np.asarray(action), np.asarray(prior.transitions.action), atol=1e-6)
@@ -44,11 +44,12 @@ def test_the_guide_follows_the_plan_and_returns_to_what_is_left():
     off_plan[2:5] = [0.0, 1.0, 1.0]
     back, _ = prior.guide(jnp.asarray(off_plan)[None])
     np.testing.assert_allclose(np.asarray(back[0]), np.asarray(prior.transitions.action[0]), atol=1e-6)
-    # near A's plan point (62, 80) but A unread (the point was missed): right above A instead
-    missed = off_plan.copy()
-    missed[:2] = [62.5 / 200.0, 80.0 / 200.0]
-    at_bd, _ = prior.guide(jnp.asarray(missed)[None])
-    np.testing.assert_allclose(np.asarray(at_bd[0, :2]) * 100.0 + 100.0, hand.BD_XY[0], atol=1e-3)
+    # near A's plan point (65, 80) but A unread (the point was missed): 3 m towards A, then above A
+    for here, expect in (((65.5, 80.0), (62.0, 80.0)), ((62.3, 80.0), (60.0, 80.0))):
+        missed = off_plan.copy()
+        missed[:2] = np.asarray(here) / 200.0
+        step, _ = prior.guide(jnp.asarray(missed)[None])
+        np.testing.assert_allclose(np.asarray(step[0, :2]) * 100.0 + 100.0, expect, atol=1e-3)
     done = off_plan.copy()
     done[2:5] = 1.0
     assert not bool(prior.guide(jnp.asarray(done)[None])[1][0])

@@ -132,8 +132,10 @@ def _agent_step(env: DataCollectionEnv, state, action, params):
     return env.step_env(None, state, action, params)
 
 
-RECOVER_WITHIN_M = 2.0
-"""A plan guide that finds the UAV this close [m] to a plan point whose BD is unread sends it above the BD."""
+RECOVER_WITHIN_M = 1.5
+"""A plan guide that finds the UAV this close [m] to a plan point whose BD is unread (missed by a little)
+sends it ``RECOVER_STEP_M`` towards that BD, and from this close to there right above the BD."""
+RECOVER_STEP_M = 3.0
 
 
 def plan_guide_data(env: DataCollectionEnv, params: EnvParams, actions: np.ndarray) -> dict[str, list]:
@@ -162,7 +164,9 @@ def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, 
     plan that reads a BD still unread there, with the plan's initial pointing, in
     the agent's action space (so off the plan it heads back to what is left of it);
     from within ``RECOVER_WITHIN_M`` of that point (it was reached, but not close
-    enough) it goes right above the first such BD instead, pointing straight down;
+    enough) it goes ``RECOVER_STEP_M`` towards the first such BD, and from there
+    right above it, pointing straight down (the step keeps the guide nearly
+    continuous for the MA's large discs);
     ``defined`` is False where every BD is read. It reads the position and the read
     flags from the observation (the first 2 + K values, in either observation mode).
     """
@@ -180,16 +184,22 @@ def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, 
         unread = obs[2 : 2 + k] < 0.5
         todo = jnp.any(serves & unread[None], axis=-1)  # [H]
         i = jnp.argmax(todo)  # the first plan point with work left
-        # already there and a BD of it still unread (the point was missed): go right above that BD
-        stuck = jnp.hypot(*(points[i] - here)) < RECOVER_WITHIN_M
+        # reached but a BD of it still unread (missed by a little): first RECOVER_STEP_M towards
+        # that BD, and from there right above it
         missed = bd_xy[jnp.argmax(serves[i] & unread)]
-        target = jnp.where(stuck, missed, points[i])
+        towards = missed - points[i]
+        gap = jnp.hypot(towards[0], towards[1])
+        step = points[i] + towards * jnp.minimum(1.0, RECOVER_STEP_M / jnp.maximum(gap, 1e-6))
+        at_point = jnp.hypot(*(points[i] - here)) < RECOVER_WITHIN_M
+        at_step = jnp.hypot(*(step - here)) < RECOVER_WITHIN_M
+        stuck = at_point | at_step
+        target = jnp.where(at_step, missed, jnp.where(at_point, step, points[i]))
         delta = target - here
         act = PhysicalAction(
             jnp.minimum(jnp.hypot(delta[0], delta[1]) / params.config.scenario.max_move_m, 1.0),
             jnp.mod(jnp.arctan2(delta[1], delta[0]), 2.0 * jnp.pi),
-            jnp.where(stuck, 0.5 * jnp.pi, theta[i]),  # straight down at the BD
-            jnp.where(stuck, 0.0, phi[i]),
+            jnp.where(at_step, 0.5 * jnp.pi, theta[i]),  # straight down above the BD
+            jnp.where(at_step, 0.0, phi[i]),
             target[0],
             target[1],
         )
