@@ -88,7 +88,7 @@ class SACConfig:
     """'none', or 'planner': the planner's mission on the training layout as fixed prior transitions."""
     prior_fraction: float = 0.5
     """Share of each batch drawn from the prior data (RLPD's symmetric sampling: 0.5)."""
-    prior_margin_m: float = 1.0
+    prior_margin_m: float = 0.5
     """The prior mission's visit points stay this far [m] inside the readable discs, so that a policy
     within this of them still reads every BD."""
     bc_weight: float = 0.0

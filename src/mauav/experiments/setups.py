@@ -41,7 +41,7 @@ SETUPS: dict[str, Setup] = {
         (
             "mdp.action=target",
             "sac.prior_data=planner",
-            "sac.bc_weight=100",
+            "sac.bc_weight=1000",
             "sac.critic_layer_norm=true",
             "sac.target_entropy_scale=3",
             "sac.total_steps=100000",
