@@ -132,3 +132,45 @@ def test_setups_apply_before_the_users_overrides_and_the_cli_lists_them_all():
     assert learn["SAC + MA"].agent["prior_data"] == "planner"
     assert learn["SAC (paper) + MA"].agent.get("prior_data") == "none"
     assert learn["SAC (paper) + MA"].scenario["mdp"]["action"] == "polar"
+
+
+def test_idle_observation_counts_steps_that_read_nothing_and_the_guide_recovers_by_it():
+    config = hand.config(**{"mdp.action": "target", "mdp.observe_idle": True})
+    env, params = make_env(config, "fpa", hand.layout())
+    obs, state = env.reset(jax.random.PRNGKey(0), params)
+    assert obs.shape == (env.obs_dim,) == (3 * 3 + 3,) and float(obs[-1]) == 0.0
+    nowhere = env.from_physical(env.to_physical(jnp.array([-1.0, -1.0]), state, params), params)
+    seen = []
+    for _ in range(4):
+        obs, state, *_ = env.step_env(None, state, nowhere, params)
+        seen.append(float(obs[-1]))
+    np.testing.assert_allclose(seen, [1 / 3, 2 / 3, 1.0, 1.0], atol=1e-6)
+    with pytest.raises(ValueError, match="observe_idle"):
+        make_env(hand.config(), "fpa", hand.layout())[0].make_params(config, hand.layout())
+    # the guide reads the idle count: after one miss 3 m towards the BD, after two right above it
+    plan = [{"x_m": 65.0, "y_m": 80.0}, *hand.FPA_PLAN[1:]]
+    acts = plan_to_actions(env, params, plan)
+    guide = make_plan_guide(env, params, plan_guide_data(env, params, acts))
+    start = np.asarray(env.reset(jax.random.PRNGKey(0), params)[0])
+    for idle, expect in ((0, (65.0, 80.0)), (1, (62.0, 80.0)), (2, (60.0, 80.0))):
+        probe = start.copy()
+        probe[:2] = [100.0 / 200.0, 20.0 / 200.0]  # anywhere: the count decides
+        probe[-1] = idle / 3
+        action, _ = guide(jnp.asarray(probe)[None])
+        np.testing.assert_allclose(np.asarray(action[0, :2]) * 100.0 + 100.0, expect, atol=1e-3)
+
+
+def test_a_checkpoint_saved_before_the_idle_counter_still_loads(tmp_path):
+    from flax import serialization
+
+    from mauav.experiments.checkpoint import load_checkpoint, save_checkpoint
+
+    env, params, prior = hand_prior("ma")
+    trainer = make_train(SACConfig(total_steps=8, num_envs=2, buffer_size=8), env, params)
+    state = trainer.init(jax.random.PRNGKey(0))
+    old = serialization.to_state_dict(state)
+    del old["env_state"]["idle_steps"]  # as written by mauav 0.1.0
+    save_checkpoint(tmp_path / "old.msgpack", old, {"spec": {}})
+    loaded, _ = load_checkpoint(tmp_path / "old.msgpack", state)
+    np.testing.assert_array_equal(np.asarray(loaded.env_state.idle_steps), np.zeros(2))
+    np.testing.assert_array_equal(np.asarray(loaded.env_state.uav_xy_m), np.asarray(state.env_state.uav_xy_m))

@@ -139,6 +139,7 @@ OPTION_VALUES: dict[str, dict[str, tuple[Any, ...]]] = {
         "move_mode": ("clip", "reject"),
         "observation": ("paper", "relative"),
         "action": ("polar", "target"),
+        "observe_idle": (False, True),
     },
 }
 """Allowed values of every option (the readings of docs/physics.md), by section and field."""
@@ -364,7 +365,7 @@ class MDPParams(_Section):
     """Reward and episode settings of the MDP (Sec. III-B, Table I, docs/physics.md readings 9-11)."""
 
     _SECTION = "mdp"
-    _META = ("move_mode", "max_steps", "observation", "action")
+    _META = ("move_mode", "max_steps", "observation", "action", "observe_idle")
 
     reward_per_bd: float = 50.0
     """r_bs [s]: reward per BD read in a step (Table I)."""
@@ -383,6 +384,9 @@ class MDPParams(_Section):
     """'polar': the paper's move (a_f, a_r) of eq. (17)-(18) (reading 9); 'target': the first two action
     values are the hover point (x, y) / L itself, reached exactly (a_f and a_r follow from it;
     docs/agents.md, study)."""
+    observe_idle: bool = False
+    """Append one observation value: the consecutive steps that read no BD, min(n, 3) / 3 (0 in the paper's
+    observation, which has no memory: a deterministic policy that misses a BD may repeat the miss forever)."""
     shaping: float = 0.0
     """w [-] of the potential-based shaping gamma Phi(s') - Phi(s), Phi = -w (distance to the nearest
     unread BD) / v_u [s]; 0 (default) is the paper's reward (Ng et al. 1999: the optimal policy is unchanged)."""

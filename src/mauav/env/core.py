@@ -43,6 +43,8 @@ from mauav.physics.geometry import (
 )
 
 TWO_PI = 2.0 * jnp.pi
+IDLE_CAP = 3
+"""With ``mdp.observe_idle`` the observation's last value is min(idle steps, IDLE_CAP) / IDLE_CAP."""
 
 
 @struct.dataclass
@@ -67,6 +69,7 @@ class EnvState:
     energy_j: jax.Array  # [4] flight, hover, comm, MA energy so far [J]
     hover_points: jax.Array  # number of steps that read at least one BD
     battery_empty: jax.Array  # bool: C6 violated (only when a battery is set)
+    idle_steps: jax.Array  # consecutive steps (up to now) that read no BD
 
 
 class PhysicalAction(struct.PyTreeNode):
@@ -96,17 +99,22 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             the MA's action is (a_f, a_r, theta_init, phi_init), the FPA's (a_f, a_r).
     """
 
-    def __init__(self, num_bds: int = 20, antenna: "str | AntennaModel" = DEFAULT_ANTENNA) -> None:
+    def __init__(
+        self, num_bds: int = 20, antenna: "str | AntennaModel" = DEFAULT_ANTENNA, observe_idle: bool = False
+    ) -> None:
         super().__init__()
         if not isinstance(num_bds, int) or num_bds < 1:
             raise ValueError(f"num_bds = {num_bds!r} is invalid: allowed is an integer >= 1")
         self.num_bds = num_bds
         self.antenna: AntennaModel = get_antenna(antenna)
+        self.observe_idle = bool(observe_idle)
 
     # ------------------------------------------------------------------ params
     @property
     def default_params(self) -> EnvParams:
-        config = preset("paper").with_overrides({"scenario.num_bds": self.num_bds})
+        config = preset("paper").with_overrides(
+            {"scenario.num_bds": self.num_bds, "mdp.observe_idle": self.observe_idle}
+        )
         return self.make_params(config)
 
     def make_params(
@@ -120,6 +128,11 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         if config.scenario.num_bds != self.num_bds:
             raise ValueError(
                 f"scenario.num_bds = {config.scenario.num_bds} but this environment was built for K = {self.num_bds}"
+            )
+        if config.mdp.observe_idle != self.observe_idle:
+            raise ValueError(
+                f"mdp.observe_idle = {config.mdp.observe_idle} but this environment was built with "
+                f"observe_idle = {self.observe_idle} (build both with make_env)"
             )
         if layout is None:
             layout = layout_from_seed(layout_seed, config.scenario)
@@ -136,7 +149,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
 
     @property
     def obs_dim(self) -> int:
-        return 3 * self.num_bds + 2
+        return 3 * self.num_bds + 2 + self.observe_idle
 
     def action_space(self, params: EnvParams | None = None) -> spaces.Box:
         return spaces.Box(-1.0, 1.0, (self.action_dim,), jnp.float32)
@@ -160,6 +173,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             energy_j=jnp.zeros(4, jnp.float32),
             hover_points=jnp.zeros((), jnp.int32),
             battery_empty=jnp.zeros((), bool),
+            idle_steps=jnp.zeros((), jnp.int32),
         )
         return self.get_obs(state, params), state
 
@@ -264,6 +278,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             energy_j=energy_so_far,
             hover_points=state.hover_points + (n_served > 0).astype(jnp.int32),
             battery_empty=battery_empty,
+            idle_steps=jnp.where(n_served > 0, 0, state.idle_steps + 1),
         )
         terminated = all_read | battery_empty
         info = {
@@ -286,7 +301,7 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             "episode_energy_j": jnp.sum(energy_so_far),
             "episode_bds_read": jnp.sum(read),
         }
-        obs = self._observation(new_xy, read, phi, d_h, cfg)
+        obs = self._observation(new_xy, read, phi, d_h, cfg, new_state.idle_steps)
         return obs, new_state, reward.astype(jnp.float32), terminated, info
 
     def link_state(
@@ -326,17 +341,18 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         bd = state.layout.bd_xy_m
         phi = azimuth_rad(state.uav_xy_m, bd)
         d_h = horizontal_distance_m(state.uav_xy_m, bd)
-        return self._observation(state.uav_xy_m, state.read, phi, d_h, params.config)
+        return self._observation(state.uav_xy_m, state.read, phi, d_h, params.config, state.idle_steps)
 
     @staticmethod
-    def _observation(xy_m, read, phi, d_h, cfg) -> jax.Array:
+    def _observation(xy_m, read, phi, d_h, cfg, idle_steps) -> jax.Array:
         sc = cfg.scenario
         head = [xy_m / sc.side_m, read.astype(jnp.float32)]
+        tail = [jnp.minimum(idle_steps, IDLE_CAP)[None] / IDLE_CAP] if cfg.mdp.observe_idle else []
         if cfg.mdp.observation == "relative":
             scale = d_h / sc.max_move_m
-            obs = jnp.concatenate([*head, scale * jnp.cos(phi), scale * jnp.sin(phi)])
+            obs = jnp.concatenate([*head, scale * jnp.cos(phi), scale * jnp.sin(phi), *tail])
             return jnp.clip(obs, -1.0, 1.0).astype(jnp.float32)
-        obs = jnp.concatenate([*head, phi / TWO_PI, d_h / sc.max_move_m])
+        obs = jnp.concatenate([*head, phi / TWO_PI, d_h / sc.max_move_m, *tail])
         return jnp.clip(obs, 0.0, 1.0).astype(jnp.float32)
 
     @staticmethod
@@ -364,5 +380,5 @@ def make_env(
     K comes from ``config.scenario.num_bds``. The layout is ``layout``, else the
     layout of ``layout_seed``; with ``random_layouts`` every episode draws its own.
     """
-    env = DataCollectionEnv(config.scenario.num_bds, antenna)
+    env = DataCollectionEnv(config.scenario.num_bds, antenna, config.mdp.observe_idle)
     return env, env.make_params(config, layout, layout_seed, random_layouts)

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import ConfigError
-from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
+from mauav.env.core import IDLE_CAP, DataCollectionEnv, EnvParams, PhysicalAction
 from mauav.fileio import read_document
 
 
@@ -163,10 +163,11 @@ def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, 
     From an observed state the guide's action goes to the first hover point of the
     plan that reads a BD still unread there, with the plan's initial pointing, in
     the agent's action space (so off the plan it heads back to what is left of it);
-    from within ``RECOVER_WITHIN_M`` of that point (it was reached, but not close
-    enough) it goes ``RECOVER_STEP_M`` towards the first such BD, and from there
-    right above it, pointing straight down (the step keeps the guide nearly
-    continuous for the MA's large discs);
+    after a step that read nothing (with ``mdp.observe_idle``; otherwise: from
+    within ``RECOVER_WITHIN_M`` of that point) it goes ``RECOVER_STEP_M`` towards
+    the first such BD, and after a second one right above it, pointing straight
+    down (the short step keeps the guide nearly continuous for the MA's large
+    discs);
     ``defined`` is False where every BD is read. It reads the position and the read
     flags from the observation (the first 2 + K values, in either observation mode).
     """
@@ -190,9 +191,12 @@ def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, 
         towards = missed - points[i]
         gap = jnp.hypot(towards[0], towards[1])
         step = points[i] + towards * jnp.minimum(1.0, RECOVER_STEP_M / jnp.maximum(gap, 1e-6))
-        at_point = jnp.hypot(*(points[i] - here)) < RECOVER_WITHIN_M
-        at_step = jnp.hypot(*(step - here)) < RECOVER_WITHIN_M
-        stuck = at_point | at_step
+        if env.observe_idle:  # the steps since the last read say how far the recovery has got
+            idle = jnp.round(obs[-1] * IDLE_CAP)
+            at_point, at_step = idle == 1, idle >= 2
+        else:  # only the position can tell
+            at_point = jnp.hypot(*(points[i] - here)) < RECOVER_WITHIN_M
+            at_step = jnp.hypot(*(step - here)) < RECOVER_WITHIN_M
         target = jnp.where(at_step, missed, jnp.where(at_point, step, points[i]))
         delta = target - here
         act = PhysicalAction(

@@ -83,10 +83,30 @@ def _read(path: str | os.PathLike[str], with_state: bool = True) -> tuple[dict[s
     return meta, state
 
 
+ADDED_FIELDS = ("idle_steps",)
+"""State fields added after checkpoint format v2 (mauav 0.1.0): a checkpoint without one gets the
+template's (initial) value, so runs saved before keep loading."""
+
+
+def _with_new_fields(template: Any, raw: Any) -> Any:
+    """``raw`` with each of ``ADDED_FIELDS`` that the template has and ``raw`` lacks taken from the template."""
+    if not isinstance(template, dict) or not isinstance(raw, dict):
+        return raw
+    out = {
+        key: _with_new_fields(template[key], value) if key in template else value
+        for key, value in raw.items()
+    }
+    for key in ADDED_FIELDS:
+        if key in template and key not in raw:
+            out[key] = template[key]
+    return out
+
+
 def load_checkpoint(path: str | os.PathLike[str], template: Any) -> tuple[Any, dict[str, Any]]:
     """Restore a state shaped like ``template`` and the metadata; mismatches raise CheckpointError."""
     meta, raw = _read(path)
     try:
+        raw = _with_new_fields(serialization.to_state_dict(template), raw)
         state = serialization.from_state_dict(template, raw)
     except (KeyError, ValueError, TypeError) as err:
         raise CheckpointError(f"checkpoint {str(path)!r} does not match this run: {err}") from None

@@ -2,9 +2,10 @@
 
 - ``paper``: the paper's MDP (polar move (a_f, a_r), eqs. (16)-(19)) and plain
   SAC (Algorithm 1) / AC: nothing changed.
-- ``guided`` (the default of ``mauav run``, ``train`` and ``reproduce``): the
-  agent names its hover point directly (``mdp.action = "target"``, for every
-  algorithm, so SAC against AC stays fair), and SAC learns from the planner's
+- ``guided`` (the default of ``mauav run`` and ``reproduce``): the agent names
+  its hover point directly (``mdp.action = "target"``) and sees how many steps
+  in a row read nothing (``mdp.observe_idle``), for every algorithm, so SAC
+  against AC stays fair; and SAC learns from the planner's
   mission on its layout: those transitions are half of every batch
   (``sac.prior_data = "planner"``, RLPD-style), its actor is also pulled toward
   the plan continued from each sampled state (``sac.bc_weight``), its critics
@@ -40,6 +41,7 @@ SETUPS: dict[str, Setup] = {
         "target hover-point actions; SAC learns from the planner's mission (prior data, guide, LayerNorm)",
         (
             "mdp.action=target",
+            "mdp.observe_idle=true",
             "sac.prior_data=planner",
             "sac.bc_weight=1000",
             "sac.critic_layer_norm=true",
