@@ -165,7 +165,7 @@ def test_a_checkpoint_saved_before_the_idle_counter_still_loads(tmp_path):
 
     from mauav.experiments.checkpoint import load_checkpoint, save_checkpoint
 
-    env, params, prior = hand_prior("ma")
+    env, params, _ = hand_prior("ma")
     trainer = make_train(SACConfig(total_steps=8, num_envs=2, buffer_size=8), env, params)
     state = trainer.init(jax.random.PRNGKey(0))
     old = serialization.to_state_dict(state)
