@@ -30,9 +30,28 @@ def test_jobs_are_keyed_by_their_resolved_config():
     )
 
 
+def test_the_default_reproduction_trains_in_the_guided_setup():
+    from mauav.experiments.reproduce import DEFAULT_SETUP
+
+    assert DEFAULT_SETUP == "guided"
+    jobs = experiment_jobs("trajectories", BUDGETS["tiny"], setup=DEFAULT_SETUP)["K=20 L=200"]
+    learn = {(j.algo, j.antenna): j for j in jobs if j.kind == "learn"}
+    assert all(
+        j.scenario["mdp"]["action"] == "target" and j.scenario["mdp"]["observe_idle"] for j in learn.values()
+    )
+    assert learn["sac", "ma"].agent["prior_data"] == "planner" and "prior_data" not in learn["ac", "ma"].agent
+    assert learn["sac", "ma"].agent["total_steps"] == BUDGETS["tiny"].steps["sac"]  # the budget decides
+    plans = [j for j in jobs if j.kind == "plan"]
+    assert all(j.scenario["mdp"]["action"] == "polar" for j in plans)  # shared by both setups
+
+
+# the sweep machinery in the paper setup: the guided runs' prior data is tested in test_main_job.py
+SWEEP = ["reproduce", "trajectories", "--tiny", "--setup", "paper"]
+
+
 def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     out = tmp_path / "rep"
-    result = CliRunner().invoke(main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet"])
+    result = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
     assert result.exit_code == 0, result.output
     assert "6 job(s) run" in result.output and "0 failed" in result.output
     report = (out / "REPORT.md").read_text()
@@ -44,16 +63,14 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     assert viewed.exit_code == 0 and "6 mission(s)" in viewed.output, viewed.output
     assert (out / "mission.html").read_text().count('<path class="path" data-method=') == 6
     # a rerun skips every finished job
-    again = CliRunner().invoke(main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet"])
+    again = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
     assert "0 job(s) run" in again.output
     # drop two results (an interrupted sweep) and let Ray (a local instance) finish them
     manifest = json.loads((out / "manifest.json").read_text())
     jobs = [Job(**j) for j in manifest["experiments"]["trajectories"]["K=20 L=200"]]
     for job in (jobs[-2], jobs[-1]):  # the MA and FPA planners (Ray workers need no training compile)
         result_path(out, job).unlink()
-    ray_run = CliRunner().invoke(
-        main, ["reproduce", "trajectories", "--tiny", "--out", str(out), "--quiet", "--engine", "ray"]
-    )
+    ray_run = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet", "--engine", "ray"])
     assert ray_run.exit_code == 0, ray_run.output
     assert "2 job(s) run" in ray_run.output and "0 failed" in ray_run.output
     assert all(result_path(out, j).is_file() for j in jobs)
