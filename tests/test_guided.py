@@ -117,12 +117,13 @@ def test_a_run_keeps_its_prior_data_and_refuses_a_corrupt_one(tmp_path):
 
 
 def test_setups_apply_before_the_users_overrides_and_the_cli_lists_them_all():
-    from mauav.cli.common import SETUP_NAMES
+    from mauav.cli.train import train_command
     from mauav.config import preset
     from mauav.experiments.main_job import main_jobs
     from mauav.experiments.setups import SETUPS, apply_setup
 
-    assert {n: s.description for n, s in SETUPS.items()}.keys() == SETUP_NAMES.keys()
+    (option,) = [p for p in train_command.params if p.name == "setup"]
+    assert list(option.type.choices) == list(SETUPS) and option.default == "paper"
     config, agents = apply_setup(SETUPS["guided"], preset("paper"), ("sac", "ac"))
     assert config.mdp.action == "target" and agents["sac"]["prior_data"] == "planner" and agents["ac"] == {}
     assert SETUPS["guided"].with_user_overrides(("mdp.action=polar",))[-1] == "mdp.action=polar"

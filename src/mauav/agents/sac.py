@@ -162,7 +162,6 @@ class SACState:
     key: jax.Array
     env_steps: jax.Array  # environment steps taken so far (all envs)
     prior: Replay | None = None  # the fixed prior transitions (reward scaled), with prior_data
-    prior_size: jax.Array | None = None  # how many of them are real (the rest is padding)
 
 
 def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None):
@@ -182,8 +181,7 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
         raise ConfigError(f"sac.bc_weight = {config.bc_weight} needs a guide in the prior data")
     guide = prior.guide if use_prior else None
     if use_prior:
-        num_prior = prior.transitions.capacity
-        prior = prior.transitions.replace(reward=prior.transitions.reward * config.reward_scale)
+        scaled_prior = prior.transitions.replace(reward=prior.transitions.reward * config.reward_scale)
         prior_batch = min(config.batch_size - 1, max(1, round(config.prior_fraction * config.batch_size)))
     actor = GaussianActor(config.hidden, act_dim)
     critic = TwinCritic(config.hidden, config.critic_layer_norm)
@@ -216,8 +214,7 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
             episodes=episode_stats_init(n),
             key=key,
             env_steps=jnp.zeros((), jnp.int32),
-            prior=prior if use_prior else None,
-            prior_size=jnp.asarray(num_prior, jnp.int32) if use_prior else None,
+            prior=scaled_prior if use_prior else None,
         )
 
     def sample(ts: SACState, replay: Replay, size: jax.Array, key: jax.Array):
@@ -225,7 +222,7 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
         if not use_prior:
             return replay_sample(replay, size, key, config.batch_size)
         k_prior, k_online = jax.random.split(key)
-        prior = replay_sample(ts.prior, ts.prior_size, k_prior, prior_batch)
+        prior = replay_sample(ts.prior, ts.prior.capacity, k_prior, prior_batch)
         online = replay_sample(replay, size, k_online, config.batch_size - prior_batch)
         return tuple(jnp.concatenate([p, o]) for p, o in zip(prior, online, strict=True))
 

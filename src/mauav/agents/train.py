@@ -61,8 +61,8 @@ def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000, pr
     """Build the trainer of ``config`` (any registered algorithm's config) for ``env`` with ``env_params``.
 
     ``config.total_steps`` must be a whole number of iterations (the configs check it).
-    ``prior``: fixed prior transitions (a :class:`~mauav.agents.replay.Replay`), for an
-    algorithm whose config asks for them.
+    ``prior``: fixed prior transitions and a guide (a :class:`~mauav.agents.replay.PriorData`),
+    for an algorithm whose config asks for them.
     """
     extra = {} if prior is None else {"prior": prior}
     init, iteration, act = algorithm_of(config).make(config, env, env_params, **extra)

@@ -17,6 +17,7 @@ import click
 
 from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
+from mauav.experiments.setups import SETUPS
 from mauav.fileio import ensure_writable_dir, write_json_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.scenario_file import load_scenario
@@ -121,8 +122,6 @@ def config_options(
                             f"--set {item!r}: hyperparameters apply to `mauav train` and `mauav run` only"
                         )
             if setup_default is not None:
-                from mauav.experiments.setups import SETUPS
-
                 overrides = SETUPS[kwargs["setup"]].with_user_overrides(overrides)
             try:
                 config, extras = load_scenario(config_file, overrides, preset_name, algorithm_names())
@@ -137,19 +136,12 @@ def config_options(
     return decorate
 
 
-SETUP_NAMES = {
-    "paper": "the paper's MDP (polar moves) and plain SAC/AC",
-    "guided": "target hover-point actions, and SAC learns from the planner's mission",
-}
-"""The learning setups of ``experiments/setups.py`` (names only: help stays light; a test keeps them equal)."""
-
-
 def setup_option(default: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--setup NAME``: a learning setup (its overrides come after --config and before --set)."""
-    listing = "; ".join(f"{name}: {text}" for name, text in SETUP_NAMES.items())
+    listing = "; ".join(f"{name}: {setup.description}" for name, setup in SETUPS.items())
     return click.option(
         "--setup",
-        type=click.Choice(list(SETUP_NAMES)),
+        type=click.Choice(list(SETUPS)),
         default=default,
         show_default=True,
         help=f"Learning setup ({listing}), applied after --config and before --set (docs/agents.md).",

@@ -88,6 +88,14 @@ class PhysicalAction(struct.PyTreeNode):
     target_y_m: jax.Array = struct.field(default_factory=lambda: jnp.float32(jnp.nan))
 
 
+def move_to(here_xy_m, target_xy_m, theta_init, phi_init, config: Config) -> PhysicalAction:
+    """The action that flies from ``here_xy_m`` exactly to ``target_xy_m`` [m] (a_f, a_r describe the move)."""
+    delta = target_xy_m - here_xy_m
+    a_f = jnp.minimum(jnp.hypot(delta[0], delta[1]) / config.scenario.max_move_m, 1.0)
+    a_r = jnp.mod(jnp.arctan2(delta[1], delta[0]), TWO_PI)
+    return PhysicalAction(a_f, a_r, theta_init, phi_init, target_xy_m[0], target_xy_m[1])
+
+
 class DataCollectionEnv(Environment[EnvState, EnvParams]):
     """The UAV with one antenna model collecting data from K backscatter devices.
 
@@ -194,12 +202,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             return PhysicalAction(unit[0], TWO_PI * unit[1], theta_init, phi_init)
         if state is None:
             raise ValueError('mdp.action = "target" needs the state to map an action')
-        sc = params.config.scenario
-        target = unit[:2] * sc.side_m
-        delta = target - state.uav_xy_m
-        a_f = jnp.minimum(jnp.hypot(delta[0], delta[1]) / sc.max_move_m, 1.0)
-        a_r = jnp.mod(jnp.arctan2(delta[1], delta[0]), TWO_PI)
-        return PhysicalAction(a_f, a_r, theta_init, phi_init, target[0], target[1])
+        target = unit[:2] * params.config.scenario.side_m
+        return move_to(state.uav_xy_m, target, theta_init, phi_init, params.config)
 
     def from_physical(self, act: PhysicalAction, params: EnvParams) -> jax.Array:
         """The agent action in [-1, 1]^d of a physical action (the inverse of :meth:`to_physical`).

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import ConfigError
-from mauav.env.core import IDLE_CAP, DataCollectionEnv, EnvParams, PhysicalAction
+from mauav.env.core import IDLE_CAP, DataCollectionEnv, EnvParams, PhysicalAction, move_to
 from mauav.fileio import read_document
 
 
@@ -198,14 +198,12 @@ def make_plan_guide(env: DataCollectionEnv, params: EnvParams, guide: dict[str, 
             at_point = jnp.hypot(*(points[i] - here)) < RECOVER_WITHIN_M
             at_step = jnp.hypot(*(step - here)) < RECOVER_WITHIN_M
         target = jnp.where(at_step, missed, jnp.where(at_point, step, points[i]))
-        delta = target - here
-        act = PhysicalAction(
-            jnp.minimum(jnp.hypot(delta[0], delta[1]) / params.config.scenario.max_move_m, 1.0),
-            jnp.mod(jnp.arctan2(delta[1], delta[0]), 2.0 * jnp.pi),
+        act = move_to(
+            here,
+            target,
             jnp.where(at_step, 0.5 * jnp.pi, theta[i]),  # straight down above the BD
             jnp.where(at_step, 0.0, phi[i]),
-            target[0],
-            target[1],
+            params.config,
         )
         return env.from_physical(act, params), jnp.any(todo)
 

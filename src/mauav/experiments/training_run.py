@@ -357,9 +357,7 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
     _env, params, trainer = build(spec, layout, out)
     if resume:
         if spec.agent["total_steps"] != saved.agent["total_steps"]:
-            saved_trainer = build(saved, layout, out)[
-                2
-            ]  # the saved run's windows, to see whether it can grow
+            _, _, saved_trainer = build(saved, layout, out)  # its windows: can the run grow?
             done_w = int(meta["windows_done"])
             if saved_trainer.tail_steps and done_w >= saved_trainer.total_windows:
                 raise ConfigError(
@@ -369,7 +367,6 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
                 )
             write_json_atomic(out / "run.json", spec.to_json())
     else:
-        out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "run.json", spec.to_json())
         write_text_atomic(out / "config.toml", dumps_toml(spec.config()))
         if not spec.random_layouts:
