@@ -175,3 +175,58 @@ def test_a_checkpoint_saved_before_the_idle_counter_still_loads(tmp_path):
     loaded, _ = load_checkpoint(tmp_path / "old.msgpack", state)
     np.testing.assert_array_equal(np.asarray(loaded.env_state.idle_steps), np.zeros(2))
     np.testing.assert_array_equal(np.asarray(loaded.env_state.uav_xy_m), np.asarray(state.env_state.uav_xy_m))
+
+
+def _worst_case_over_misses(env, params, actions, radius_m):
+    """Per step: (the served set is the same at every miss of radius_m, the worst step time [s])."""
+    from mauav.env.core import PhysicalAction
+    from mauav.env.robust_plan import _misses
+
+    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+    rows = []
+    for act in actions:
+        sets, times = [], []
+        for miss in _misses(radius_m):
+            moved = np.array(act)
+            moved[4:6] += miss
+            _, _, _, _, info = env.jit_step_physical(state, PhysicalAction(*map(jnp.float32, moved)), params)
+            sets.append(np.asarray(info["served"]))
+            times.append(float(info["fly_time_s"] + info["ma_time_s"] + info["read_time_s"]))
+        rows.append((all((s == sets[0]).all() for s in sets), max(times)))
+        _, state, *_ = env.jit_step_physical(state, PhysicalAction(*map(jnp.float32, act)), params)
+    return rows
+
+
+def test_robust_hover_points_read_the_same_bds_when_missed_and_avoid_the_azimuth_cut():
+    from mauav.env.robust_plan import robust_actions
+
+    # MA: the hand plan's first point has B due east (azimuth 0, the MA starting there): a miss
+    # northwards puts B just below 2 pi, nearly a full extra turn (no wrap-around)
+    config = hand.config(**{"mdp.action": "target"})
+    env, params = make_env(config, "ma", hand.layout())
+    acts = plan_to_actions(env, params, hand.MA_PLAN)
+    before = _worst_case_over_misses(env, params, acts, 0.5)
+    robust = robust_actions(env, params, acts, 0.5)
+    after = _worst_case_over_misses(env, params, robust, 0.5)
+    assert before[0][1] > 10.6 + 1.0 + 0.9  # flight, the turn from B to A, and the cut's extra half turn
+    assert all(same for same, _ in after)
+    assert after[0][1] < before[0][1] - 1.0
+    assert np.hypot(*(robust[0, 4:6] - acts[0, 4:6])) <= 3.0 + 1e-6  # moved at most SEARCH_M
+    # FPA: a point 7.0 m from A (disc 7.17 m) moves to where a 0.5 m miss still reads A
+    env, params = make_env(config, "fpa", hand.layout())
+    acts = plan_to_actions(env, params, [{"x_m": 67.0, "y_m": 80.0}, *hand.FPA_PLAN[1:]])
+    assert not _worst_case_over_misses(env, params, acts, 0.5)[0][0]
+    robust = robust_actions(env, params, acts, 0.5)
+    assert all(same for same, _ in _worst_case_over_misses(env, params, robust, 0.5))
+    assert 6.0 < np.hypot(*(robust[0, 4:6] - hand.BD_XY[0])) <= 7.17 - 0.5  # inside, not much further in
+    np.testing.assert_array_equal(robust_actions(env, params, acts, 0.0), acts)  # radius 0: as planned
+
+
+def test_the_learning_rate_falls_linearly_to_its_final_fraction():
+    config = SACConfig(total_steps=10_000, num_envs=4, learning_starts=1000, final_lr_fraction=0.1)
+    assert config.total_updates == (2500 - 249) * config.updates_per_iteration
+    schedule = config.learning_rate(3e-4)
+    np.testing.assert_allclose([schedule(0), schedule(config.total_updates)], [3e-4, 3e-5], rtol=1e-6)
+    assert SACConfig().learning_rate(3e-4) == 3e-4  # constant by default (the paper's)
+    with pytest.raises(ConfigError, match=r"sac\.final_lr_fraction = 2 is invalid"):
+        SACConfig(final_lr_fraction=2)

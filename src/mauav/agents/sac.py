@@ -91,6 +91,12 @@ class SACConfig:
     prior_margin_m: float = 0.5
     """The prior mission's visit points stay this far [m] inside the readable discs, so that a policy
     within this of them still reads every BD."""
+    prior_robust_m: float = 0.0
+    """The prior mission's hover points are moved (within 3 m) to where a miss of up to this [m] reads the
+    same BDs at least worst-case cost (0: as planned)."""
+    final_lr_fraction: float = 1.0
+    """The actor's and critics' learning rates fall linearly over the run's updates to this fraction of
+    ``actor_lr`` and ``critic_lr`` (1: constant, the paper's)."""
     bc_weight: float = 0.0
     """Weight of the behaviour-cloning term E_s[|tanh(mu(s)) - a_guide(s)|^2] in the actor loss, a_guide the
     prior data's guide (the planner's plan continued from s), over every sampled state s."""
@@ -123,6 +129,8 @@ class SACConfig:
                 "prior_fraction": number(0, 1, low_open=True),
                 "prior_margin_m": number(0, 100),
                 "bc_weight": number(0, 1e6),
+                "final_lr_fraction": number(0, 1),
+                "prior_robust_m": number(0, 10),
             },
         )
         if self.total_steps % self.num_envs:
@@ -142,6 +150,18 @@ class SACConfig:
     def steps_per_iteration(self) -> int:
         """Environment steps (all parallel envs) of one iteration."""
         return self.num_envs
+
+    @property
+    def total_updates(self) -> int:
+        """Gradient updates of a whole run (the iterations from the first update on)."""
+        first = -(-max(self.learning_starts, self.batch_size) // self.num_envs) - 1
+        return max(1, (self.total_steps // self.num_envs - max(first, 0)) * self.updates_per_iteration)
+
+    def learning_rate(self, lr: float) -> "float | optax.Schedule":
+        """``lr``, or its linear fall to ``final_lr_fraction`` of it over :attr:`total_updates`."""
+        if self.final_lr_fraction == 1.0:
+            return lr
+        return optax.linear_schedule(lr, lr * self.final_lr_fraction, self.total_updates)
 
 
 @struct.dataclass
@@ -185,8 +205,8 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
         prior_batch = min(config.batch_size - 1, max(1, round(config.prior_fraction * config.batch_size)))
     actor = GaussianActor(config.hidden, act_dim)
     critic = TwinCritic(config.hidden, config.critic_layer_norm)
-    actor_tx = optax.adam(config.actor_lr)
-    critic_tx = optax.adam(config.critic_lr)
+    actor_tx = optax.adam(config.learning_rate(config.actor_lr))
+    critic_tx = optax.adam(config.learning_rate(config.critic_lr))
     alpha_tx = optax.adam(config.alpha_lr)
     target_entropy = (
         -config.target_entropy_scale * act_dim if config.target_entropy is None else config.target_entropy

@@ -18,6 +18,7 @@ import numpy as np
 from mauav.config import ConfigError
 from mauav.env import DataCollectionEnv, EnvParams
 from mauav.env.plan import make_plan_guide, plan_guide_data, plan_to_actions, plan_transitions
+from mauav.env.robust_plan import robust_actions
 from mauav.fileio import read_document, write_json_atomic
 from mauav.physics.link import coverage_radius_m
 
@@ -37,9 +38,12 @@ def uses_prior(agent_config: Any) -> bool:
     return getattr(agent_config, "prior_data", "none") != "none"
 
 
-def planner_transitions(env: DataCollectionEnv, params: EnvParams, margin_m: float) -> dict[str, Any]:
-    """The planner's mission on ``params``' layout (visit points ``margin_m`` inside the readable discs)
-    as agent transitions, its guide, and what it achieved."""
+def planner_transitions(
+    env: DataCollectionEnv, params: EnvParams, margin_m: float, robust_m: float = 0.0
+) -> dict[str, Any]:
+    """The planner's mission on ``params``' layout (visit points ``margin_m`` inside the readable discs,
+    then moved where misses of up to ``robust_m`` read the same BDs: ``env.robust_plan``) as agent
+    transitions, its guide, and what it achieved."""
     from mauav.planners import PlannerOptions, plan_mission
 
     config = params.config
@@ -51,25 +55,28 @@ def planner_transitions(env: DataCollectionEnv, params: EnvParams, margin_m: flo
     margin = min(margin_m, 0.5 * radius)  # a small disc keeps half its radius
     limit = PLAN_TIME_FACTOR * PlannerOptions().resolved_time_limit(config.scenario.num_bds)
     plan = plan_mission(config, params.layout, env.antenna, PlannerOptions(limit, margin_m=margin))
-    actions = plan_to_actions(env, params, plan.steps())
+    actions = robust_actions(env, params, plan_to_actions(env, params, plan.steps()), robust_m)
     data = plan_transitions(env, params, actions)
     return {
         "guide": plan_guide_data(env, params, actions),
         "source": "planner",
         "margin_m": margin,
+        "robust_m": robust_m,
         "all_read": bool(data["terminated"][-1]) if len(data["terminated"]) else False,
         "episode_return": float(np.sum(data["reward"])),
         **{name: data[name].tolist() for name in FIELDS},
     }
 
 
-def load_or_make_prior(out: Path | None, env: DataCollectionEnv, params: EnvParams, margin_m: float):
+def load_or_make_prior(
+    out: Path | None, env: DataCollectionEnv, params: EnvParams, margin_m: float, robust_m: float = 0.0
+):
     """The run's prior data: read from ``out/prior.json``, else planned (and saved there if ``out``)."""
     path = None if out is None else Path(out) / PRIOR_FILE
     if path is not None and path.is_file():
         doc = read_document(path, "prior data file", PriorDataError)
     else:
-        doc = planner_transitions(env, params, margin_m)
+        doc = planner_transitions(env, params, margin_m, robust_m)
         if path is not None:
             write_json_atomic(path, doc)
     return prior_replay(doc, env, params, path)

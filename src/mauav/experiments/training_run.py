@@ -99,7 +99,7 @@ def build(
     if uses_prior(agent):
         if spec.random_layouts:
             raise ConfigError(f"{spec.algo}.prior_data = {agent.prior_data!r} needs a fixed layout")
-        prior = load_or_make_prior(out, env, params, agent.prior_margin_m)
+        prior = load_or_make_prior(out, env, params, agent.prior_margin_m, agent.prior_robust_m)
     trainer = make_train(agent, env, params, spec.log_interval_steps, prior=prior)
     return env, params, trainer
 
