@@ -10,8 +10,11 @@
   (``sac.prior_data = "planner"``, RLPD-style), its actor is also pulled toward
   the plan continued from each sampled state (``sac.bc_weight``), its critics
   have LayerNorm and its entropy target is -3 dim(A) (an exploration of about
-  a metre rather than ten, for discs of 7 m). AC stays a plain advantage
-  actor-critic.
+  a metre rather than ten, for discs of 7 m); the plan's hover points are moved
+  to where a miss of up to 0.75 m reads the same BDs (``sac.prior_robust_m``) and
+  the learning rates fall to a tenth by the end (``sac.final_lr_fraction``), so
+  that the copy is precise and a small slip costs nothing. AC stays a plain
+  advantage actor-critic.
 
 docs/agents.md ("Study") has the measurements that chose them.
 """
@@ -38,7 +41,7 @@ SETUPS: dict[str, Setup] = {
     "paper": Setup("paper", "the paper's MDP (polar moves) and plain SAC/AC"),
     "guided": Setup(
         "guided",
-        "target hover-point actions; SAC learns from the planner's mission (prior data, guide, LayerNorm)",
+        "target hover-point actions; SAC learns from the planner's robust mission (prior data, guide, LayerNorm)",
         (
             "mdp.action=target",
             "mdp.observe_idle=true",
@@ -46,6 +49,9 @@ SETUPS: dict[str, Setup] = {
             "sac.bc_weight=1000",
             "sac.critic_layer_norm=true",
             "sac.target_entropy_scale=3",
+            "sac.prior_margin_m=0",
+            "sac.prior_robust_m=0.75",
+            "sac.final_lr_fraction=0.1",
             "sac.total_steps=100000",
         ),
     ),
