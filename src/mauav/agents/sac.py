@@ -19,7 +19,9 @@ batch is drawn (symmetric sampling as in RLPD, Ball et al. 2023); a
 behaviour-cloning term  bc_weight E_s[|tanh(mu(s)) - a_guide(s)|^2]  added to the
 actor loss over every sampled state s (as in TD3+BC, Fujimoto and Gu 2021, with
 the demonstrator queried at the agent's own states as in DAgger, Ross et al.
-2011); LayerNorm in the critics.
+2011); LayerNorm in the critics; learning rates of the actor and critics that
+fall linearly to ``final_lr_fraction`` of their start over the run (a precise
+deterministic policy at the end).
 """
 
 import dataclasses
