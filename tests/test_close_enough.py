@@ -98,7 +98,7 @@ def fly(config, layout, antenna, plan):
 
 
 @pytest.mark.parametrize("antenna", ["ma", "fpa"])
-@pytest.mark.parametrize("k", [3, 5, 6])
+@pytest.mark.parametrize("k", [3, 5, pytest.param(6, marks=pytest.mark.slow)])  # 6: the same check, larger
 def test_planner_matches_exhaustive_search_on_tiny_instances(antenna, k):
     rng = np.random.default_rng(10 + k)
     config = preset("paper").with_overrides({"scenario.num_bds": k})
