@@ -154,10 +154,16 @@ class SACConfig:
         return self.num_envs
 
     @property
+    def first_update_iteration(self) -> int:
+        """The first iteration that updates: the one after which ``max(learning_starts, batch_size)``
+        environment steps have been taken."""
+        return -(-max(self.learning_starts, self.batch_size) // self.num_envs) - 1
+
+    @property
     def total_updates(self) -> int:
         """Gradient updates of a whole run (the iterations from the first update on)."""
-        first = -(-max(self.learning_starts, self.batch_size) // self.num_envs) - 1
-        return max(1, (self.total_steps // self.num_envs - max(first, 0)) * self.updates_per_iteration)
+        iterations = self.total_steps // self.num_envs - self.first_update_iteration
+        return max(1, iterations * self.updates_per_iteration)
 
     def learning_rate(self, lr: float) -> "float | optax.Schedule":
         """``lr``, or its linear fall to ``final_lr_fraction`` of it over :attr:`total_updates`."""
@@ -347,7 +353,7 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
             learner, losses = jax.lax.scan(lambda lr, k: update(lr, replay, size, k), learner, keys)
             return learner, jnp.mean(losses, axis=0)
 
-        ready = steps_before + n >= max(config.learning_starts, config.batch_size)
+        ready = t >= config.first_update_iteration
         learner, losses = jax.lax.cond(ready, learn, lambda lr: (lr, jnp.zeros(3)), learner)
         ts = learner.replace(replay=replay, env_state=env_state)
         metrics = finished.with_learner(jnp.concatenate([losses, jnp.exp(ts.log_alpha)[None]]), ready)

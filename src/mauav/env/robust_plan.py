@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
+from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction, move_to
 
 SEARCH_M = 3.0
 """How far [m] a hover point may move."""
@@ -48,7 +48,8 @@ def _misses(radius_m: float) -> np.ndarray:
 
 @partial(jax.jit, static_argnames=("env",))
 def _candidates(env: DataCollectionEnv, state, points, aim, misses, next_xy, has_next, params: EnvParams):
-    """For each candidate point [C, 2]: (served sets [C, M, K], worst step + next flight time [C])."""
+    """For each candidate point [C, 2]: (served sets [C, M, K], worst step + next flight time [C],
+    the MA's initial pointing there: theta [C], phi [C])."""
     sc = params.config.scenario
 
     def pointing(point):
@@ -69,7 +70,7 @@ def _candidates(env: DataCollectionEnv, state, points, aim, misses, next_xy, has
             return info["served"], step_s + onward_s
 
         served, cost = jax.vmap(miss)(misses)
-        return served, jnp.max(cost)
+        return served, jnp.max(cost), theta0, phi0
 
     return jax.vmap(one)(points)
 
@@ -109,7 +110,9 @@ def robust_actions(
             has_next = i + 1 < len(actions)
             next_xy = jnp.asarray(actions[i + 1, 4:6] if has_next else act[4:6])
             points = here + offsets
-            sets, cost = _candidates(env, state, points, jnp.int32(aim), misses, next_xy, has_next, params)
+            sets, cost, theta0, phi0 = _candidates(
+                env, state, points, jnp.int32(aim), misses, next_xy, has_next, params
+            )
             keeps = np.all(np.asarray(sets) == served[None, None], axis=(1, 2))
             inside = np.all(
                 (np.asarray(points) >= 0) & (np.asarray(points) <= params.config.scenario.side_m), 1
@@ -117,15 +120,12 @@ def robust_actions(
             ok = keeps & inside
             if ok.any():
                 best = int(np.flatnonzero(ok)[np.argmin(np.asarray(cost)[ok])])
-                point = np.asarray(points[best])
-                _, theta, phi, _ = env.link_state(state, jnp.asarray(point), params)
-                if aim >= 0:  # re-aimed at the same BD
-                    act[2], act[3] = float(theta[aim]), float(phi[aim])
-                act[4], act[5] = point
-                d = point - np.asarray(state.uav_xy_m)
-                act[0] = min(float(np.hypot(*d)) / params.config.scenario.max_move_m, 1.0)
-                act[1] = float(np.arctan2(d[1], d[0]) % (2 * np.pi))
-                actions[i] = act
+                # the MA re-aimed at the BD the plan aimed at (straight down, or no pointing, stays)
+                pointing = (theta0[best], phi0[best]) if aim >= 0 else (act[2], act[3])
+                moved = move_to(state.uav_xy_m, points[best], *pointing, params.config)
+                actions[i] = [
+                    moved.a_f, moved.a_r, moved.theta_init, moved.phi_init, moved.target_x_m, moved.target_y_m
+                ]  # fmt: skip
         phys = PhysicalAction(*(jnp.float32(v) for v in actions[i]))
         _, state, _, terminated, _ = env.jit_step_physical(state, phys, params)
         if bool(terminated):
