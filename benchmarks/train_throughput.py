@@ -40,6 +40,7 @@ from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
 from mauav.config import preset
 from mauav.env import make_env
+from mauav.experiments.jobs import SINGLE_THREAD_XLA_FLAGS
 
 WARMUP = 1000
 
@@ -76,7 +77,7 @@ def pinned_processes_steps_per_s(steps: int) -> float:
         "import sys; sys.path.insert(0, 'benchmarks'); import train_throughput as t; "
         f"print(t.our_sac_steps_per_s((64, 64), {steps}))"
     )
-    env = dict(os.environ, XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
+    env = dict(os.environ, XLA_FLAGS=SINGLE_THREAD_XLA_FLAGS)
     procs = [
         subprocess.Popen(
             ["taskset", "-c", str(c), sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env

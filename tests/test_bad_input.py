@@ -164,3 +164,167 @@ def test_unknown_viewer_source_and_job_kind(tmp_path):
     one_line_error(["view", tmp_path / "nothing"], "does not exist")
     with pytest.raises(ValueError, match="job kind"):
         Job("fly", "ma", {}, 0)
+
+
+# ---------------------------------------------------------------- second round: results that were silently wrong
+def plan_file(tmp_path, doc, name="plan.json"):
+    return write(tmp_path / name, json.dumps(doc))
+
+
+@pytest.mark.parametrize(
+    ("doc", "needle"),
+    [
+        ([{"x_m": "10", "y_m": 10}], "'x_m' = '10' is not a number"),  # was coerced to 10.0
+        ([{"x_m": True, "y_m": 10}], "'x_m' = True is not a number"),  # was 1.0
+        ([{"x_m": 10, "y_m": 10, "z_m": 3}], "unknown key(s) 'z_m'"),  # was ignored
+        ({"antenna": "xyz", "steps": [{"x_m": 10, "y_m": 10}]}, "antenna = 'xyz' is invalid"),
+        ({"steps": [{"x_m": 10, "y_m": 10}], "speed": 3}, "unknown key(s) 'speed'"),
+        ([{"x_m": 10, "y_m": 10, "a_f": 0.5}], "give one"),
+    ],
+)
+def test_plan_files_are_read_strictly(tmp_path, doc, needle):
+    one_line_error(["simulate", "--plan", plan_file(tmp_path, doc), "--layout-seed", "0"], needle)
+
+
+def test_a_plans_antenna_is_honoured_and_a_conflict_refused(tmp_path):
+    path = plan_file(tmp_path, {"antenna": "fpa", "steps": [{"x_m": 100.0, "y_m": 100.0}]})
+    result = CliRunner().invoke(main, ["simulate", "--plan", str(path), "--layout-seed", "0"])
+    assert result.exit_code == 0, result.output
+    assert "(FPA, 1 steps)" in result.output  # was simulated as the MA
+    one_line_error(
+        ["simulate", "--plan", path, "--layout-seed", "0", "--antenna", "ma"], "made for the 'fpa' antenna"
+    )
+
+
+def test_a_plan_longer_than_an_episode_is_refused_up_front(tmp_path):
+    path = plan_file(tmp_path, [{"a_f": 0.1, "a_r": 0.0}] * 6)
+    one_line_error(
+        ["simulate", "--plan", path, "--layout-seed", "0", "--set", "mdp.max_steps=5"],
+        "has 6 steps, more than mdp.max_steps = 5",
+    )
+
+
+def test_a_bad_hyperparameter_is_refused_whatever_else_is_given(tmp_path):
+    # was accepted when --steps replaced it before it was checked
+    one_line_error(
+        ["train", "--set", "sac.total_steps=true", "--steps", "400", "--out", tmp_path / "x"],
+        "sac.total_steps",
+    )
+
+
+def test_a_log_interval_that_is_not_whole_iterations_is_refused(tmp_path):
+    # was run as every 4 steps while run.json recorded 3
+    one_line_error(
+        [
+            "train",
+            "--set",
+            "sac.num_envs=4",
+            "--log-interval",
+            "3",
+            "--steps",
+            "400",
+            "--out",
+            tmp_path / "x",
+        ],
+        "--log-interval = 3 is invalid",
+        "multiple of 4",
+    )
+    assert not (tmp_path / "x" / "run.json").exists()
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["train", "--out", ""],  # wrote the run into the current directory
+        ["view", "runs/x", "--out", ""],  # was an OSError
+        ["view", ""],
+        ["plan", "--layout-seed", "0", "--save-plan", ""],
+        ["simulate", "--plan", "", "--layout-seed", "0"],
+    ],
+)
+def test_an_empty_path_is_a_usage_error(args):
+    one_line_error(args, "an empty path")
+
+
+def minimal_mission(**changes):
+    trajectory = {
+        "positions_m": [[0.0, 0.0], [10.0, 10.0]],
+        "served": [[True]],
+        "bd_xy_m": [[12.0, 10.0]],
+        "distance_m": [14.1],
+        "fly_time_s": [1.4],
+        "ma_time_s": [0.0],
+        "read_time_s": [0.1],
+        "energy_j": [[1.0, 2.0, 0.1, 0.0]],
+    }
+    return {"antenna": "ma", "method": "hand", "trajectory": trajectory | changes}
+
+
+def test_view_refuses_to_write_over_its_input(tmp_path):
+    source = plan_file(tmp_path, minimal_mission(), "mission.json")
+    before = source.read_text()
+    one_line_error(["view", source, "--out", source], "is the input")
+    assert source.read_text() == before
+
+
+def test_outputs_that_are_devices_and_inputs_that_are_not_files(tmp_path):
+    plan = plan_file(tmp_path, [{"x_m": 10.0, "y_m": 10.0}])
+    if os.path.exists("/dev/full"):
+        one_line_error(
+            ["simulate", "--plan", plan, "--layout-seed", "0", "--save-trajectory", "/dev/full"],
+            "character device",
+        )
+        assert os.path.exists("/dev/full") and not os.path.isfile("/dev/full")  # was replaced by JSON
+    one_line_error(["simulate", "--plan", "/dev/null", "--layout-seed", "0"], "is a character device")
+    loop = tmp_path / "loop"
+    os.symlink(tmp_path / "loop2", loop)
+    os.symlink(loop, tmp_path / "loop2")
+    one_line_error(["simulate", "--plan", loop, "--layout-seed", "0"], "symbolic link loop")
+    one_line_error(["plan", "--layout-seed", "0", "--save-plan", tmp_path], "is a directory")
+    one_line_error(["view", "/dev/null"], "character device")
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"positions_m": [[0.0, 0.0], [float("nan"), 10.0]]}, "non-finite"),  # the page was dead
+        ({"positions_m": [[0.0, 0.0], [1e308, 10.0]]}, "beyond"),
+        ({"bd_xy_m": [[1e308, 10.0]]}, "'bd_xy_m' holds"),
+        ({"positions_m": []}, "'positions_m' must be a non-empty list"),  # was an IndexError
+        ({"served": [True]}, "'served' has shape [1], expected [1, 1]"),  # "cannot reshape array ..."
+        ({"bd_xy_m": [[12.0, 10.0, 3.0]]}, "'bd_xy_m' must be a list of [x, y]"),  # "too many values ..."
+        ({"energy_j": [[1.0, 2.0]]}, "'energy_j' has shape"),
+        ({"fly_time_s": [1.0, 2.0]}, "'fly_time_s' has shape"),
+    ],
+)
+def test_viewer_input_that_cannot_be_drawn(tmp_path, changes, needle):
+    source = plan_file(tmp_path, minimal_mission(**changes), "mission.json")
+    one_line_error(["view", source, "--out", tmp_path / "page.html"], needle)
+    assert not (tmp_path / "page.html").exists()
+
+
+USAGE_ERRORS = [
+    ["plan", "--layout-seed", "0", "--time-limit", "nan"],  # took 12 s: JAX loaded first
+    ["plan", "--layout-seed", "0", "--bound-time", "-1"],
+    ["train", "--seeds", "0"],
+    ["run", "--sac-steps", "0"],
+    ["link-budget", "--set", "scenario.side_m=-1"],
+    ["view", ""],
+]
+
+
+def test_usage_errors_answer_before_the_numeric_stack_loads():
+    import subprocess
+    import sys
+
+    script = (
+        "import sys\nfrom mauav.cli import main\nimport json\n"
+        "for args in json.loads(sys.argv[1]):\n"
+        "    try:\n        main(args)\n    except SystemExit as e:\n        assert e.code == 2, (args, e.code)\n"
+        "    assert 'jax' not in sys.modules, args\n"
+        "print('ok')\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script, json.dumps(USAGE_ERRORS)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]

@@ -70,6 +70,14 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     jobs = [Job(**j) for j in manifest["experiments"]["trajectories"]["K=20 L=200"]]
     for job in (jobs[-2], jobs[-1]):  # the MA and FPA planners (Ray workers need no training compile)
         result_path(out, job).unlink()
+    # a partial sweep says so in every output built from it (it used to look whole)
+    partial = CliRunner().invoke(main, ["figures", "--from", str(out)])
+    assert partial.exit_code == 0, partial.output
+    assert "partial results: 2 job(s) have no result yet" in (out / "REPORT.md").read_text()
+    assert json.loads((out / "summary.json").read_text())["missing_jobs"] == [j.label() for j in jobs[-2:]]
+    viewed = CliRunner().invoke(main, ["view", str(out)])
+    assert viewed.exit_code == 0 and "warning: partial results" in viewed.output, viewed.output
+    assert '<p class="warning">partial results: 2 job(s)' in (out / "mission.html").read_text()
     ray_run = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet", "--engine", "ray"])
     assert ray_run.exit_code == 0, ray_run.output
     assert "2 job(s) run" in ray_run.output and "0 failed" in ray_run.output

@@ -128,7 +128,9 @@ def test_a_checkpoint_of_another_run_or_with_flipped_bytes_is_refused(run_dir, t
     assert train(other, "--steps", "800", "--seed-base", "7").exit_code == 0
     out = copy_run(run_dir, tmp_path)
     shutil.copy(other / "checkpoint.msgpack", out / "checkpoint.msgpack")
-    with pytest.raises(CheckpointError, match=r"belongs to another run \(seed_base: 0 -> 7\)|seed_base"):
+    with pytest.raises(
+        CheckpointError, match=r"belongs to another run than its run\.json \(seed_base: 7 -> 0\)"
+    ):
         evaluate_run(out)
     result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
     assert result.exit_code != 0 and "another run" in result.output
@@ -336,3 +338,159 @@ def _state(pid):
         return open(f"/proc/{pid}/stat").read().split(")")[-1].split()[0]
     except OSError:
         return "X"
+
+
+# ---------------------------------------------------------------- second round
+def test_a_run_shorter_than_one_log_window_is_not_extended_into_nothing(tmp_path):
+    out = tmp_path / "short"
+    assert train(out, "--steps", "200").exit_code == 0  # one window of 200, shorter than the 400 interval
+    result = train(out, "--resume", "--steps", "400")
+    # it used to print "400 env steps per seed" and train nothing (metrics kept one row at 200)
+    assert result.exit_code != 0 and "short last log window (200 steps)" in result.output, result.output
+    assert [r["env_steps"] for r in rows(out)] == [200]
+    assert json.loads((out / "run.json").read_text())["agent"]["total_steps"] == 200
+
+
+def test_a_checkpoint_differing_only_in_length_or_antenna_is_refused_everywhere(run_dir, tmp_path):
+    longer = tmp_path / "longer"
+    assert train(longer, "--steps", "1200").exit_code == 0
+    out = copy_run(run_dir, tmp_path)
+    shutil.copy(longer / "checkpoint.msgpack", out / "checkpoint.msgpack")  # the same run but 1200 steps
+    for args in (["evaluate", "--run", str(out)], ["train", "--out", str(out), *BASE, "--resume"]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code != 0, result.output
+        assert "sac.total_steps: 1200 -> 800" in result.output and len(result.output.splitlines()) == 1
+    fpa = tmp_path / "fpa"
+    assert train(fpa, "--steps", "800", "--antenna", "fpa").exit_code == 0
+    out = copy_run(run_dir, tmp_path, "with-fpa")
+    shutil.copy(fpa / "checkpoint.msgpack", out / "checkpoint.msgpack")
+    result = train(out, "--resume")  # used to say the run was complete
+    assert result.exit_code != 0 and "antenna: 'fpa' -> 'ma'" in result.output, result.output
+
+
+def test_evaluating_an_unfinished_run_records_and_says_its_steps(run_dir, tmp_path):
+    spec = training_run.load_spec(run_dir)
+    longer = training_run.RunSpec(**{**spec.to_json(), "agent": {**spec.agent, "total_steps": 1600}})
+    out = tmp_path / "half"
+    train_run(longer, out, progress=False, stop_after_windows=1)  # stops as an interruption would
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    assert "stopped early" in result.output and "400 of 1600 env steps" in result.output
+    saved = json.loads((out / "evaluation.json").read_text())["seed0"]["checkpoint"]
+    assert saved == {"env_steps": 400, "total_steps": 1600, "complete": False}
+    with directory_lock(out, "training run"):  # as a training process holds it
+        result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
+    assert result.exit_code == 0 and "is still training" in result.output, result.output
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(run_dir)])
+    assert result.exit_code == 0 and "warning" not in result.output
+    report = json.loads((run_dir / "evaluation.json").read_text())
+    assert report["seed0"]["checkpoint"] == {"env_steps": 800, "total_steps": 800, "complete": True}
+
+
+def test_huge_finite_losses_stop_the_run_and_a_run_that_never_updates_warns(run_dir, tmp_path):
+    spec = training_run.load_spec(run_dir)
+    trainer = training_run.build(spec)[2]
+    n = len(spec.algorithm.metric_names)
+    learner = np.zeros((1, 1, n), np.float32)
+    learner[0, 0, 0] = 1e19  # finite, and far past any meaningful loss
+    metrics = IterationMetrics(*(np.ones((1, 1)),) * 6, learner=learner, learned=np.ones((1, 1)))
+    with pytest.raises(TrainingDiverged, match=r"critic_loss of seed 0 reached 1e\+19, beyond 1e\+10"):
+        check_finite(metrics, 0, trainer, spec)
+    learner[0, 0, 0] = 0.9 * training_run.LOSS_BOUND
+    check_finite(metrics, 0, trainer, spec)  # below the bound: a run goes on
+    result = train(tmp_path / "idle", "--steps", "200", "--set", "sac.learning_starts=5000")
+    assert result.exit_code == 0, result.output
+    assert "warning: this run never updates its networks" in result.output
+    assert "never updates" not in train(tmp_path / "busy", "--steps", "400").output
+
+
+def test_a_seed_count_beyond_memory_is_refused_before_anything_runs(tmp_path):
+    result = train(tmp_path / "many", "--steps", "400", "--seeds", "100000")
+    assert result.exit_code != 0 and "--seeds = 100000 needs about" in result.output, result.output
+    assert "GiB available" in result.output and not (tmp_path / "many" / "checkpoint.msgpack").exists()
+
+
+AS_IN_A_TERMINAL = "import runpy, signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+"""A child's first line: Ctrl-C as in a terminal (a test runner started in the background ignores
+SIGINT, and a Python started so never turns it into KeyboardInterrupt)."""
+
+
+def test_ctrl_c_is_a_clean_stop_at_any_moment(tmp_path):
+    """SIGINT to a real `mauav train` process, at three moments (loading, compiling, training): each
+    time one line on what was saved, a normal exit status, and never a C++ abort (it was exit 134)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    for n, delay in enumerate((1.0, 4.0, 8.0)):
+        out = tmp_path / f"run{n}"
+        cmd = [
+            sys.executable,
+            "-c",
+            AS_IN_A_TERMINAL + "runpy.run_module('mauav.cli.main', run_name='__main__')",
+        ]
+        cmd += ["train", "--out", str(out), *BASE, "--steps", "200000"]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=120)
+        text = stdout + stderr
+        assert proc.returncode in (1, 2), (delay, proc.returncode, text[-1500:])
+        assert "pure virtual" not in text and "Traceback" not in text, text[-1500:]
+        assert "interrupted" in text or "Aborted" not in text, text[-1500:]
+        if (out / "checkpoint.msgpack").exists():
+            assert "rerun with --resume" in text
+
+
+def test_the_exit_of_a_finished_command_ignores_a_late_ctrl_c():
+    import signal
+
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        with pytest.raises(SystemExit):
+            main(["link-budget", "--json"])
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # the JAX exit hooks run untorn
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+POOL_SCRIPT = (
+    AS_IN_A_TERMINAL
+    + """
+import sys, time
+from pathlib import Path
+from mauav.experiments.jobs import Job, run_local
+
+def slow(job, root):
+    Path(root, "started-" + str(job["layout_seed"])).write_text("x")
+    time.sleep(300)
+    return {"key": "k", "ok": True, "error": None}
+
+if __name__ == "__main__":
+    jobs = [Job("plan", "ma", {}, seed) for seed in range(4)]
+    try:
+        run_local(jobs, Path(sys.argv[1]), workers=2, task=slow)
+    except KeyboardInterrupt:
+        print("stopped", flush=True)
+"""
+)
+
+
+def test_ctrl_c_stops_a_sweep_pool_at_once(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "pool.py"
+    script.write_text(POOL_SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script), str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(list(tmp_path.glob("started-*"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert len(list(tmp_path.glob("started-*"))) == 2, "the workers did not start"
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    stdout, _ = proc.communicate(timeout=60)
+    assert "stopped" in stdout and time.monotonic() - t0 < 10  # it waited for the running jobs (54 s)

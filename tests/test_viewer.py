@@ -156,3 +156,70 @@ def test_the_page_in_a_real_browser(plan_files, tmp_path):
         urls = browser.requested_urls()
     assert (ARTIFACTS / "viewer.png").stat().st_size > 10_000
     assert urls and all(u.startswith(("file:", "data:", "about:")) for u in urls), urls
+
+
+PAYLOADS = (
+    "</script><script>window.__pwned = 1</script>",
+    "<!--<script>alert(2)//",
+    '"><img src=x onerror="window.__pwned = 2">',
+    "line\u2028separator\u2029and & ampersand </style>",
+)
+
+
+def test_strings_in_the_page_are_inert():
+    import dataclasses
+
+    from mauav.experiments.missions import Mission
+
+    trajectory = {
+        "positions_m": [[0.0, 0.0], [10.0, 10.0]],
+        "served": [[True]],
+        "bd_xy_m": [[12.0, 10.0]],
+        "distance_m": [14.1],
+        "fly_time_s": [1.4],
+        "ma_time_s": [0.0],
+        "read_time_s": [0.1],
+        "energy_j": [[1.0, 2.0, 0.1, 0.0]],
+    }
+    base = Mission("m", "ma", trajectory, 200.0, 36.0)
+    missions = [dataclasses.replace(base, method=p) for p in PAYLOADS]
+    page = render_html(missions, " | ".join(PAYLOADS), notes=list(PAYLOADS))
+    assert "'unsafe-inline'; img-src" not in page and "script-src 'sha256-" in page
+    # nothing but the viewer's two script elements: the data and the code
+    assert page.count("<script") == 2 and page.count("</script>") == 2
+    data = page.split('<script type="application/json" id="mission-data">')[1].split("</script>")[0]
+    assert json.loads(data)["methods"][1]["method"] == PAYLOADS[1]
+    assert not any(c in data for c in "<>&\u2028\u2029")
+
+
+@pytest.mark.skipif(
+    find_chromium() is None and not os.environ.get("CI"), reason="no chromium (CI installs it)"
+)
+def test_payloads_in_every_string_field_leave_the_page_working_in_a_browser(plan_files, tmp_path):
+    import dataclasses
+
+    executable = find_chromium()
+    assert executable is not None, "CI must have chromium: .ci/run installs it"
+    (mission,) = load_missions(plan_files["ma"])
+    missions = [dataclasses.replace(mission, method=p) for p in PAYLOADS]
+    page = tmp_path / "payloads.html"
+    page.write_text(render_html(missions, " | ".join(PAYLOADS), notes=list(PAYLOADS)))
+    with Browser(executable) as browser:
+        browser.open(page)
+        # the script ran (the slider was set up from the data) and every method is drawn
+        assert browser.evaluate("Number(document.getElementById('step').max)") > 0
+        assert browser.evaluate("document.querySelectorAll('g.method').length") == len(PAYLOADS)
+        buttons = browser.evaluate(
+            "JSON.stringify([...document.querySelectorAll('.method-button')].map(b => b.textContent))"
+        )
+        assert json.loads(buttons) == list(PAYLOADS)  # shown as text, never parsed as markup
+        assert browser.evaluate("document.getElementById('method-title').textContent").startswith(PAYLOADS[0])
+        notes = browser.evaluate(
+            "JSON.stringify([...document.querySelectorAll('p.warning')].map(p => p.textContent))"
+        )
+        assert json.loads(notes) == list(PAYLOADS)
+        assert browser.evaluate("document.title") == " | ".join(PAYLOADS)
+        # nothing injected is live: no image, no extra script, no flag set
+        assert browser.evaluate("document.images.length") == 0
+        assert browser.evaluate("document.scripts.length") == 2
+        assert browser.evaluate("typeof window.__pwned") == "undefined"

@@ -20,6 +20,7 @@ import dataclasses
 import difflib
 import math
 import numbers
+import sys
 import typing
 from typing import Any
 
@@ -50,17 +51,10 @@ def _is_concrete_number(value: Any) -> bool:
 
 
 _REGISTERED: set[type] = set()
+_PENDING: set[type] = set()
 
 
-def _ensure_pytree(cls: type) -> None:
-    """Register ``cls`` as a JAX pytree the first time one is built (so importing this module stays JAX-free).
-
-    Fields listed in ``cls._META`` (options and shape-defining integers) are
-    static; all other fields are leaves. No instance can reach JAX before its
-    constructor ran, so registering there is always in time.
-    """
-    if cls in _REGISTERED:
-        return
+def _register(cls: type) -> None:
     import jax
 
     names = [f.name for f in dataclasses.fields(cls)]
@@ -68,6 +62,49 @@ def _ensure_pytree(cls: type) -> None:
     data = [n for n in names if n not in cls._META]
     jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)
     _REGISTERED.add(cls)
+
+
+class _RegisterWhenJaxLoads:
+    """A one-shot import hook: the config classes built before JAX was imported become pytrees the
+    moment ``import jax`` finishes (so building, and refusing, a configuration never starts JAX)."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> Any:
+        if name != "jax":
+            return None
+        import importlib.util
+
+        sys.meta_path.remove(self)
+        spec = importlib.util.find_spec("jax")
+        if spec is None or spec.loader is None:
+            return spec
+        run = spec.loader.exec_module
+
+        def exec_module(module: Any) -> None:
+            run(module)
+            for cls in sorted(_PENDING - _REGISTERED, key=lambda c: c.__name__):
+                _register(cls)
+            _PENDING.clear()
+
+        spec.loader.exec_module = exec_module  # type: ignore[method-assign]
+        return spec
+
+
+def _ensure_pytree(cls: type) -> None:
+    """Register ``cls`` as a JAX pytree, now if JAX is loaded, else as soon as it loads.
+
+    Fields listed in ``cls._META`` (options and shape-defining integers) are
+    static; all other fields are leaves. No instance can reach JAX before JAX
+    is imported, so registering then is always in time; a bad configuration
+    value is refused without starting JAX (a usage error answers at once).
+    """
+    if cls in _REGISTERED or cls in _PENDING:
+        return
+    if "jax" in sys.modules:
+        _register(cls)
+        return
+    if not _PENDING and not any(isinstance(f, _RegisterWhenJaxLoads) for f in sys.meta_path):
+        sys.meta_path.insert(0, _RegisterWhenJaxLoads())
+    _PENDING.add(cls)
 
 
 def _pytree_config(cls: type) -> type:
@@ -82,12 +119,12 @@ class _Section:
     _META: typing.ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
-        _ensure_pytree(type(self))
         for name, allowed in OPTION_VALUES.get(self._SECTION, {}).items():
             value = getattr(self, name)
             if value not in allowed:
                 self._fail(name, value, f"one of {', '.join(map(repr, allowed))}")
         self._validate()
+        _ensure_pytree(type(self))  # after validation: a bad value is refused before JAX starts
 
     def _validate(self) -> None:  # overridden by sections with numeric rules
         pass

@@ -4,15 +4,81 @@ An interrupted run never leaves a half-written result behind.
 """
 
 import contextlib
+import errno
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Any
 
 
+class NotAFile(ValueError):
+    """An input or output path is something other than a regular file (a device, a folder, a loop)."""
+
+
+def _kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a named pipe"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def path_problem(path: str | os.PathLike[str]) -> str | None:
+    """Why ``path`` is not a readable regular file (``"does not exist"``, ``"is a character device"``,
+    ``"is a symbolic link loop"``, ...), or None when it is one."""
+    file = Path(path)
+    if str(path) == "":
+        return "is an empty path"
+    try:
+        mode = file.stat().st_mode
+    except OSError as err:
+        if err.errno == errno.ELOOP:
+            return "is a symbolic link loop"
+        if err.errno == errno.ENOTDIR:
+            return "does not exist (a file is in the way of its folder)"
+        if err.errno == errno.EACCES:
+            return "cannot be read: permission denied"
+        if file.is_symlink():
+            return "is a broken symbolic link"
+        return "does not exist"
+    if stat.S_ISREG(mode):
+        return None
+    return f"is {_kind(mode)}, not a file"
+
+
+def check_output_path(path: str | os.PathLike[str], inputs: tuple[str | os.PathLike[str], ...] = ()) -> None:
+    """Refuse an output ``path`` that is empty, exists as anything but a regular file (a device such
+    as /dev/full, a folder, a pipe, a link loop), or is one of ``inputs``: :class:`NotAFile`, one line."""
+    if str(path) == "":
+        raise NotAFile("an empty output path was given: name a file")
+    target = Path(path)
+    try:
+        mode = target.stat().st_mode
+    except OSError as err:
+        if err.errno == errno.ELOOP:
+            raise NotAFile(f"output {str(target)!r} is a symbolic link loop") from None
+        mode = None
+    if mode is not None and not stat.S_ISREG(mode):
+        raise NotAFile(f"output {str(target)!r} is {_kind(mode)}: refusing to replace it; name a file")
+    for source in inputs:
+        if Path(source).exists() and target.exists() and os.path.samefile(source, target):
+            raise NotAFile(f"output {str(target)!r} is the input {str(source)!r}: refusing to write over it")
+
+
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary sibling file and ``os.replace``."""
+    """Write ``data`` to ``path`` via a temporary sibling file and ``os.replace``.
+
+    A ``path`` that exists as anything but a regular file (a device, a folder)
+    is refused (:class:`NotAFile`): the rename would replace the node itself.
+    """
+    check_output_path(path)
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
@@ -45,8 +111,9 @@ def read_document(path: str | os.PathLike[str], what: str, error: type[Exception
 
     file = Path(path)
     source = f"{what} {str(file)!r}"
-    if not file.is_file():
-        raise error(f"{source} does not exist")
+    problem = path_problem(file)
+    if problem is not None:
+        raise error(f"{source} {problem}")
     try:
         with open(file, "rb") as handle:
             raw = handle.read(MAX_DOCUMENT_BYTES + 1)

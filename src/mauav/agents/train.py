@@ -68,7 +68,9 @@ def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000, pr
     init, iteration, act = algorithm_of(config).make(config, env, env_params, **extra)
     per_iter = config.steps_per_iteration
     total_iters = max(1, config.total_steps // per_iter)
-    iters_per_window = min(max(1, log_interval_steps // per_iter), total_iters)
+    # The window length is the log interval itself, never clipped to the run: a run shorter than one
+    # interval is one short last window, so extending it later cannot silently change the windows.
+    iters_per_window = max(1, log_interval_steps // per_iter)
     full_windows, tail_iters = divmod(total_iters, iters_per_window)
 
     def scan_window(state, w, length: int):

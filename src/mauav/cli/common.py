@@ -18,7 +18,7 @@ import click
 from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
 from mauav.experiments.setups import SETUPS
-from mauav.fileio import ensure_writable_dir, write_json_atomic
+from mauav.fileio import check_output_path, ensure_writable_dir, write_json_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.scenario_file import load_scenario
 
@@ -61,6 +61,46 @@ def interruptible(message: str) -> Callable[[Callable[..., Any]], Callable[..., 
     return decorate
 
 
+class NonEmptyPath(click.Path):
+    """A path option or argument: an empty string is a usage error (never "the current folder")."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str) and value.strip() == "":
+            self.fail("an empty path was given: name a file or folder", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+class Seconds(click.ParamType):
+    """A finite number of seconds in a range, checked when the command line is parsed (before any
+    numeric library loads, so a usage error answers at once)."""
+
+    name = "seconds"
+
+    def __init__(self, low: float, high: float, low_open: bool = False) -> None:
+        self.low, self.high, self.low_open = low, high, low_open
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        import math
+
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number of seconds", param, ctx)
+        above = number > self.low if self.low_open else number >= self.low
+        if not (math.isfinite(number) and above and number <= self.high):
+            bracket = "(" if self.low_open else "["
+            self.fail(
+                f"{value} is invalid: allowed is a number of seconds in {bracket}{self.low:g}, {self.high:g}]",
+                param,
+                ctx,
+            )
+        return number
+
+
+POSITIVE_INT = click.IntRange(min=1)
+"""An integer >= 1 (seeds, steps, log intervals), checked when the command line is parsed."""
+
+
 # ---------------------------------------------------------------- configuration
 def config_options(
     agents: bool = False, setup_default: str | None = None
@@ -94,7 +134,7 @@ def config_options(
         @click.option(
             "--config",
             "config_file",
-            type=click.Path(dir_okay=False),
+            type=NonEmptyPath(dir_okay=False),
             default=None,
             help="Scenario file (TOML) with [scenario], [radio], [ma], [rotor], [mdp]"
             + (", [sac], [ac]" if agents else "")
@@ -258,7 +298,7 @@ def save_trajectory_option(func: Callable[..., Any]) -> Callable[..., Any]:
     return click.option(
         "--save-trajectory",
         "save_trajectory_file",
-        type=click.Path(dir_okay=False),
+        type=NonEmptyPath(dir_okay=False),
         default=None,
         help="Write the flown mission, step by step, as JSON (mauav view reads it).",
     )(func)
@@ -268,7 +308,7 @@ def out_option(
     default: str, help: str = "Output directory."
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     return click.option(
-        "--out", type=click.Path(file_okay=False), default=default, show_default=True, help=help
+        "--out", type=NonEmptyPath(file_okay=False), default=default, show_default=True, help=help
     )
 
 
@@ -280,7 +320,7 @@ def layout_options(func: Callable[..., Any]) -> Callable[..., Any]:
     return click.option(
         "--layout",
         "layout_file",
-        type=click.Path(dir_okay=False),
+        type=NonEmptyPath(dir_okay=False),
         default=None,
         help="Layout JSON file (schema in docs/environment.md).",
     )(func)
@@ -304,9 +344,11 @@ def resolve_layout(
 
 
 # ---------------------------------------------------------------- output
-def check_output_file(path: str | None) -> None:
-    """Before the work: the folder of an output file can be created and written (one line if not)."""
+def check_output_file(path: str | None, inputs: Sequence[str | None] = ()) -> None:
+    """Before the work: an output file is a regular file or new (never a device, a folder or one of
+    ``inputs``) and its folder can be created and written (one line if not)."""
     if path is not None:
+        check_output_path(path, tuple(i for i in inputs if i))
         ensure_writable_dir(Path(path).resolve().parent)
 
 
@@ -364,6 +406,7 @@ def save_trajectory(
 
 __all__ = [
     "Config",
+    "NonEmptyPath",
     "UserError",
     "algorithm_option",
     "antenna_option",

@@ -10,6 +10,7 @@ import sys
 import click
 
 from mauav import __version__
+from mauav.interrupts import ignore_interrupts
 
 COMMANDS = {
     "run": ("mauav.cli.run:run_command", "Train SAC (MA and FPA), run the planner and baselines on one layout, and report them side by side."),
@@ -45,7 +46,10 @@ class LazyCommands(click.Group):
         if not standalone_mode:
             return super().main(*args, standalone_mode=False, **kwargs)
         try:
-            code = super().main(*args, standalone_mode=False, **kwargs)
+            try:
+                code = super().main(*args, standalone_mode=False, **kwargs)
+            finally:
+                ignore_interrupts()  # the command is done: a late Ctrl-C must not tear the exit hooks
         except click.UsageError as err:
             where = f" (see {err.ctx.command_path} --help)" if err.ctx is not None else ""
             click.echo(f"Error: {err.format_message()}{where}", err=True)

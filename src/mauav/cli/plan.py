@@ -1,12 +1,11 @@
 """``mauav plan``: the classical planner and the lower bound for one layout."""
 
-import math
-
 import click
 
 from mauav.cli.common import (
     Config,
-    UserError,
+    NonEmptyPath,
+    Seconds,
     antenna_option,
     check_output_file,
     config_options,
@@ -28,12 +27,16 @@ from mauav.fileio import write_json_atomic
 @antenna_option
 @click.option(
     "--time-limit",
-    type=float,
+    type=Seconds(0, 86400, low_open=True),
     default=None,
     help="Planner search time [s] (default 1 + 0.1 K; compiling comes before it). More time, better plans.",
 )
 @click.option(
-    "--bound-time", type=float, default=2.0, show_default=True, help="Lower-bound branch-and-bound time [s]."
+    "--bound-time",
+    type=Seconds(0, 86400),
+    default=2.0,
+    show_default=True,
+    help="Lower-bound branch-and-bound time [s].",
 )
 @click.option(
     "--method",
@@ -50,7 +53,7 @@ from mauav.fileio import write_json_atomic
     help="Open-tour solver inside the planner.",
 )
 @click.option(
-    "--save-plan", type=click.Path(dir_okay=False), default=None, help="Write the plan (simulate's format)."
+    "--save-plan", type=NonEmptyPath(dir_okay=False), default=None, help="Write the plan (simulate's format)."
 )
 @save_trajectory_option
 @json_option
@@ -75,16 +78,8 @@ def plan_command(
     from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_mission
     from mauav.policy import PlanPolicy
 
-    if time_limit is not None and not (math.isfinite(time_limit) and 0 < time_limit <= 86400):
-        raise UserError(
-            f"--time-limit = {time_limit} is invalid: allowed is a number of seconds in (0, 86400]"
-        )
-    if not (math.isfinite(bound_time) and 0 <= bound_time <= 86400):
-        raise UserError(
-            f"--bound-time = {bound_time} is invalid: allowed is a number of seconds in [0, 86400]"
-        )
-    check_output_file(save_plan)
-    check_output_file(save_trajectory_file)
+    check_output_file(save_plan, [layout_file])
+    check_output_file(save_trajectory_file, [layout_file, save_plan])
     layout = resolve_layout(config, layout_file, layout_seed)
     options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
     plan = plan_mission(config, layout, antenna, options)

@@ -3,7 +3,9 @@
 import click
 
 from mauav.cli.common import (
+    POSITIVE_INT,
     Config,
+    NonEmptyPath,
     UserError,
     config_options,
     friendly_errors,
@@ -29,7 +31,7 @@ from mauav.experiments.paper import EXPERIMENTS
 )
 @click.option("--default-budget", "budget", flag_value="default", default=True, hidden=True)
 @click.option("--tiny", "budget", flag_value="tiny", hidden=True, help="Smoke-test budget.")
-@click.option("--seeds", type=int, default=None, help="Seeds per point (overrides the budget's).")
+@click.option("--seeds", type=POSITIVE_INT, default=None, help="Seeds per point (overrides the budget's).")
 @setup_option("guided")
 @click.option("--engine", type=click.Choice(["local", "ray"]), default="local", show_default=True)
 @click.option(
@@ -71,7 +73,7 @@ def reproduce_command(
 
 @click.command("figures")
 @click.option(
-    "--from", "source", required=True, type=click.Path(file_okay=False), help="A reproduction's --out."
+    "--from", "source", required=True, type=NonEmptyPath(file_okay=False), help="A reproduction's --out."
 )
 @friendly_errors
 def figures_command(source: str) -> None:

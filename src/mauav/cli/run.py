@@ -5,6 +5,7 @@ from pathlib import Path
 import click
 
 from mauav.cli.common import (
+    POSITIVE_INT,
     Config,
     UserError,
     config_options,
@@ -20,12 +21,16 @@ from mauav.cli.common import (
 @click.option("--layout-seed", type=int, default=0, show_default=True, help="The fixed layout's seed.")
 @click.option(
     "--sac-steps",
-    type=int,
+    type=POSITIVE_INT,
     default=None,
     help="SAC env steps per seed, both setups (default: guided 100,000, paper 250,000).",
 )
 @click.option(
-    "--seeds", type=int, default=1, show_default=True, help="SAC seeds (vmapped); the best is reported."
+    "--seeds",
+    type=POSITIVE_INT,
+    default=1,
+    show_default=True,
+    help="SAC seeds (vmapped); the best is reported.",
 )
 @out_option("runs/main", "Run directory (results.json, REPORT.md, jobs/).")
 @quiet_option
@@ -39,10 +44,10 @@ def run_command(
 
     Rerunning with the same --out resumes an interrupted run.
     """
-    from mauav.experiments.main_job import results_table, run_main_job
-
     if seeds < 1 or (sac_steps is not None and sac_steps < 1):
         raise UserError("--seeds and --sac-steps must be >= 1")
+    from mauav.experiments.main_job import results_table, run_main_job
+
     echo = (lambda *_: None) if quiet else click.echo
     try:
         results = run_main_job(out, config, layout_seed, sac_steps, seeds, progress=not quiet, echo=echo)

@@ -4,6 +4,8 @@ import click
 
 from mauav.cli.common import (
     Config,
+    NonEmptyPath,
+    UserError,
     antenna_option,
     check_output_file,
     config_options,
@@ -20,13 +22,15 @@ from mauav.cli.common import (
 
 @click.command("simulate")
 @config_options()
-@click.option("--plan", "plan_file", required=True, type=click.Path(dir_okay=False), help="Plan JSON file.")
+@click.option("--plan", "plan_file", required=True, type=NonEmptyPath(dir_okay=False), help="Plan JSON file.")
 @layout_options
 @antenna_option
 @save_trajectory_option
 @json_option
+@click.pass_context
 @friendly_errors
 def simulate_command(
+    ctx: click.Context,
     config: Config,
     plan_file: str,
     layout_file: str | None,
@@ -39,11 +43,20 @@ def simulate_command(
     import jax
 
     from mauav.env import make_env
-    from mauav.env.plan import load_plan, plan_to_actions
+    from mauav.env.plan import load_plan, plan_antenna, plan_to_actions
     from mauav.env.rollout import rollout_actions
 
-    check_output_file(save_trajectory_file)
-    steps = load_plan(plan_file)
+    check_output_file(save_trajectory_file, [plan_file, layout_file])
+    planned_for = plan_antenna(plan_file)
+    if planned_for is not None and planned_for != antenna:
+        if ctx.get_parameter_source("antenna") == click.core.ParameterSource.DEFAULT:
+            antenna = planned_for  # the plan says which antenna it was made for
+        else:
+            raise UserError(
+                f"plan file {plan_file!r} was made for the {planned_for!r} antenna but --antenna {antenna} "
+                "was given: drop --antenna, or use a plan of that antenna"
+            )
+    steps = load_plan(plan_file, config.mdp.max_steps)
     layout = resolve_layout(config, layout_file, layout_seed)
     env, params = make_env(config, antenna, layout)
     actions = plan_to_actions(env, params, steps)

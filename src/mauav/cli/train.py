@@ -8,7 +8,9 @@ import click
 
 from mauav.agents.registry import get_algorithm
 from mauav.cli.common import (
+    POSITIVE_INT,
     Config,
+    NonEmptyPath,
     UserError,
     algorithm_option,
     antenna_option,
@@ -25,6 +27,7 @@ from mauav.cli.common import (
     trajectory_report,
 )
 from mauav.fileio import write_json_atomic
+from mauav.interrupts import deferred_interrupts
 
 if TYPE_CHECKING:
     from mauav.experiments.training_run import RunSpec
@@ -36,17 +39,21 @@ if TYPE_CHECKING:
 @antenna_option
 @click.option(
     "--steps",
-    type=int,
+    type=POSITIVE_INT,
     default=None,
     help="Environment steps per seed (default: the algorithm's total_steps).",
 )
-@click.option("--seeds", type=int, default=1, show_default=True, help="Seeds trained together (vmapped).")
+@click.option(
+    "--seeds", type=POSITIVE_INT, default=1, show_default=True, help="Seeds trained together (vmapped)."
+)
 @click.option("--seed-base", type=int, default=0, show_default=True, help="First seed.")
 @layout_options
 @click.option("--random-layouts", is_flag=True, help="A fresh layout every episode.")
 @out_option("runs/train", "Run directory (metrics, checkpoint, layout).")
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its last checkpoint.")
-@click.option("--log-interval", type=int, default=5000, show_default=True, help="Env steps per metrics row.")
+@click.option(
+    "--log-interval", type=POSITIVE_INT, default=5000, show_default=True, help="Env steps per metrics row."
+)
 @quiet_option
 @click.pass_context
 @friendly_errors
@@ -72,42 +79,15 @@ def train_command(
 
     With --resume, the options given must match the saved run (a larger --steps extends it).
     """
-    from mauav.experiments.training_run import (
-        Interrupted,
-        RunSpec,
-        train_run,
-    )
-
-    if seeds < 1:
-        raise UserError(f"--seeds = {seeds} is invalid: allowed is an integer >= 1")
-    if log_interval < 1:
-        raise UserError(f"--log-interval = {log_interval} is invalid: allowed is an integer >= 1")
-    layout = None
-    if resume:
-        spec = _resumed_spec(ctx, Path(out), config, agent_values, steps)
-    else:
-        algorithm = get_algorithm(algo)
-        values = dict(agent_values.get(algo, {}))
-        if steps is not None:
-            values["total_steps"] = steps
-        agent = algorithm.make_config(values)
-        if not random_layouts:
-            layout = resolve_layout(config, layout_file, layout_seed, default_seed=0)
-        spec = RunSpec(
-            algo=algo,
-            antenna=antenna,
-            agent=algorithm.config_dict(agent),
-            scenario=config.to_dict(),
-            layout_seed=None if (random_layouts or layout_file) else (layout_seed or 0),
-            random_layouts=random_layouts,
-            seeds=seeds,
-            seed_base=seed_base,
-            log_interval_steps=log_interval,
-        )
-    try:
-        summary = train_run(spec, out, resume=resume, progress=not quiet, layout=layout)
-    except Interrupted as stop:
-        raise click.ClickException(f"interrupted; {stop.message}") from None
+    with deferred_interrupts(
+        "Ctrl-C: stopping after the current log window and saving a checkpoint "
+        "(press Ctrl-C again to quit at once, keeping the last checkpoint)",
+        "stopped at once; the last checkpoint is kept: rerun with --resume",
+    ):
+        summary = _train(
+            ctx, config, agent_values, algo, antenna, steps, seeds, seed_base, layout_file, layout_seed,
+            random_layouts, out, resume, log_interval, quiet,
+        )  # fmt: skip
     for row in summary["final"]:
         mt = row["mean_mission_time_s"]
         click.echo(
@@ -117,6 +97,61 @@ def train_command(
             else f"seed {row['seed']}: no finished episode in the last window"
         )
     click.echo(f"{summary['env_steps']} env steps per seed in {summary['wall_s']:.1f} s -> {out}")
+
+
+def _train(
+    ctx: click.Context,
+    config: Config,
+    agent_values: dict[str, dict],
+    algo: str,
+    antenna: str,
+    steps: int | None,
+    seeds: int,
+    seed_base: int,
+    layout_file: str | None,
+    layout_seed: int | None,
+    random_layouts: bool,
+    out: str,
+    resume: bool,
+    log_interval: int,
+    quiet: bool,
+) -> dict:
+    from mauav.experiments.training_run import Interrupted, RunSpec, check_spec, run_warnings, train_run
+
+    layout = None
+    if resume:
+        spec = _resumed_spec(ctx, Path(out), config, agent_values, steps)
+    else:
+        agent = _agent_config(algo, agent_values.get(algo, {}), steps)
+        if not random_layouts:
+            layout = resolve_layout(config, layout_file, layout_seed, default_seed=0)
+        spec = RunSpec(
+            algo=algo,
+            antenna=antenna,
+            agent=get_algorithm(algo).config_dict(agent),
+            scenario=config.to_dict(),
+            layout_seed=None if (random_layouts or layout_file) else (layout_seed or 0),
+            random_layouts=random_layouts,
+            seeds=seeds,
+            seed_base=seed_base,
+            log_interval_steps=log_interval,
+        )
+    check_spec(spec)
+    for warning in run_warnings(spec):
+        click.echo(f"warning: {warning}", err=True)
+    try:
+        return train_run(spec, out, resume=resume, progress=not quiet, layout=layout)
+    except Interrupted as stop:
+        raise click.ClickException(f"interrupted; {stop.message}") from None
+
+
+def _agent_config(algo: str, values: dict, steps: int | None):
+    """The algorithm's config from ``values`` (each validated as given) with ``--steps`` applied after."""
+    algorithm = get_algorithm(algo)
+    agent = algorithm.make_config(dict(values))  # a bad value is refused whatever --steps says
+    if steps is not None:
+        agent = algorithm.make_config({**algorithm.config_dict(agent), "total_steps": steps})
+    return agent
 
 
 _RESUME_OPTIONS = {
@@ -155,28 +190,29 @@ def _resumed_spec(
             f"--resume: the run in {str(out)!r} differs from what was asked (algo: {saved.algo!r} -> {algo!r}); "
             "start a new run with another --out"
         )
-    values = {**saved.agent, **agent_values.get(algo, {})}
-    if steps is not None:
-        values["total_steps"] = steps
-    algorithm = get_algorithm(algo)
-    changes["agent"] = algorithm.config_dict(algorithm.make_config(values))
+    agent = _agent_config(algo, {**saved.agent, **agent_values.get(algo, {})}, steps)
+    changes["agent"] = get_algorithm(algo).config_dict(agent)
     return dataclasses.replace(saved, **changes)
 
 
 @click.command("evaluate")
-@click.option("--run", "run_dir", required=True, type=click.Path(file_okay=False), help="Run directory.")
+@click.option("--run", "run_dir", required=True, type=NonEmptyPath(file_okay=False), help="Run directory.")
 @layout_options
 @json_option
 @friendly_errors
 def evaluate_command(run_dir: str, layout_file: str | None, layout_seed: int | None, as_json: bool) -> None:
     """Deterministic evaluation of a trained run (each seed); trajectories saved for plotting."""
     from mauav.experiments.training_run import (
+        checkpoint_progress,
         evaluate_run,
         load_spec,
+        progress_note,
         run_layout,
     )
 
     spec = load_spec(Path(run_dir))
+    progress = checkpoint_progress(run_dir)
+    note = progress_note(progress)
     layout = None
     if layout_file is not None or layout_seed is not None:
         layout = resolve_layout(spec.config(), layout_file, layout_seed)
@@ -189,13 +225,21 @@ def evaluate_command(run_dir: str, layout_file: str | None, layout_seed: int | N
         where = {"layout": {"seed": layout_seed}}
     else:
         where = {"layout": {"run": "the run's own layout" if not spec.random_layouts else "layout seed 0"}}
+    checkpoint = {"checkpoint": {k: progress[k] for k in ("env_steps", "total_steps", "complete")}}
     report = {
         f"seed{spec.seed_base + i}": trajectory_report(
-            t, s, antenna=spec.antenna, method=f"{spec.label}, seed {spec.seed_base + i}", **where
+            t,
+            s,
+            antenna=spec.antenna,
+            method=f"{spec.label}, seed {spec.seed_base + i}",
+            **where,
+            **checkpoint,
         )
         for i, (t, s) in enumerate(results)
     }
     write_json_atomic(Path(run_dir) / "evaluation.json", report)
+    if note:
+        click.echo(f"warning: {note}", err=True)
     if as_json:
         echo_json({k: v["summary"] for k, v in report.items()})
         return

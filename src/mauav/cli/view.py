@@ -4,7 +4,7 @@ from pathlib import Path
 
 import click
 
-from mauav.cli.common import check_output_file, friendly_errors
+from mauav.cli.common import NonEmptyPath, check_output_file, friendly_errors
 from mauav.fileio import write_text_atomic
 
 
@@ -14,10 +14,10 @@ def default_output(source: Path) -> Path:
 
 
 @click.command("view")
-@click.argument("source", type=click.Path(path_type=Path))
+@click.argument("source", type=NonEmptyPath(path_type=Path))
 @click.option(
     "--out",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=NonEmptyPath(dir_okay=False, path_type=Path),
     default=None,
     help="HTML file to write (default: SOURCE/mission.html, or SOURCE with .html for a file).",
 )
@@ -31,12 +31,26 @@ def view_command(source: Path, out: Path | None) -> None:
     page opens offline from disk: map, hover points, MA turns, a step slider
     and play button, time and energy by part, every method's totals.
     """
-    from mauav.experiments.missions import load_missions
+    from mauav.experiments.missions import load_missions, source_notes
     from mauav.experiments.viewer import render_html
 
     out = out or default_output(source)
-    check_output_file(str(out))
+    inputs = (
+        [
+            source,
+            *(
+                source / n
+                for n in ("trajectories.json", "results.json", "evaluation.json", "manifest.json", "run.json")
+            ),
+        ]
+        if source.is_dir()
+        else [source]
+    )
+    check_output_file(str(out), [str(i) for i in inputs])
     missions = load_missions(source)
+    notes = source_notes(source)
     title = f"mauav: {', '.join(m.method for m in missions)}"
-    write_text_atomic(out, render_html(missions, title))
+    write_text_atomic(out, render_html(missions, title, notes))
+    for note in notes:
+        click.echo(f"warning: {note}", err=True)
     click.echo(f"{len(missions)} mission(s) -> {out}")

@@ -35,32 +35,72 @@ class PlanError(ConfigError):
 _ACTION_KEYS = ("a_f", "a_r", "theta_init", "phi_init")
 
 
-def load_plan(path: str | os.PathLike[str]) -> list[dict[str, float]]:
-    """Read a plan file into a list of step dicts; problems raise :class:`PlanError`."""
+PLAN_KEYS = ("steps", "antenna")
+"""The keys of a plan file's top-level object (as ``mauav plan --save-plan`` writes it)."""
+
+
+def load_plan(path: str | os.PathLike[str], max_steps: int | None = None) -> list[dict[str, float]]:
+    """Read a plan file into a list of step dicts; problems raise :class:`PlanError`.
+
+    Reading is strict: numbers must be JSON numbers (not strings or booleans),
+    unknown keys are named, and a plan of more than ``max_steps`` steps (the
+    env's ``mdp.max_steps``) is refused before anything is simulated.
+    """
     source = f"plan file {str(Path(path))!r}"
     doc = read_document(path, "plan file", PlanError)
+    if isinstance(doc, dict):
+        unknown = sorted(set(doc) - set(PLAN_KEYS))
+        if unknown:
+            raise PlanError(
+                f"{source}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: steps, antenna"
+            )
     steps = doc.get("steps") if isinstance(doc, dict) else doc
     if not isinstance(steps, list) or not steps:
         raise PlanError(f"{source}: expected a non-empty list of steps")
+    if max_steps is not None and len(steps) > max_steps:
+        raise PlanError(
+            f"{source} has {len(steps)} steps, more than mdp.max_steps = {max_steps} (an episode's limit; "
+            "raise it with --set mdp.max_steps=N, at most 100000)"
+        )
     return [_check_step(step, i, source) for i, step in enumerate(steps)]
+
+
+def plan_antenna(path: str | os.PathLike[str]) -> str | None:
+    """The antenna a plan file names (its ``"antenna"`` key), or None; an unknown name is a :class:`PlanError`."""
+    from mauav.physics.antennas import antenna_names
+
+    doc = read_document(path, "plan file", PlanError)
+    if not isinstance(doc, dict) or "antenna" not in doc:
+        return None
+    name = doc["antenna"]
+    if not isinstance(name, str) or name not in antenna_names():
+        raise PlanError(
+            f"plan file {str(Path(path))!r}: antenna = {name!r} is invalid: allowed is {', '.join(antenna_names())}"
+        )
+    return name
 
 
 def _check_step(step: Any, i: int, source: str) -> dict[str, float]:
     if not isinstance(step, dict):
         raise PlanError(f"{source}: step {i} must be an object")
+    unknown = sorted(set(step) - {*_ACTION_KEYS, "x_m", "y_m"})
+    if unknown:
+        raise PlanError(
+            f"{source}: step {i} has unknown key(s) {', '.join(map(repr, unknown))}; allowed: "
+            f"{', '.join((*_ACTION_KEYS, 'x_m', 'y_m'))}"
+        )
     is_target = "x_m" in step or "y_m" in step
     needed = ("x_m", "y_m") if is_target else ("a_f", "a_r")
     for key in needed:
         if key not in step:
             raise PlanError(f"{source}: step {i} is missing {key!r} (give a_f, a_r or x_m, y_m)")
+    if is_target and ("a_f" in step or "a_r" in step):
+        raise PlanError(f"{source}: step {i} gives both a target (x_m, y_m) and a move (a_f, a_r): give one")
     out = {}
     for key, value in step.items():
-        if key not in (*_ACTION_KEYS, "x_m", "y_m"):
-            continue
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            raise PlanError(f"{source}: step {i} field {key!r} = {value!r} is not a number") from None
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise PlanError(f"{source}: step {i} field {key!r} = {value!r} is not a number")
+        number = float(value)
         if not math.isfinite(number):
             raise PlanError(f"{source}: step {i} field {key!r} = {value!r} is not finite")
         out[key] = number

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from mauav.config import ConfigError
-from mauav.experiments.jobs import Job, best_evaluation, load_result
+from mauav.experiments.jobs import Job, best_evaluation, load_result, missing_jobs, partial_note
 from mauav.experiments.plots import plot_trajectories, save_figure
 from mauav.experiments.stats import summarize
 from mauav.fileio import read_document, write_json_atomic, write_text_atomic
@@ -51,6 +51,11 @@ def _point_stats(result: dict[str, Any] | None) -> dict[str, Any]:
         out["energy_j"] = summarize([e["total_energy_j"] for e in ok])
         out["distance_m"] = summarize([e["distance_m"] for e in ok])
     return out
+
+
+def _note(manifest: dict[str, Any], root: Path, experiment: str) -> str | None:
+    """The figure's line on the jobs of ``experiment`` that have no result (None: it is whole)."""
+    return partial_note(missing_jobs(manifest, root, experiment))
 
 
 def _load(manifest: dict[str, Any], root: Path, experiment: str) -> dict[str, dict[str, tuple[Job, Any]]]:
@@ -92,7 +97,7 @@ def figure_curves(manifest, root: Path, figdir: Path) -> list[str]:
     ax.set_ylabel("mean episode return")
     ax.set_title("Training curves (IQM and 95% bootstrap interval over seeds)", fontsize=9)
     ax.legend(fontsize=8)
-    paths = save_figure(fig, figdir / "fig2_training_curves")
+    paths = save_figure(fig, figdir / "fig2_training_curves", _note(manifest, root, "curves"))
     return [p.name for p in paths] + notes
 
 
@@ -153,7 +158,7 @@ def figure_sweep(
         fontsize=8,
         y=1.1,
     )
-    paths = save_figure(fig, figdir / stem)
+    paths = save_figure(fig, figdir / stem, _note(manifest, root, experiment))
     return [p.name for p in paths], table
 
 
@@ -174,7 +179,9 @@ def figure_trajectories(manifest, root: Path, figdir: Path) -> list[str]:
         trajs[name] = result["trajectories"][best] | {
             "label": f"{name}: {e['distance_m']:.0f} m, {e['mission_time_s']:.1f} s{status}"
         }
-    paths = plot_trajectories(trajs, side, figdir / "fig5_trajectories")
+    paths = plot_trajectories(
+        trajs, side, figdir / "fig5_trajectories", _note(manifest, root, "trajectories")
+    )
     return [p.name for p in paths]
 
 
@@ -286,7 +293,11 @@ def draw_all(root: str | Path) -> Path:
         "Statistics: interquartile mean (IQM) with 95% percentile-bootstrap intervals over seeds "
         "(and layouts for the held-out columns).\n"
     ]
-    summary: dict[str, Any] = {}
+    missing = missing_jobs(manifest, root)
+    note = partial_note(missing)
+    if note:
+        sections.append(f"**{note}.** Figures and tables below show only the finished jobs.\n")
+    summary: dict[str, Any] = {"missing_jobs": missing}
     curves = figure_curves(manifest, root, figdir)
     if curves:
         sections.append(f"## Fig. 2: training curves\n\n![curves](figures/{curves[0]})\n")

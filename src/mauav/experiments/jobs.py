@@ -25,6 +25,9 @@ from typing import Any
 from mauav import __version__
 from mauav.fileio import DirectoryLocked, directory_lock, write_json_atomic, write_text_atomic
 
+SINGLE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+"""XLA on one thread: each job of a pool owns one core."""
+
 PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour"}
 """Plan jobs' methods: the close-enough planner and the nearest-neighbour baseline, with their labels."""
 
@@ -211,14 +214,32 @@ def _pin_worker(counter: Any, cores: list[int]) -> None:
         os.sched_setaffinity(0, {cores[index % len(cores)]})
 
 
+def _pool_worker_init(counter: Any, cores: list[int]) -> None:
+    """A pool worker: dies with its parent, pinned to one core, and leaves Ctrl-C to the parent
+    (which stops the whole pool at once: :func:`run_local`)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _pin_worker(counter, cores)
+
+
+def _call(task: Callable[[dict[str, Any], str], dict], job_dict: dict[str, Any], root: str) -> dict:
+    return task(job_dict, root)
+
+
 def run_local(
     jobs: list[Job],
     root: Path,
     workers: int | None = None,
     on_done: Callable[[Job, dict], None] | None = None,
+    task: Callable[[dict[str, Any], str], dict] = run_job,
 ) -> list[dict]:
-    """Run ``jobs`` in a process pool, one single-threaded process per core."""
-    import concurrent.futures
+    """Run ``jobs`` in a process pool, one single-threaded process per core.
+
+    Ctrl-C terminates every worker at once (a running job keeps its last
+    training checkpoint and resumes on rerun) and re-raises ``KeyboardInterrupt``.
+    ``task(job_dict, root)`` is :func:`run_job` (another for tests).
+    """
     import multiprocessing
 
     cores = (
@@ -226,21 +247,31 @@ def run_local(
         if hasattr(os, "sched_getaffinity")
         else list(range(os.cpu_count() or 1))
     )
-    workers = workers or len(cores)
+    workers = min(workers or len(cores), max(1, len(jobs)))
     # children read these when they start JAX: one thread each, no oversubscription
-    os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
+    os.environ.setdefault("XLA_FLAGS", SINGLE_THREAD_XLA_FLAGS)
     ctx = multiprocessing.get_context("spawn")
     counter = ctx.Value("i", 0)
     outcomes = []
-    with concurrent.futures.ProcessPoolExecutor(
-        workers, mp_context=ctx, initializer=_pin_worker, initargs=(counter, cores)
-    ) as pool:
-        futures = {pool.submit(run_job, dataclasses.asdict(j), str(root)): j for j in jobs}
-        for fut in concurrent.futures.as_completed(futures):
-            outcome = fut.result()
-            outcomes.append(outcome)
-            if on_done:
-                on_done(futures[fut], outcome)
+    pool = ctx.Pool(workers, initializer=_pool_worker_init, initargs=(counter, cores))
+    try:
+        pending = {
+            i: pool.apply_async(_call, (task, dataclasses.asdict(j), str(root))) for i, j in enumerate(jobs)
+        }
+        while pending:
+            for i in [i for i, r in pending.items() if r.ready()]:
+                outcome = pending.pop(i).get()
+                outcomes.append(outcome)
+                if on_done:
+                    on_done(jobs[i], outcome)
+            if pending:
+                next(iter(pending.values())).wait(0.2)
+        pool.close()
+    except BaseException:
+        pool.terminate()  # Ctrl-C or an error: stop every worker now, never wait for their jobs
+        raise
+    finally:
+        pool.join()
     return outcomes
 
 
@@ -260,7 +291,7 @@ def run_ray(
         if address:
             ray.init(address=address, log_to_driver=False)
         else:
-            flags = {"XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"}
+            flags = {"XLA_FLAGS": SINGLE_THREAD_XLA_FLAGS}
             ray.init(
                 num_cpus=os.cpu_count(),
                 include_dashboard=False,
@@ -294,6 +325,31 @@ def pending_jobs(jobs: Iterable[Job], root: Path) -> list[Job]:
             seen.add(key)
             out.append(job)
     return out
+
+
+def missing_jobs(manifest: dict[str, Any], root: Path, experiment: str | None = None) -> list[str]:
+    """Labels of the jobs a sweep's manifest lists (``experiments -> point -> [job]``; one experiment's,
+    or all) that have no result in ``root`` (not run yet, interrupted, or failed), each once, in order."""
+    seen, out = set(), []
+    experiments = manifest.get("experiments", {})
+    chosen = [experiments.get(experiment, {})] if experiment is not None else list(experiments.values())
+    for points in chosen:
+        for jobs in points.values():
+            for job_dict in jobs:
+                job = Job(**job_dict)
+                if job.key() not in seen and load_result(root, job) is None:
+                    out.append(job.label())
+                seen.add(job.key())
+    return out
+
+
+def partial_note(missing: list[str], total: int | None = None) -> str | None:
+    """One line saying a sweep is partial and which jobs it lacks (None when nothing is missing)."""
+    if not missing:
+        return None
+    shown = "; ".join(missing[:6]) + (f"; and {len(missing) - 6} more" if len(missing) > 6 else "")
+    of = f" of {total}" if total else ""
+    return f"partial results: {len(missing)}{of} job(s) have no result yet ({shown}); rerun mauav reproduce to finish"
 
 
 def load_result(root: Path, job: Job) -> dict[str, Any] | None:

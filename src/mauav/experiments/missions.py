@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from mauav.config import Config, ConfigError, preset
-from mauav.fileio import read_document
+from mauav.fileio import path_problem, read_document
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
 
 
@@ -147,11 +147,23 @@ def _from_file(path: Path) -> list[Mission]:
     )
 
 
+def source_notes(source: str | Path) -> list[str]:
+    """Warnings a page of ``source`` must show: for a reproduction, the jobs that have no result yet."""
+    from mauav.experiments.jobs import missing_jobs, partial_note
+
+    path = Path(source)
+    root = path.parent if path.name == "manifest.json" else path
+    if not (root / "manifest.json").is_file():
+        return []
+    note = partial_note(missing_jobs(_read_json(root / "manifest.json"), root))
+    return [note] if note else []
+
+
 def load_missions(source: str | Path) -> list[Mission]:
     """Every mission in ``source`` (see the module docstring); a bad source is one :class:`SourceError`."""
     path = Path(source)
-    if not path.exists():
-        raise SourceError(f"{str(path)!r} does not exist")
+    if not path.is_dir() and (problem := path_problem(path)) is not None:
+        raise SourceError(f"{str(path)!r} {problem}")
     if path.is_file():
         missions = _from_file(path)
     elif (path / "trajectories.json").is_file():

@@ -71,7 +71,10 @@ def method_jobs(
     )
     jobs = []
     for algo, antenna in LEARNED:
-        log = max(1_000, budget.steps[algo] // 20)
+        agent = _agent(algo, budget, setup_agents[algo])
+        # about 20 log windows, each a whole number of the algorithm's iterations (the run refuses others)
+        per_iter = get_algorithm(algo).make_config(agent).steps_per_iteration
+        log = max(1_000, budget.steps[algo] // 20) // per_iter * per_iter or per_iter
         jobs.append(
             Job(
                 kind="learn",
@@ -79,7 +82,7 @@ def method_jobs(
                 scenario=learn_config.to_dict(),
                 layout_seed=layout_seed,
                 algo=algo,
-                agent=_agent(algo, budget, setup_agents[algo]),
+                agent=agent,
                 seeds=budget.seeds,
                 log_interval_steps=log,
             )

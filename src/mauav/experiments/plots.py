@@ -12,9 +12,16 @@ import numpy as np
 from mauav.fileio import write_bytes_atomic
 
 
-def save_figure(fig: Any, path_stem: Path) -> list[Path]:
-    """Write ``fig`` as PNG and PDF next to each other, atomically; return the paths."""
+def save_figure(fig: Any, path_stem: Path, note: str | None = None) -> list[Path]:
+    """Write ``fig`` as PNG and PDF next to each other, atomically; return the paths.
+
+    ``note`` (e.g. the jobs a partial sweep lacks) is printed in red under the figure.
+    """
     import io
+    import textwrap
+
+    if note:
+        fig.text(0.5, -0.02, textwrap.fill(note, 150), ha="center", va="top", fontsize=7, color="#a40000")
 
     paths = []
     for ext in ("png", "pdf"):
@@ -27,7 +34,9 @@ def save_figure(fig: Any, path_stem: Path) -> list[Path]:
     return paths
 
 
-def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: Path) -> list[Path]:
+def plot_trajectories(
+    trajectories: dict[str, dict], side_m: float, path_stem: Path, note: str | None = None
+) -> list[Path]:
     """One panel per method: the path, hover points, and BDs coloured by the step that read them.
 
     ``trajectories`` maps a method name to a ``Trajectory.to_dict()`` plus an optional ``"label"``.
@@ -85,4 +94,4 @@ def plot_trajectories(trajectories: dict[str, dict], side_m: float, path_stem: P
     handles, labels = list(legend.values()), list(legend)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
-    return save_figure(fig, path_stem)
+    return save_figure(fig, path_stem, note)

@@ -39,6 +39,7 @@ from mauav.env import (
 from mauav.experiments.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
 from mauav.experiments.prior_data import PRIOR_FILE, load_or_make_prior, uses_prior
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
+from mauav.interrupts import stop_requested
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.scenario_file import dumps_toml
 
@@ -144,22 +145,91 @@ def metrics_rows(
 
 
 class TrainingDiverged(ConfigError):
-    """The learner's losses turned non-finite (one line naming where)."""
+    """The learner's losses turned non-finite or beyond :data:`LOSS_BOUND` (one line naming where)."""
+
+
+LOSS_BOUND = 1e10
+"""The largest magnitude a learner metric (loss, temperature) may reach before the run is stopped as
+diverged. The env's returns are of order 10^2-10^4, so a critic's squared error beyond 10^10 is a
+divergence, not learning; float32 overflows only at 3e38, long after the run stopped meaning anything."""
 
 
 def check_finite(metrics: Any, first_window: int, trainer: Trainer, spec: RunSpec) -> None:
-    """Raise :class:`TrainingDiverged` at the first window whose learner metrics are not finite."""
-    learner = np.asarray(metrics.learner)  # [seeds, windows, n]
-    bad = ~np.isfinite(learner)
+    """Raise :class:`TrainingDiverged` at the first window whose learner metrics are not finite or
+    exceed :data:`LOSS_BOUND` in magnitude."""
+    learner = np.asarray(metrics.learner, dtype=np.float64)  # [seeds, windows, n]
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(learner) | (np.abs(learner) > LOSS_BOUND)
     if not bad.any():
         return
     seed, window, metric = (int(v[0]) for v in np.nonzero(bad))
     w = first_window + window
+    value = learner[seed, window, metric]
+    what = "is not finite" if not np.isfinite(value) else f"reached {value:.3g}, beyond {LOSS_BOUND:g}"
     raise TrainingDiverged(
-        f"training diverged: {spec.algorithm.metric_names[metric]} of seed {spec.seed_base + seed} is not "
-        f"finite in log window {w} (by {trainer.window_end_steps(w)} env steps); lower the learning "
+        f"training diverged: {spec.algorithm.metric_names[metric]} of seed {spec.seed_base + seed} {what} "
+        f"in log window {w} (by {trainer.window_end_steps(w)} env steps); lower the learning "
         "rates or check the hyperparameters (the metrics up to there are kept)"
     )
+
+
+def check_spec(spec: RunSpec) -> None:
+    """Refuse a spec whose log interval is not a whole number of the algorithm's iterations, or whose
+    seed count cannot fit in memory (one :class:`ConfigError` line each)."""
+    if isinstance(spec.seeds, bool) or not isinstance(spec.seeds, int) or spec.seeds < 1:
+        raise ConfigError(f"seeds = {spec.seeds!r} is invalid: allowed is an integer >= 1")
+    interval = spec.log_interval_steps
+    if isinstance(interval, bool) or not isinstance(interval, int) or interval < 1:
+        raise ConfigError(f"log interval = {interval!r} is invalid: allowed is an integer >= 1")
+    per_iter = spec.agent_config().steps_per_iteration
+    if interval % per_iter:
+        raise ConfigError(
+            f"--log-interval = {interval} is invalid: it must be a multiple of {per_iter}, the env steps "
+            f"of one {spec.algo} iteration (e.g. {max(per_iter, interval // per_iter * per_iter)})"
+        )
+
+
+def run_warnings(spec: RunSpec) -> list[str]:
+    """One line for each thing about ``spec`` a user would not expect: a run that never updates."""
+    agent = spec.agent_config()
+    first = getattr(agent, "first_update_iteration", None)
+    if first is not None and agent.total_steps // agent.steps_per_iteration <= first:
+        return [
+            f"this run never updates its networks: {spec.algo}.learning_starts = {agent.learning_starts} "
+            f"(and batch_size = {agent.batch_size}) is not below its {agent.total_steps} steps, so its "
+            "losses and alpha stay at their initial values; give more --steps or a smaller learning_starts"
+        ]
+    return []
+
+
+BYTES_PER_SEED_MARGIN = 3
+"""Peak memory of training one seed, as a multiple of its train state (updates hold copies)."""
+
+
+def check_memory(spec: RunSpec, trainer: Trainer) -> None:
+    """Refuse ``spec.seeds`` whose train states would not fit in this machine's available memory."""
+    shapes = jax.eval_shape(trainer.init, jax.random.PRNGKey(0))
+    per_seed = sum(int(np.prod(s.shape)) * s.dtype.itemsize for s in jax.tree.leaves(shapes))
+    need = per_seed * spec.seeds * BYTES_PER_SEED_MARGIN
+    available = available_memory_bytes()
+    if available is not None and need > 0.8 * available:
+        fit = max(1, int(0.8 * available // (per_seed * BYTES_PER_SEED_MARGIN)))
+        raise ConfigError(
+            f"--seeds = {spec.seeds} needs about {need / 2**30:.1f} GiB ({per_seed / 2**20:.1f} MiB of train "
+            f"state per seed), more than the {available / 2**30:.1f} GiB available: at most about {fit} seeds "
+            "fit (a smaller buffer_size fits more)"
+        )
+
+
+def available_memory_bytes() -> int | None:
+    """MemAvailable of /proc/meminfo [bytes] (None where it cannot be read)."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
 
 
 def write_metrics(out: Path, rows: list[dict]) -> None:
@@ -209,17 +279,19 @@ def _with_defaults(spec: RunSpec) -> dict[str, Any]:
     return data
 
 
-def spec_differences(saved: RunSpec, requested: RunSpec) -> list[str]:
-    """``"field: saved -> requested"`` for every field that differs (the agent's total_steps aside).
+def spec_differences(saved: RunSpec, requested: RunSpec, with_total_steps: bool = False) -> list[str]:
+    """``"field: saved -> requested"`` for every field that differs (the agent's total_steps aside,
+    unless ``with_total_steps``).
 
     A field missing from either (saved by an earlier version) counts as its default.
     """
     out = []
     a, b = _with_defaults(saved), _with_defaults(requested)
+    skip = () if with_total_steps else ("total_steps",)
     for key in a:
         if key == "agent":
-            agent_a = {k: v for k, v in a[key].items() if k != "total_steps"}
-            agent_b = {k: v for k, v in b[key].items() if k != "total_steps"}
+            agent_a = {k: v for k, v in a[key].items() if k not in skip}
+            agent_b = {k: v for k, v in b[key].items() if k not in skip}
             for name in sorted(set(agent_a) | set(agent_b)):
                 if agent_a.get(name) != agent_b.get(name):
                     out.append(f"{saved.algo}.{name}: {agent_a.get(name)!r} -> {agent_b.get(name)!r}")
@@ -247,18 +319,31 @@ def run_layout(out: Path, spec: RunSpec) -> Layout | None:
     return load_layout(path, spec.config().scenario)
 
 
-def load_run_state(out: Path, spec: RunSpec, trainer: Trainer) -> tuple[Any, dict]:
-    """The checkpointed, seed-batched train state of the run in ``out``, checked to belong to ``spec``."""
+def checked_meta(out: Path, spec: RunSpec) -> dict[str, Any]:
+    """The metadata of the checkpoint in ``out``, checked to belong to ``spec`` (the run's run.json) in
+    every field, total_steps included: a checkpoint copied from another run, even one that differs only
+    in its length, is one :class:`CheckpointError` line. (An extension writes run.json only after its
+    first checkpoint, so the two always agree.)"""
     meta = read_meta(out / CHECKPOINT)
     saved = meta.get("spec")
     if not isinstance(saved, dict):
         raise CheckpointError(f"checkpoint in {str(out)!r} does not say which run it belongs to")
     try:
-        differences = spec_differences(RunSpec(**saved), spec)
+        differences = spec_differences(RunSpec(**saved), spec, with_total_steps=True)
     except TypeError:
         raise CheckpointError(f"checkpoint in {str(out)!r} has a corrupt run spec") from None
     if differences:
-        raise CheckpointError(f"checkpoint in {str(out)!r} belongs to another run ({'; '.join(differences)})")
+        raise CheckpointError(
+            f"checkpoint in {str(out)!r} belongs to another run than its run.json ({'; '.join(differences)})"
+        )
+    if not isinstance(meta.get("windows_done"), int) or not isinstance(meta.get("env_steps"), int):
+        raise CheckpointError(f"checkpoint in {str(out)!r} is corrupt: no progress recorded")
+    return meta
+
+
+def load_run_state(out: Path, spec: RunSpec, trainer: Trainer) -> tuple[Any, dict]:
+    """The checkpointed, seed-batched train state of the run in ``out``, checked to belong to ``spec``."""
+    checked_meta(out, spec)
     template = jax.eval_shape(jax.vmap(trainer.init), seed_keys(spec))
     template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
     return load_checkpoint(out / CHECKPOINT, template)
@@ -339,7 +424,7 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
                 f"--resume: the run in {str(out)!r} differs from what was asked ({'; '.join(differences)}); "
                 "start a new run with another --out"
             )
-        meta = read_meta(ckpt)
+        meta = checked_meta(ckpt.parent, saved)
         layout = run_layout(out, saved)
         steps_done = int(meta.get("env_steps", 0))
         asked = int(spec.agent["total_steps"])
@@ -354,7 +439,9 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
     if not resume:
         out.mkdir(parents=True, exist_ok=True)
         (out / PRIOR_FILE).unlink(missing_ok=True)  # a fresh run plans its own prior data
+    check_spec(spec)
     _env, params, trainer = build(spec, layout, out)
+    check_memory(spec, trainer)
     if resume:
         if spec.agent["total_steps"] != saved.agent["total_steps"]:
             _, _, saved_trainer = build(saved, layout, out)  # its windows: can the run grow?
@@ -365,7 +452,7 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
                     f"({saved_trainer.tail_steps} steps), so it cannot be extended window by window; "
                     "start a new run with another --out"
                 )
-            write_json_atomic(out / "run.json", spec.to_json())
+            # run.json takes the new length with the extension's first checkpoint (see checkpoint below)
     else:
         write_json_atomic(out / "run.json", spec.to_json())
         write_text_atomic(out / "config.toml", dumps_toml(spec.config()))
@@ -410,8 +497,11 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
             "spec": spec.to_json(),
         }
         save_checkpoint(out / CHECKPOINT, state, meta)
+        write_json_atomic(out / "run.json", spec.to_json())  # the same spec as the checkpoint's
 
     try:
+        if stop_requested():  # Ctrl-C while the run was being built
+            raise KeyboardInterrupt
         while done_windows < stop_at:
             if done_windows < trainer.full_windows:
                 new_state, metrics = run_chunk(state, 1, done_windows)
@@ -428,6 +518,8 @@ def _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, st
                 checkpoint(done_windows)
                 saved_windows, last_checkpoint = done_windows, now
             bar.update(steps_at(done_windows) - steps_at(done_windows - 1), rows[-spec.seeds :])
+            if stop_requested():  # Ctrl-C during the window (deferred_interrupts): stop here, cleanly
+                raise KeyboardInterrupt
     except KeyboardInterrupt:
         if done_windows > saved_windows:
             checkpoint(done_windows)  # the state of the last finished window
@@ -451,6 +543,39 @@ def train_or_resume(spec: RunSpec, out_dir: str | Path, progress: bool = True) -
     """Train ``spec`` into ``out_dir``, or continue it from its checkpoint if there is one."""
     resume = (Path(out_dir) / CHECKPOINT).is_file()
     return train_run(spec, out_dir, resume=resume, progress=progress)
+
+
+def checkpoint_progress(out_dir: str | Path) -> dict[str, Any]:
+    """What the run's checkpoint holds: ``env_steps`` trained of ``total_steps``, whether the run is
+    ``complete``, and whether a process is ``training`` it now (its directory is locked)."""
+    from mauav.fileio import DirectoryLocked
+
+    out = Path(out_dir)
+    spec = load_spec(out)
+    meta = checked_meta(out, spec)
+    try:
+        with directory_lock(out, "training run"):
+            training = False
+    except DirectoryLocked:
+        training = True
+    total = int(spec.agent["total_steps"])
+    return {
+        "env_steps": int(meta["env_steps"]),
+        "total_steps": total,
+        "complete": int(meta["env_steps"]) >= total,
+        "training": training,
+    }
+
+
+def progress_note(progress: dict[str, Any]) -> str | None:
+    """One line when an evaluation is of an unfinished run (None when the run is complete)."""
+    if progress["complete"]:
+        return None
+    state = "is still training" if progress["training"] else "stopped early (continue it with --resume)"
+    return (
+        f"the run {state}: this evaluates its checkpoint at {progress['env_steps']} of "
+        f"{progress['total_steps']} env steps"
+    )
 
 
 def evaluate_run(out_dir: str | Path, layout: Layout | None = None) -> list[tuple[Any, Any]]:

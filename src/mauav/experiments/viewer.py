@@ -26,6 +26,8 @@ Everything is drawn once; the slider only toggles classes and moves a few
 elements, so K = 200 with 100+ hover points stays smooth.
 """
 
+import base64
+import hashlib
 import html
 import json
 import math
@@ -54,8 +56,87 @@ def _colour(fraction: float) -> str:
     return f"#{r:02x}{g:02x}{bl:02x}"
 
 
+MAX_COORDINATE_M = 1e7
+"""The largest coordinate [m] a page draws (10,000 km); beyond it a source is refused as corrupt."""
+
+
+class ViewerInputError(ValueError):
+    """A mission cannot be drawn (no steps, a non-finite or absurd number): one line naming the field."""
+
+
+def _numbers(mission: Mission, key: str, bound: float | None = None) -> np.ndarray:
+    try:
+        values = np.asarray(mission.trajectory[key], float)
+    except (TypeError, ValueError):
+        raise ViewerInputError(
+            f"{mission.method!r}: trajectory field {key!r} is not an array of numbers"
+        ) from None
+    if not np.isfinite(values).all():
+        raise ViewerInputError(f"{mission.method!r}: trajectory field {key!r} holds a non-finite number")
+    if bound is not None and values.size and np.abs(values).max() > bound:
+        raise ViewerInputError(
+            f"{mission.method!r}: trajectory field {key!r} holds {np.abs(values).max():g}, beyond "
+            f"{bound:g} m: not a mission in an area"
+        )
+    return values
+
+
+def _shape(mission: Mission, key: str, values: np.ndarray, want: tuple[int, ...], meaning: str) -> None:
+    if values.shape != want:
+        raise ViewerInputError(
+            f"{mission.method!r}: trajectory field {key!r} has shape {list(values.shape)}, expected "
+            f"{list(want)} ({meaning})"
+        )
+
+
+def check_mission(mission: Mission) -> None:
+    """Refuse a mission the page cannot draw (one :class:`ViewerInputError` line naming the field):
+    a non-finite or absurd number, or fields whose shapes disagree (T steps, K BDs)."""
+    positions = _numbers(mission, "positions_m", MAX_COORDINATE_M)
+    if positions.ndim != 2 or positions.shape[0] == 0 or positions.shape[1] != 2:
+        raise ViewerInputError(
+            f"{mission.method!r}: trajectory field 'positions_m' must be a non-empty list of [x, y] points"
+        )
+    steps = positions.shape[0] - 1
+    bds = _numbers(mission, "bd_xy_m", MAX_COORDINATE_M)
+    if bds.ndim != 2 or bds.shape[1:] != (2,):
+        raise ViewerInputError(
+            f"{mission.method!r}: trajectory field 'bd_xy_m' must be a list of [x, y] points"
+        )
+    k = bds.shape[0]
+    per_step = "one row per step, T = len(positions_m) - 1"
+    _shape(
+        mission,
+        "served",
+        _numbers(mission, "served").reshape(-1) if steps * k == 0 else _numbers(mission, "served"),
+        (steps, k) if steps * k else (0,),
+        f"{per_step}, one column per BD",
+    )
+    for key in ("distance_m", *(k_ for k_, _ in TIME_PARTS)):
+        _shape(mission, key, _numbers(mission, key), (steps,), "one value per step")
+    energy = _numbers(mission, "energy_j")
+    _shape(
+        mission,
+        "energy_j",
+        energy,
+        (steps, 4) if steps else energy.shape,
+        f"{per_step}: {', '.join(ENERGY_PARTS)}",
+    )
+    if "sequence" in mission.trajectory and steps * k:
+        _shape(
+            mission, "sequence", _numbers(mission, "sequence"), (steps, k), f"{per_step}, one column per BD"
+        )
+    if "pointing_rad" in mission.trajectory and steps:
+        _shape(
+            mission, "pointing_rad", _numbers(mission, "pointing_rad"), (steps, 2), f"{per_step}: theta, phi"
+        )
+    if not (math.isfinite(mission.side_m) and 0 < mission.side_m <= MAX_COORDINATE_M):
+        raise ViewerInputError(f"{mission.method!r}: the area side {mission.side_m!r} m cannot be drawn")
+
+
 def mission_data(mission: Mission) -> dict[str, Any]:
     """The per-step numbers the page's script reads (steps are 1-based; -1: never read)."""
+    check_mission(mission)
     t = mission.trajectory
     served = np.asarray(t["served"], bool).reshape(-1, len(t["bd_xy_m"]))
     steps = len(served)
@@ -168,8 +249,33 @@ def _svg_method(index: int, data: dict[str, Any], side: float) -> str:
     return "".join(parts)
 
 
-def render_html(missions: list[Mission], title: str = "mauav mission viewer") -> str:
-    """The whole page for ``missions`` (one or more methods, ideally on one layout)."""
+def script_json(data: Any) -> str:
+    """``data`` as JSON safe inside a ``<script>`` element: no ``<``, ``>``, ``&`` or U+2028/9 left raw
+    (so neither ``</script>`` nor ``<!--`` can end or bend the element), and never NaN or Infinity."""
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
+    for raw, escaped in (
+        ("<", "\\u003c"),
+        (">", "\\u003e"),
+        ("&", "\\u0026"),
+        ("\u2028", "\\u2028"),
+        ("\u2029", "\\u2029"),
+    ):
+        text = text.replace(raw, escaped)
+    return text
+
+
+def script_hash(source: str) -> str:
+    """The CSP source ``'sha256-...'`` that allows exactly the inline script ``source``."""
+    return "'sha256-" + base64.b64encode(hashlib.sha256(source.encode("utf-8")).digest()).decode() + "'"
+
+
+def render_html(
+    missions: list[Mission], title: str = "mauav mission viewer", notes: list[str] | tuple[str, ...] = ()
+) -> str:
+    """The whole page for ``missions`` (one or more methods, ideally on one layout).
+
+    ``notes`` are shown above the map (e.g. the jobs a partial reproduction lacks).
+    """
     if not missions:
         raise ValueError("no mission to show")
     datas = [mission_data(m) for m in missions]
@@ -194,14 +300,15 @@ def render_html(missions: list[Mission], title: str = "mauav mission viewer") ->
         for i, d in enumerate(datas)
     )
     stops = ", ".join(_VIRIDIS)
-    payload = json.dumps({"side": side, "methods": datas}, separators=(",", ":")).replace("</", "<\\/")
+    payload = script_json({"side": side, "methods": datas})
     css = _CSS.replace("UNIT", f"{unit:.4f}")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
-<meta http-equiv="Content-Security-Policy" content="default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'; img-src data:">
+<meta http-equiv="Content-Security-Policy" content="default-src 'none'; style-src 'unsafe-inline'; script-src {script_hash(_JS)}; img-src data:">
 <title>{html.escape(title)}</title><style>{css}</style></head>
 <body>
 <h1>{html.escape(title)}</h1>
+{"".join(f'<p class="warning">{html.escape(n)}</p>' for n in notes)}
 <div id="methods">{buttons}</div>
 <div id="main">
 <div id="map-box">
@@ -279,6 +386,7 @@ h1 { font-size: 18px; margin: 0 0 8px; } h2 { font-size: 16px; margin: 8px 0; } 
 table { border-collapse: collapse; font-size: 13px; } td, th { border: 1px solid #ccc; padding: 3px 6px; text-align: right; }
 td:first-child, th:first-child { text-align: left; } tbody tr { cursor: pointer; } tbody tr.active { background: #e3f0fb; }
 .note { color: #666; font-size: 12px; max-width: 900px; }
+.warning { color: #a40000; font-weight: 600; max-width: 900px; }
 """
 
 _JS = r"""
