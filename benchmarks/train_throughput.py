@@ -40,7 +40,7 @@ from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
 from mauav.config import preset
 from mauav.env import make_env
-from mauav.experiments.jobs import SINGLE_THREAD_XLA_FLAGS
+from mauav.runs.jobs import SINGLE_THREAD_XLA_FLAGS
 
 WARMUP = 1000
 
@@ -162,7 +162,8 @@ def planner_mission_s(layout_seed: int = 0) -> float:
 def ours_time_to_quality(goal_s: float, max_steps: int = 300_000, window: int = 5_000) -> dict:
     """Guided SAC + MA, one seed: train window by window, evaluate deterministically after each."""
     from mauav.experiments.setups import SETUPS, apply_setup
-    from mauav.experiments.training_run import RunSpec, build
+    from mauav.runs.spec import RunSpec
+    from mauav.runs.training import build
     from mauav.policy import LearnedPolicy
 
     config, agents = apply_setup(SETUPS["guided"], preset("paper"), ("sac",))

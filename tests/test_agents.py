@@ -16,9 +16,11 @@ from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
 from mauav.cli import main
 from mauav.env import DataCollectionEnv
-from mauav.experiments.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from mauav.experiments.training_run import RunSpec, build, load_run_state, train_run
 from mauav.policy import LearnedPolicy
+from mauav.runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from mauav.runs.spec import RunSpec
+from mauav.runs.state import load_run_state
+from mauav.runs.training import build, train_run
 from probe_envs import ProbeEnv
 
 SAC_PROBE = SACConfig(

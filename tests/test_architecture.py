@@ -25,16 +25,25 @@ def _lint(config: Path, cwd: Path) -> subprocess.CompletedProcess:
 def test_the_package_keeps_its_layers():
     result = _lint(ROOT / "pyproject.toml", ROOT / "src")
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "2 kept, 0 broken" in result.stdout
+    assert "3 kept, 0 broken" in result.stdout
 
 
 def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
     """The same contracts on a toy package that breaks both: the linter must say so."""
     pkg = tmp_path / "toy"
-    for sub in ("", "cli", "experiments", "agents", "planners", "env", "physics"):
+    for sub in ("", "cli", "experiments", "reports", "runs", "agents", "planners", "env", "physics"):
         (pkg / sub).mkdir(parents=True, exist_ok=True)
         (pkg / sub / "__init__.py").write_text("")
-    for name in ("policy", "scenario_file", "config", "units", "fileio", "_dispatch"):
+    for name in (
+        "policy",
+        "scenario_file",
+        "config",
+        "units",
+        "fileio",
+        "interrupts",
+        "jax_setup",
+        "registration",
+    ):
         (pkg / f"{name}.py").write_text("")
     (pkg / "physics" / "link.py").write_text("import toy.env\n")  # physics reaching up into env
     (pkg / "agents" / "io_use.py").write_text("import json\n")  # file I/O in agents
@@ -45,7 +54,7 @@ def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
     (tmp_path / "contracts.toml").write_text(toy)
     result = _lint(tmp_path / "contracts.toml", tmp_path)
     assert result.returncode != 0
-    assert "0 kept, 2 broken" in result.stdout, result.stdout
+    assert "1 kept, 2 broken" in result.stdout, result.stdout
     assert "toy.physics.link -> toy.env" in result.stdout
     assert "toy.agents.io_use -> json" in result.stdout
 

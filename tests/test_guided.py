@@ -16,7 +16,8 @@ from mauav.agents.train import make_train
 from mauav.cli import main
 from mauav.config import ConfigError
 from mauav.env import make_env
-from mauav.env.plan import make_plan_guide, plan_guide_data, plan_to_actions, plan_transitions
+from mauav.env.plan import plan_to_actions, plan_transitions
+from mauav.planners.guide import make_plan_guide, plan_guide_data
 from mauav.policy import LearnedPolicy
 
 
@@ -109,9 +110,16 @@ def test_a_run_keeps_its_prior_data_and_refuses_a_corrupt_one(tmp_path):
     assert result.exit_code == 0, result.output
     assert (out / "prior.json").read_bytes() == before  # the run keeps the data it started with
     (out / "prior.json").write_text('{"obs": [[1, 2]]}')
-    result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
+    result = train("--steps", "1200", "--resume")  # training needs the teacher: a corrupt one is refused
     assert result.exit_code != 0
     assert "prior data" in result.output and len(result.output.strip().splitlines()) == 1
+    # evaluation never needs it: neither a corrupt nor a missing prior.json blocks it, nor is re-planned
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out)])
+    assert result.exit_code == 0, result.output
+    (out / "prior.json").unlink()
+    result = CliRunner().invoke(main, ["evaluate", "--run", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    assert not (out / "prior.json").exists()
     result = CliRunner().invoke(main, ["train", "--out", str(tmp_path / "r"), *GUIDED, "--random-layouts"])
     assert result.exit_code != 0 and "needs a fixed layout" in result.output
 
@@ -164,7 +172,7 @@ def test_idle_observation_counts_steps_that_read_nothing_and_the_guide_recovers_
 def test_a_checkpoint_saved_before_the_idle_counter_still_loads(tmp_path):
     from flax import serialization
 
-    from mauav.experiments.checkpoint import load_checkpoint, save_checkpoint
+    from mauav.runs.checkpoint import load_checkpoint, save_checkpoint
 
     env, params, _ = hand_prior("ma")
     trainer = make_train(SACConfig(total_steps=8, num_envs=2, buffer_size=8), env, params)
@@ -180,7 +188,7 @@ def test_a_checkpoint_saved_before_the_idle_counter_still_loads(tmp_path):
 def _worst_case_over_misses(env, params, actions, radius_m):
     """Per step: (the served set is the same at every miss of radius_m, the worst step time [s])."""
     from mauav.env.core import PhysicalAction
-    from mauav.env.robust_plan import _misses
+    from mauav.planners.robust import _misses
 
     _, state = env.reset_env(jax.random.PRNGKey(0), params)
     rows = []
@@ -198,7 +206,7 @@ def _worst_case_over_misses(env, params, actions, radius_m):
 
 
 def test_robust_hover_points_read_the_same_bds_when_missed_and_avoid_the_azimuth_cut():
-    from mauav.env.robust_plan import robust_actions
+    from mauav.planners.robust import robust_actions
 
     # MA: the hand plan's first point has B due east (azimuth 0, the MA starting there): a miss
     # northwards puts B just below 2 pi, nearly a full extra turn (no wrap-around)

@@ -7,9 +7,9 @@ import pytest
 from click.testing import CliRunner
 
 from mauav.cli import main
-from mauav.experiments.jobs import Job, result_path, run_local
 from mauav.experiments.paper import BUDGETS, experiment_jobs
-from mauav.experiments.stats import bootstrap_interval, iqm
+from mauav.reports.stats import bootstrap_interval, iqm
+from mauav.runs.jobs import Job, result_path, run_local
 
 
 def test_iqm_and_bootstrap():

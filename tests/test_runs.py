@@ -8,22 +8,15 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-import mauav.experiments.training_run as training_run
+import mauav.runs.training as training_run
 from mauav.agents.common import IterationMetrics
 from mauav.cli import main
 from mauav.config import ConfigError, preset
-from mauav.experiments.checkpoint import CheckpointError
 from mauav.experiments.main_job import main_jobs
-from mauav.experiments.training_run import (
-    Interrupted,
-    TrainingDiverged,
-    check_finite,
-    evaluate_run,
-    metrics_rows,
-    train_run,
-    write_metrics,
-)
 from mauav.fileio import DirectoryLocked, directory_lock
+from mauav.runs.checkpoint import CheckpointError, read_meta
+from mauav.runs.metrics import LOSS_BOUND, TrainingDiverged, check_finite, metrics_rows, write_metrics
+from mauav.runs.training import Interrupted, evaluate_run, train_run
 
 BASE = [
     "--set",
@@ -183,7 +176,7 @@ def test_ctrl_c_saves_what_was_trained_and_says_so(run_dir, tmp_path, monkeypatc
     big = training_run.RunSpec(**{**spec.to_json(), "agent": {**spec.agent, "total_steps": 2000}})
     with pytest.raises(Interrupted, match="checkpoint at 800 env steps saved"):
         train_run(big, tmp_path / "cut", progress=False, checkpoint_interval_s=1e9)
-    meta = training_run.read_meta(tmp_path / "cut" / "checkpoint.msgpack")
+    meta = read_meta(tmp_path / "cut" / "checkpoint.msgpack")
     assert meta["windows_done"] == 2
     # interrupted during the first window: nothing to save, and the message says so
     monkeypatch.setattr(training_run, "metrics_rows", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt()))
@@ -282,8 +275,8 @@ def test_a_planned_target_is_reached_exactly():
 
 # ---------------------------------------------------------------- 7: sweep workers and job directories
 def test_a_running_job_directory_is_not_run_twice(tmp_path):
-    from mauav.experiments.jobs import job_dir, result_path, run_job
     from mauav.experiments.paper import BUDGETS, experiment_jobs
+    from mauav.runs.jobs import job_dir, result_path, run_job
 
     job = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]
     with directory_lock(job_dir(tmp_path, job), "job"):
@@ -303,7 +296,7 @@ def test_pool_workers_die_with_their_parent(tmp_path):
     script = tmp_path / "parent.py"
     script.write_text(
         "import sys\n"
-        "from mauav.experiments.jobs import run_local\n"
+        "from mauav.runs.jobs import run_local\n"
         "from mauav.experiments.paper import BUDGETS, experiment_jobs\n"
         "jobs = experiment_jobs('trajectories', BUDGETS['tiny'])['K=20 L=200'][:2]\n"
         f"run_local(jobs, __import__('pathlib').Path({str(tmp_path / 'out')!r}), workers=2)\n"
@@ -396,7 +389,7 @@ def test_huge_finite_losses_stop_the_run_and_a_run_that_never_updates_warns(run_
     metrics = IterationMetrics(*(np.ones((1, 1)),) * 6, learner=learner, learned=np.ones((1, 1)))
     with pytest.raises(TrainingDiverged, match=r"critic_loss of seed 0 reached 1e\+19, beyond 1e\+10"):
         check_finite(metrics, 0, trainer, spec)
-    learner[0, 0, 0] = 0.9 * training_run.LOSS_BOUND
+    learner[0, 0, 0] = 0.9 * LOSS_BOUND
     check_finite(metrics, 0, trainer, spec)  # below the bound: a run goes on
     result = train(tmp_path / "idle", "--steps", "200", "--set", "sac.learning_starts=5000")
     assert result.exit_code == 0, result.output
@@ -460,7 +453,7 @@ POOL_SCRIPT = (
     + """
 import sys, time
 from pathlib import Path
-from mauav.experiments.jobs import Job, run_local
+from mauav.runs.jobs import Job, run_local
 
 def slow(job, root):
     Path(root, "started-" + str(job["layout_seed"])).write_text("x")

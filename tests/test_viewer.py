@@ -10,8 +10,8 @@ from click.testing import CliRunner
 
 from browser import Browser, find_chromium
 from mauav.cli import main
-from mauav.experiments.missions import load_missions
-from mauav.experiments.viewer import mission_data, render_html
+from mauav.reports.missions import load_missions
+from mauav.reports.viewer import mission_data, render_html
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
 
@@ -169,7 +169,7 @@ PAYLOADS = (
 def test_strings_in_the_page_are_inert():
     import dataclasses
 
-    from mauav.experiments.missions import Mission
+    from mauav.reports.missions import Mission
 
     trajectory = {
         "positions_m": [[0.0, 0.0], [10.0, 10.0]],

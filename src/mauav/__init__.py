@@ -13,19 +13,8 @@ __version__ = "0.2.0"
 
 from mauav.config import Config, ConfigError, preset
 
-__all__ = ["Config", "ConfigError", "__version__", "preset"]
+__all__ = ["BUILTIN_GYM_IDS", "Config", "ConfigError", "__version__", "preset", "register_gym_id"]
 
-BUILTIN_GYM_IDS = {"ma": "mauav/MAUAV-MA-v0", "fpa": "mauav/MAUAV-FPA-v0"}
-"""The Gymnasium ids of the built-in antennas; ``register_antenna`` adds one for every other antenna."""
+from mauav.registration import BUILTIN_GYM_IDS, register_builtin_gym_ids, register_gym_id
 
-
-def register_gym_id(antenna: str, env_id: str) -> None:
-    """Register the Gymnasium id ``env_id`` of antenna ``antenna`` (lazily: nothing heavy is imported)."""
-    import gymnasium
-
-    if env_id not in gymnasium.registry:
-        gymnasium.register(id=env_id, entry_point="mauav.env.gym:GymnasiumEnv", kwargs={"antenna": antenna})
-
-
-for _antenna, _env_id in BUILTIN_GYM_IDS.items():
-    register_gym_id(_antenna, _env_id)
+register_builtin_gym_ids()  # on purpose: gymnasium.make("mauav/MAUAV-MA-v0") works after `import mauav`

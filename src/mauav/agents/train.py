@@ -57,6 +57,38 @@ class Trainer:
         return state, metrics
 
 
+@dataclasses.dataclass(frozen=True)
+class WindowPlan:
+    """How a run of ``total_steps`` splits into log windows (all in env steps)."""
+
+    steps_per_window: int
+    full_windows: int
+    tail_steps: int  # the last, shorter window (0: none)
+    total_steps: int
+
+    @property
+    def total_windows(self) -> int:
+        return self.full_windows + (self.tail_steps > 0)
+
+
+def window_plan(total_steps: int, steps_per_iteration: int, log_interval_steps: int) -> WindowPlan:
+    """The log windows of a run: whole windows of the log interval, then one shorter window.
+
+    The window length is the log interval itself, never clipped to the run: a
+    run shorter than one interval is one short last window, so extending it
+    later cannot silently change the windows it already logged.
+    """
+    total_iters = max(1, total_steps // steps_per_iteration)
+    iters_per_window = max(1, log_interval_steps // steps_per_iteration)
+    full_windows, tail_iters = divmod(total_iters, iters_per_window)
+    return WindowPlan(
+        iters_per_window * steps_per_iteration,
+        full_windows,
+        tail_iters * steps_per_iteration,
+        total_iters * steps_per_iteration,
+    )
+
+
 def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000, prior: Any = None) -> Trainer:
     """Build the trainer of ``config`` (any registered algorithm's config) for ``env`` with ``env_params``.
 
@@ -67,11 +99,9 @@ def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000, pr
     extra = {} if prior is None else {"prior": prior}
     init, iteration, act = algorithm_of(config).make(config, env, env_params, **extra)
     per_iter = config.steps_per_iteration
-    total_iters = max(1, config.total_steps // per_iter)
-    # The window length is the log interval itself, never clipped to the run: a run shorter than one
-    # interval is one short last window, so extending it later cannot silently change the windows.
-    iters_per_window = max(1, log_interval_steps // per_iter)
-    full_windows, tail_iters = divmod(total_iters, iters_per_window)
+    windows = window_plan(config.total_steps, per_iter, log_interval_steps)
+    iters_per_window = windows.steps_per_window // per_iter
+    tail_iters = windows.tail_steps // per_iter
 
     def scan_window(state, w, length: int):
         ts = w * iters_per_window + jnp.arange(length)
@@ -91,8 +121,8 @@ def make_train(config: Any, env, env_params, log_interval_steps: int = 5_000, pr
         run_windows,
         run_last,
         act,
-        iters_per_window * per_iter,
-        full_windows,
-        tail_iters * per_iter,
-        total_iters * per_iter,
+        windows.steps_per_window,
+        windows.full_windows,
+        windows.tail_steps,
+        windows.total_steps,
     )

@@ -78,6 +78,6 @@ def reproduce_command(
 @friendly_errors
 def figures_command(source: str) -> None:
     """Redraw every figure and REPORT.md from saved data (never trains)."""
-    from mauav.experiments.figures import draw_all
+    from mauav.reports.figures import draw_all
 
     click.echo(f"report -> {draw_all(source)}")

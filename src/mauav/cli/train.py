@@ -30,7 +30,7 @@ from mauav.fileio import write_json_atomic
 from mauav.interrupts import deferred_interrupts
 
 if TYPE_CHECKING:
-    from mauav.experiments.training_run import RunSpec
+    from mauav.runs.spec import RunSpec
 
 
 @click.command("train", epilog=hyperparameter_help())
@@ -116,7 +116,8 @@ def _train(
     log_interval: int,
     quiet: bool,
 ) -> dict:
-    from mauav.experiments.training_run import Interrupted, RunSpec, check_spec, run_warnings, train_run
+    from mauav.runs.spec import RunSpec, check_spec, run_warnings
+    from mauav.runs.training import Interrupted, train_run
 
     layout = None
     if resume:
@@ -176,7 +177,7 @@ def _resumed_spec(
     """The saved run's spec with every option given on this command line applied (to compare or extend)."""
     if not (out / "run.json").is_file():
         raise UserError(f"nothing to resume in {str(out)!r}: no run.json")
-    from mauav.experiments.training_run import load_spec
+    from mauav.runs.spec import load_spec
 
     saved = load_spec(out)
     changes: dict = {field: ctx.params[name] for name, field in _RESUME_OPTIONS.items() if _given(ctx, name)}
@@ -202,13 +203,9 @@ def _resumed_spec(
 @friendly_errors
 def evaluate_command(run_dir: str, layout_file: str | None, layout_seed: int | None, as_json: bool) -> None:
     """Deterministic evaluation of a trained run (each seed); trajectories saved for plotting."""
-    from mauav.experiments.training_run import (
-        checkpoint_progress,
-        evaluate_run,
-        load_spec,
-        progress_note,
-        run_layout,
-    )
+    from mauav.runs.spec import load_spec
+    from mauav.runs.state import checkpoint_progress, progress_note, run_layout
+    from mauav.runs.training import evaluate_run
 
     spec = load_spec(Path(run_dir))
     progress = checkpoint_progress(run_dir)

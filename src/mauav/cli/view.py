@@ -31,8 +31,8 @@ def view_command(source: Path, out: Path | None) -> None:
     page opens offline from disk: map, hover points, MA turns, a step slider
     and play button, time and energy by part, every method's totals.
     """
-    from mauav.experiments.missions import load_missions, source_notes
-    from mauav.experiments.viewer import render_html
+    from mauav.reports.missions import load_missions, source_notes
+    from mauav.reports.viewer import render_html
 
     out = out or default_output(source)
     inputs = (

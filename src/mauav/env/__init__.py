@@ -1,8 +1,11 @@
 """The MA/FPA data-collection environment (gymnax API) and its Gymnasium adapter."""
 
-import mauav._dispatch  # noqa: F401  (must run before gymnax starts JAX)
-from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction, make_env
-from mauav.env.layout import (
+from mauav.jax_setup import use_synchronous_cpu_dispatch
+
+use_synchronous_cpu_dispatch()  # on purpose, before gymnax (imported below) starts JAX
+
+from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction, make_env  # noqa: E402
+from mauav.env.layout import (  # noqa: E402
     Layout,
     LayoutError,
     generate_layout,

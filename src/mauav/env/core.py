@@ -20,7 +20,7 @@ State (16), action (17), move (18) and reward (19); one step (docs/physics.md re
 """
 
 from functools import partial
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -43,6 +43,16 @@ from mauav.physics.geometry import (
 )
 
 TWO_PI = 2.0 * jnp.pi
+
+
+class ObservedFields(NamedTuple):
+    """What an observation says, by name (:meth:`DataCollectionEnv.observed_fields`)."""
+
+    uav_xy_m: jax.Array  # [2] the UAV's position [m]
+    read: jax.Array  # [K] bool: the BDs read so far
+    idle_steps: jax.Array | None  # steps since the last read, capped at IDLE_CAP (with mdp.observe_idle)
+
+
 IDLE_CAP = 3
 """With ``mdp.observe_idle`` the observation's last value is min(idle steps, IDLE_CAP) / IDLE_CAP."""
 
@@ -346,6 +356,16 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         phi = azimuth_rad(state.uav_xy_m, bd)
         d_h = horizontal_distance_m(state.uav_xy_m, bd)
         return self._observation(state.uav_xy_m, state.read, phi, d_h, params.config, state.idle_steps)
+
+    def observed_fields(self, obs: jax.Array, params: EnvParams) -> "ObservedFields":
+        """The named fields of one observation [obs_dim] that :meth:`get_obs` wrote: the one place
+        that knows the observation's layout (an expert acting on replayed observations reads these,
+        never indices)."""
+        k = self.num_bds
+        idle = jnp.round(obs[-1] * IDLE_CAP) if params.config.mdp.observe_idle else None
+        return ObservedFields(
+            uav_xy_m=obs[:2] * params.config.scenario.side_m, read=obs[2 : 2 + k] >= 0.5, idle_steps=idle
+        )
 
     @staticmethod
     def _observation(xy_m, read, phi, d_h, cfg, idle_steps) -> jax.Array:

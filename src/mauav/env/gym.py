@@ -10,7 +10,7 @@ infinite action raises ``ValueError``. There is no auto-reset: call ``reset``
 after ``terminated`` or ``truncated``, as Gymnasium expects.
 
 Latency: importing ``mauav.env`` switches JAX's CPU dispatch to synchronous
-(see ``mauav._dispatch``), which cuts a step's latency about fourfold; it takes
+(see ``mauav.jax_setup``), which cuts a step's latency about fourfold; it takes
 effect only if no JAX computation ran earlier in the process.
 """
 

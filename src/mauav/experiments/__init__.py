@@ -1,1 +1,2 @@
-"""Experiments: the main job, the paper's figures and sweeps. They write data; plotting only reads it."""
+"""Experiments: the main job and the paper's experiments (their jobs, setups and reports), built on
+``mauav.runs`` and ``mauav.reports``."""

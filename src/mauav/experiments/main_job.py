@@ -5,7 +5,7 @@ default (guided) setup and in the paper's (``setups.py``), evaluates them
 deterministically, runs the planner (MA and FPA), the nearest-neighbour
 baseline and the lower bound, and writes ``results.json``, ``REPORT.md`` and a
 trajectory figure into the run directory. It is a small experiment: the same
-:class:`~mauav.experiments.jobs.Job` s as ``mauav reproduce`` run one after
+:class:`~mauav.runs.jobs.Job` s as ``mauav reproduce`` run one after
 another in this process, under ``jobs/<key>/``; running the same command
 again resumes whatever was interrupted and skips what is done.
 """
@@ -17,12 +17,12 @@ from typing import Any
 from mauav import __version__
 from mauav.agents.registry import get_algorithm
 from mauav.config import Config
-from mauav.experiments.jobs import Job, job_dir, load_result, run_job
-from mauav.experiments.missions import load_missions
-from mauav.experiments.plots import plot_trajectories
 from mauav.experiments.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
+from mauav.reports.missions import load_missions
+from mauav.reports.plots import plot_trajectories
+from mauav.runs.jobs import Job, job_dir, load_result, run_job
 
 PAPER = {
     "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
@@ -126,7 +126,7 @@ def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) ->
     write_json_atomic(out / "results.json", results)
     write_json_atomic(out / "trajectories.json", trajectories)
     figure = plot_trajectories(trajectories, float(config.scenario.side_m), out / "trajectories")
-    from mauav.experiments.viewer import render_html
+    from mauav.reports.viewer import render_html
 
     write_text_atomic(out / "mission.html", render_html(load_missions(out), "mauav main job: every method"))
     write_text_atomic(out / "REPORT.md", report_markdown(results, [p.name for p in figure]))

@@ -17,8 +17,8 @@ from typing import Any
 
 from mauav.agents.registry import get_algorithm
 from mauav.config import Config, ConfigError, preset
-from mauav.experiments.jobs import Job
 from mauav.experiments.setups import SETUP_PAPER, apply_setup, get_setup
+from mauav.runs.jobs import Job
 
 EXPERIMENTS = ("curves", "vs-k", "vs-l", "trajectories", "headline")
 K_VALUES = (10, 15, 20, 25, 30)

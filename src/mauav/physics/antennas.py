@@ -159,9 +159,9 @@ def register_antenna(model: AntennaModel) -> AntennaModel:
     if model.name in ANTENNAS and ANTENNAS[model.name] != model:
         raise ValueError(f"an antenna named {model.name!r} is already registered")
     ANTENNAS[model.name] = model
-    from mauav import BUILTIN_GYM_IDS, register_gym_id
+    from mauav.registration import gym_id, register_gym_id
 
-    register_gym_id(model.name, BUILTIN_GYM_IDS.get(model.name, f"mauav/MAUAV-{model.label}-v0"))
+    register_gym_id(model.name, gym_id(model.name, model.label))
     return model
 
 

@@ -102,9 +102,19 @@ def _with_new_fields(template: Any, raw: Any) -> Any:
     return out
 
 
-def load_checkpoint(path: str | os.PathLike[str], template: Any) -> tuple[Any, dict[str, Any]]:
-    """Restore a state shaped like ``template`` and the metadata; mismatches raise CheckpointError."""
+def load_checkpoint(
+    path: str | os.PathLike[str], template: Any, part: str | None = None
+) -> tuple[Any, dict[str, Any]]:
+    """Restore a state shaped like ``template`` and the metadata; mismatches raise CheckpointError.
+
+    With ``part``, only that field of the saved state (e.g. ``"actor_params"``) is restored, shaped
+    like ``template``: what evaluation needs, whatever else the state holds.
+    """
     meta, raw = _read(path)
+    if part is not None:
+        if not isinstance(raw, dict) or part not in raw:
+            raise CheckpointError(f"checkpoint {str(path)!r} does not match this run: no {part!r} in its state")
+        raw = raw[part]
     try:
         raw = _with_new_fields(serialization.to_state_dict(template), raw)
         state = serialization.from_state_dict(template, raw)

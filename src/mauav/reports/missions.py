@@ -85,7 +85,7 @@ def _from_main_job(root: Path) -> list[Mission]:
 
 
 def _from_reproduction(root: Path) -> list[Mission]:
-    from mauav.experiments.jobs import Job, best_evaluation, load_result
+    from mauav.runs.jobs import Job, best_evaluation, load_result
 
     manifest = _read_json(root / "manifest.json")
     experiments = manifest.get("experiments", {})
@@ -149,7 +149,7 @@ def _from_file(path: Path) -> list[Mission]:
 
 def source_notes(source: str | Path) -> list[str]:
     """Warnings a page of ``source`` must show: for a reproduction, the jobs that have no result yet."""
-    from mauav.experiments.jobs import missing_jobs, partial_note
+    from mauav.runs.jobs import missing_jobs, partial_note
 
     path = Path(source)
     root = path.parent if path.name == "manifest.json" else path

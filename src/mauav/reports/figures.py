@@ -15,10 +15,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from mauav.config import ConfigError
-from mauav.experiments.jobs import Job, best_evaluation, load_result, missing_jobs, partial_note
-from mauav.experiments.plots import plot_trajectories, save_figure
-from mauav.experiments.stats import summarize
 from mauav.fileio import read_document, write_json_atomic, write_text_atomic
+from mauav.reports.plots import plot_trajectories, save_figure
+from mauav.reports.stats import summarize
+from mauav.runs.jobs import Job, best_evaluation, load_result, missing_jobs, partial_note
 
 PAPER = {"SAC + MA": (365.01, 49.00), "AC + MA": (447.89, 63.69)}
 STYLE = {

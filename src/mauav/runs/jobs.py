@@ -142,7 +142,9 @@ def run_job(job_dict: dict[str, Any], root: str, progress: bool = False) -> dict
 
 
 def _learn(job: Job, out: Path, progress: bool = False) -> dict[str, Any]:
-    from mauav.experiments.training_run import RunSpec, evaluate_run, read_metrics, train_or_resume
+    from mauav.runs.metrics import read_metrics
+    from mauav.runs.spec import RunSpec
+    from mauav.runs.training import evaluate_run, train_or_resume
 
     spec = RunSpec(
         algo=job.algo,

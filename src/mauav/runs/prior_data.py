@@ -17,8 +17,9 @@ import numpy as np
 
 from mauav.config import ConfigError
 from mauav.env import DataCollectionEnv, EnvParams
-from mauav.env.plan import make_plan_guide, plan_guide_data, plan_to_actions, plan_transitions
-from mauav.env.robust_plan import robust_actions
+from mauav.env.plan import plan_to_actions, plan_transitions
+from mauav.planners.guide import make_plan_guide, plan_guide_data
+from mauav.planners.robust import robust_actions
 from mauav.fileio import read_document, write_json_atomic
 from mauav.physics.link import coverage_radius_m
 
@@ -42,7 +43,7 @@ def planner_transitions(
     env: DataCollectionEnv, params: EnvParams, margin_m: float, robust_m: float = 0.0
 ) -> dict[str, Any]:
     """The planner's mission on ``params``' layout (visit points ``margin_m`` inside the readable discs,
-    then moved where misses of up to ``robust_m`` read the same BDs: ``env.robust_plan``) as agent
+    then moved where misses of up to ``robust_m`` read the same BDs: ``planners.robust``) as agent
     transitions, its guide, and what it achieved."""
     from mauav.planners import PlannerOptions, plan_mission
 

@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from mauav.experiments.missions import Mission
 from mauav.physics.antennas import ANTENNAS
+from mauav.reports.missions import Mission
 
 TIME_PARTS = (("fly_time_s", "flying"), ("ma_time_s", "turning"), ("read_time_s", "reading"))
 ENERGY_PARTS = ("flight", "hover", "communication", "MA")
