@@ -46,11 +46,17 @@ AC_PROBE = ACConfig(
 )
 
 
+PROBE_SEEDS = 3
+"""Every probe trains this many seeds (vmapped) and each must pass: no tolerance is tuned to one key."""
+
+
 def train_probe(kind, config):
+    """Train on a probe env for PROBE_SEEDS seeds at once; returns the env, trainer and each seed's state."""
     env = ProbeEnv(kind)
     trainer = make_train(config, env, None, log_interval_steps=1000)
-    state, _ = jax.jit(trainer.train)(jax.random.PRNGKey(0))
-    return env, trainer, state
+    keys = jax.random.split(jax.random.PRNGKey(0), PROBE_SEEDS)
+    states, _ = jax.jit(jax.vmap(trainer.train))(keys)
+    return env, trainer, [jax.tree.map(lambda x, i=i: x[i], states) for i in range(PROBE_SEEDS)]
 
 
 def sac_q(config, state, obs, action):
@@ -66,41 +72,45 @@ def ac_v(config, state, obs):
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_probe_constant_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
-    _, _trainer, state = train_probe("constant", config)
+    _, _trainer, states = train_probe("constant", config)
     obs = np.zeros((4, 1))
-    got = (
-        sac_q(config, state, obs, np.linspace(-1, 1, 4)[:, None])
-        if algo == "sac"
-        else ac_v(config, state, obs)
-    )
-    np.testing.assert_allclose(got, 1.0, atol=0.1)
+    for state in states:
+        got = (
+            sac_q(config, state, obs, np.linspace(-1, 1, 4)[:, None])
+            if algo == "sac"
+            else ac_v(config, state, obs)
+        )
+        np.testing.assert_allclose(got, 1.0, atol=0.1)
 
 
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_probe_observation_dependent_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
-    _, _trainer, state = train_probe("observation", config)
+    _, _trainer, states = train_probe("observation", config)
     obs = np.array([[-1.0], [1.0]])
-    got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
-    np.testing.assert_allclose(got, [-1.0, 1.0], atol=0.15)
+    for state in states:
+        got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
+        np.testing.assert_allclose(got, [-1.0, 1.0], atol=0.15)
 
 
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_probe_one_step_delayed_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
-    _, _trainer, state = train_probe("delayed", config)
+    _, _trainer, states = train_probe("delayed", config)
     obs = np.array([[0.0], [1.0]])
-    got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
-    # V(s0) = gamma * 1 = 0.99 (SAC adds a small entropy bonus alpha * H at s1)
-    np.testing.assert_allclose(got, [0.99, 1.0], atol=0.15)
+    for state in states:
+        got = sac_q(config, state, obs, np.zeros((2, 1))) if algo == "sac" else ac_v(config, state, obs)
+        # V(s0) = gamma * 1 = 0.99 (SAC adds a small entropy bonus alpha * H at s1)
+        np.testing.assert_allclose(got, [0.99, 1.0], atol=0.15)
 
 
 @pytest.mark.parametrize("algo", ["sac", "ac"])
 def test_probe_action_dependent_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
-    _, trainer, state = train_probe("action", config)
-    action = trainer.act(trainer.actor_params(state), jnp.zeros((1, 1)), None)
-    assert float(action[0, 0]) == pytest.approx(0.3, abs=0.12)
+    _, trainer, states = train_probe("action", config)
+    for state in states:
+        action = trainer.act(trainer.actor_params(state), jnp.zeros((1, 1)), None)
+        assert float(action[0, 0]) == pytest.approx(0.3, abs=0.12)
 
 
 # ---------------------------------------------------------------- a tiny scenario
@@ -114,20 +124,26 @@ def test_sac_learns_the_three_bd_scenario():
     env, params = tiny()
     config = SACConfig(total_steps=16000, learning_starts=1000, num_envs=4, updates_per_step=0.5)
     trainer = make_train(config, env, params, log_interval_steps=2000)
-    state, metrics = jax.jit(trainer.train)(jax.random.PRNGKey(0))
-    _, summary = LearnedPolicy("sac", trainer.act, state.actor_params).rollout(
-        env, params, jax.random.PRNGKey(0)
-    )
-    assert summary.all_read
-    # the hand plan of tests/hand_episodes.py takes 22.28 s; random flight takes minutes
-    assert summary.mission_time_s < 30.0
-    first, last = (float(metrics.mission_time_sum[i] / max(metrics.episodes[i], 1)) for i in (0, -1))
-    assert last < 0.5 * first
+    keys = jax.random.split(jax.random.PRNGKey(0), 3)  # three seeds, vmapped: each must learn
+    states, metrics = jax.jit(jax.vmap(trainer.train))(keys)
+    for seed in range(3):
+        actor = jax.tree.map(lambda x, s=seed: x[s], states.actor_params)
+        _, summary = LearnedPolicy("sac", trainer.act, actor).rollout(env, params, jax.random.PRNGKey(0))
+        assert summary.all_read, seed
+        # the hand plan of tests/hand_episodes.py takes 22.28 s; random flight takes minutes
+        assert summary.mission_time_s < 30.0, (seed, summary.mission_time_s)
+        mean_time = np.asarray(metrics.mission_time_sum[seed]) / np.maximum(
+            np.asarray(metrics.episodes[seed]), 1
+        )
+        assert mean_time[-1] < 0.5 * mean_time[0], (seed, mean_time)
 
 
 def test_ac_improves_on_the_paper_scenario():
     # On the 3-BD layout AC settles on not flying at all (return 0 beats the flight penalties it
     # sees before it ever reaches a BD); on the paper's 20-BD scenario it learns within 600k steps.
+    # One seed: the claim is a trend across 12 log windows of 50k steps, each window's mean itself
+    # over many episodes of 16 parallel envs, so one run already averages a lot; 3 seeds would
+    # triple the test's 10 s. The SAC tests above run 3 seeds.
     env = DataCollectionEnv(20, "ma")
     config = ACConfig(total_steps=600_000, num_envs=16, n_steps=5)
     trainer = make_train(config, env, env.default_params, log_interval_steps=50_000)
@@ -202,7 +218,7 @@ def test_resume_continues_and_matches_an_uninterrupted_run(tmp_path, algo):
     rows = [json.loads(line) for line in (tmp_path / "cut" / "metrics.jsonl").read_text().splitlines()]
     assert {r["window"] for r in rows} == {0}
     summary = train_run(None, tmp_path / "cut", resume=True, progress=False)
-    assert summary["env_steps"] == 3000 if algo == "sac" else 6000
+    assert summary["env_steps"] == (3000 if algo == "sac" else 6000)
     full = (tmp_path / "full" / "metrics.jsonl").read_text().splitlines()
     cut = (tmp_path / "cut" / "metrics.jsonl").read_text().splitlines()
     strip = lambda lines: [{k: v for k, v in json.loads(x).items() if k != "wall_s"} for x in lines]  # noqa: E731
@@ -247,7 +263,7 @@ def test_train_then_evaluate_cli(tmp_path, algo, antenna):
         "--out",
         str(out),
         "--log-interval",
-        "1000",
+        "1000" if algo == "sac" else "800",  # whole iterations (AC: 80 steps each)
         "--set",
         "scenario.num_bds=5",
     ]
@@ -274,7 +290,7 @@ def test_train_cli_bad_input(tmp_path):
     result = CliRunner().invoke(main, ["train", "--set", "sac.tau=2", "--out", str(tmp_path / "x")])
     assert result.exit_code == 2 and "sac.tau = 2.0 is invalid" in result.output
     result = CliRunner().invoke(main, ["plan", "--set", "sac.tau=0.1", "--layout-seed", "0"])
-    assert result.exit_code == 2 and "train" in result.output
+    assert result.exit_code == 2 and "hyperparameters are set in `mauav train` only" in result.output
     result = CliRunner().invoke(main, ["train", "--resume", "--out", str(tmp_path / "none")])
     assert result.exit_code != 0 and "nothing to resume" in result.output
     (tmp_path / "bad").mkdir()

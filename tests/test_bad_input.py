@@ -268,13 +268,25 @@ def test_view_refuses_to_write_over_its_input(tmp_path):
 
 
 def test_outputs_that_are_devices_and_inputs_that_are_not_files(tmp_path):
+    """Never aimed at the machine's own /dev/full (a broken build would replace it, as main once did):
+    a character device and a named pipe of the test's own, in its temporary folder."""
+    import stat
+
     plan = plan_file(tmp_path, [{"x_m": 10.0, "y_m": 10.0}])
-    if os.path.exists("/dev/full"):
+    pipe = tmp_path / "pipe"
+    os.mkfifo(pipe)
+    outputs = [(pipe, "named pipe")]
+    device = tmp_path / "full"
+    try:
+        os.mknod(device, 0o666 | stat.S_IFCHR, os.makedev(1, 7))  # a twin of /dev/full (needs root)
+        outputs.append((device, "character device"))
+    except (PermissionError, OSError):
+        pass
+    for path, kind in outputs:
         one_line_error(
-            ["simulate", "--plan", plan, "--layout-seed", "0", "--save-trajectory", "/dev/full"],
-            "character device",
+            ["simulate", "--plan", plan, "--layout-seed", "0", "--save-trajectory", path], f"is a {kind}"
         )
-        assert os.path.exists("/dev/full") and not os.path.isfile("/dev/full")  # was replaced by JSON
+        assert not path.is_file()  # the node is still there, not replaced by JSON
     one_line_error(["simulate", "--plan", "/dev/null", "--layout-seed", "0"], "is a character device")
     loop = tmp_path / "loop"
     os.symlink(tmp_path / "loop2", loop)

@@ -138,5 +138,7 @@ def test_search_finds_the_exhaustive_shortest_tour(k):
     bd = rng.uniform(0, 200, (k, 2))
     start = np.zeros(2)
     _, _, lengths = exhaustive(bd, start, 7.17, 200.0)
-    tours = TourSearch(bd, start, 7.17, 200.0).run(1.0)
+    # bounded by work, not the clock: 30 kicks, then the branch-and-bound proves the optimum (its
+    # time limit is only a backstop), so a loaded machine cannot make it miss
+    tours = TourSearch(bd, start, 7.17, 200.0).run(120.0, max_rounds=30)
     assert tours[0].length_m <= lengths.min() + 1e-3

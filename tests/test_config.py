@@ -98,3 +98,26 @@ def test_every_field_has_a_docstring_in_source():
         for field in dataclasses.fields(section):
             assert f"    {field.name}:" in source
     assert isinstance(Config(), Config)
+
+
+def test_help_shows_defaults_as_written_for_set(tmp_path, monkeypatch):
+    """The --help defaults: 5_000 is 5000, a string with underscores keeps them, a tuple is a list."""
+    from mauav.cli.common import source_fields
+
+    (tmp_path / "toy_config.py").write_text(
+        "import dataclasses\n@dataclasses.dataclass\nclass Toy:\n"
+        "    steps: int = 5_000\n    '''Steps.'''\n"
+        "    mode: str = 'prior_data_first'\n    '''A mode.'''\n"
+        "    hidden: tuple = (64, 64)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    fields = {name: default for name, default, _ in source_fields("toy_config:Toy")}
+    assert fields == {"steps": "5000", "mode": "'prior_data_first'", "hidden": "64,64"}
+
+
+def test_energy_parts_are_named_in_the_physics_order():
+    from mauav.physics.energy import MissionEnergy
+    from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
+
+    assert tuple(f.removesuffix("_j") for f in MissionEnergy._fields) == ENERGY_PARTS
+    assert set(ENERGY_LABELS) == set(ENERGY_PARTS)

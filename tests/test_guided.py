@@ -64,14 +64,15 @@ def test_guided_sac_imitates_the_plan_and_reads_every_bd():
         critic_layer_norm=True,
     )  # fmt: skip
     trainer = make_train(config, env, params, log_interval_steps=1000, prior=prior)
-    state, _ = jax.jit(trainer.train)(jax.random.PRNGKey(0))
-    action = trainer.act(state.actor_params, prior.transitions.obs, None)
-    # within 0.5 m of the planned hover points (1 action unit = 100 m)
-    assert float(jnp.max(jnp.abs(action[:, :2] - prior.transitions.action[:, :2]))) < 5e-3
-    summary = LearnedPolicy("guided", trainer.act, state.actor_params).rollout(
-        env, params, jax.random.PRNGKey(0)
-    )[1]
-    assert summary.all_read and summary.steps == 2
+    keys = jax.random.split(jax.random.PRNGKey(0), 3)  # three seeds, vmapped: each must imitate
+    states, _ = jax.jit(jax.vmap(trainer.train))(keys)
+    for seed in range(3):
+        actor = jax.tree.map(lambda x, s=seed: x[s], states.actor_params)
+        action = trainer.act(actor, prior.transitions.obs, None)
+        # within 0.5 m of the planned hover points (1 action unit = 100 m)
+        assert float(jnp.max(jnp.abs(action[:, :2] - prior.transitions.action[:, :2]))) < 5e-3, seed
+        summary = LearnedPolicy("guided", trainer.act, actor).rollout(env, params, jax.random.PRNGKey(0))[1]
+        assert summary.all_read and summary.steps == 2, seed
 
 
 def test_prior_data_options_are_checked():

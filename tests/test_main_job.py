@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from mauav.cli import main
@@ -37,7 +38,11 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
     assert len(sorted(out.glob("jobs/*/run/prior.json"))) == 2  # the guided runs' planner missions
     report = (out / "REPORT.md").read_text()
     assert "| planner + MA | yes |" in report and "lower bound (MA)" in report
-    assert results["methods"]["planner + MA"]["vs_planner"] == 1.0
+    planner = {a: results["methods"][f"planner + {a.upper()}"]["mission_time_s"] for a in ("ma", "fpa")}
+    finished = [m for n, m in results["methods"].items() if m["all_read"] and not n.startswith("planner")]
+    assert finished  # the nearest-neighbour baseline reads every BD, whatever SAC did
+    for m in finished:  # each ratio is its mission time over the same antenna's planner
+        assert m["vs_planner"] == pytest.approx(m["mission_time_s"] / planner[m["antenna"]])
     assert "SAC + FPA" in result.output
     # a second run finds the finished training runs and does not train again
     mtimes = [c.stat().st_mtime for c in checkpoints]

@@ -20,6 +20,7 @@ from mauav.config import PRESETS, Config, ConfigError
 from mauav.experiments.setups import SETUPS
 from mauav.fileio import check_output_path, ensure_writable_dir, write_json_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
+from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
 from mauav.scenario_file import load_scenario
 
 if TYPE_CHECKING:
@@ -159,7 +160,7 @@ def config_options(
                 for item in overrides:
                     if item.partition(".")[0].strip() in ALGORITHMS:
                         raise UserError(
-                            f"--set {item!r}: hyperparameters apply to `mauav train` and `mauav run` only"
+                            f"--set {item!r}: hyperparameters are set in `mauav train` only (this command takes none)"
                         )
             if setup_default is not None:
                 overrides = SETUPS[kwargs["setup"]].with_user_overrides(overrides)
@@ -229,11 +230,24 @@ def source_fields(path: str) -> list[tuple[str, str, str]]:
             and isinstance(after.value.value, str)
         ):
             doc = " ".join(after.value.value.split())
-        default = ast.unparse(node.value).replace("_", "")
-        if default.startswith("(") and default.endswith(")"):
-            default = default[1:-1].replace(" ", "")
-        out.append((node.target.id, default, doc))
+        out.append((node.target.id, _default_text(node.value), doc))
     return out
+
+
+def _default_text(node: Any) -> str:
+    """A field's default as ``--set`` would take it: the literal's value (``5_000`` -> ``5000``, a string
+    kept as written, a tuple ``(256, 256)`` -> ``256,256``); an expression as written."""
+    import ast
+
+    try:
+        value = ast.literal_eval(node)
+    except ValueError:
+        return ast.unparse(node)
+    if isinstance(value, tuple):
+        return ",".join(str(v) for v in value)
+    if isinstance(value, str):
+        return repr(value)
+    return str(value)
 
 
 # ---------------------------------------------------------------- shared options
@@ -370,10 +384,10 @@ def format_summary(summary: "MissionSummary", title: str) -> str:
         f"    MA turning      {summary.ma_time_s:10.3f} s",
         f"    reading         {summary.read_time_s:10.4f} s",
         f"  energy            {summary.total_energy_j:10.1f} J",
-        f"    flight          {e['flight']:10.1f} J",
-        f"    hover           {e['hover']:10.1f} J",
-        f"    communication   {e['comm']:10.3f} J",
-        f"    MA              {e['ma']:10.2f} J",
+        *(
+            f"    {ENERGY_LABELS[part]:<15} {e[part]:10.{digits}f} J"
+            for part, digits in zip(ENERGY_PARTS, (1, 1, 3, 2), strict=True)
+        ),
         f"  distance flown    {summary.distance_m:10.2f} m",
         f"  hover points      {summary.hover_points:10d}  (steps that read at least one BD)",
         f"  steps             {summary.steps:10d}",

@@ -16,8 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction
-
-ENERGY_PARTS = ("flight", "hover", "comm", "ma")
+from mauav.physics.parts import ENERGY_PARTS
 
 
 @dataclasses.dataclass(frozen=True)

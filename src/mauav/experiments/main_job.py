@@ -20,15 +20,11 @@ from mauav.config import Config
 from mauav.experiments.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
+from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
+from mauav.reports.figures import PAPER_FIG5
 from mauav.reports.missions import load_missions
 from mauav.reports.plots import plot_trajectories
-from mauav.runs.jobs import Job, job_dir, load_result, run_job
-
-PAPER = {
-    "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
-    "AC + MA": {"distance_m": 447.89, "mission_time_s": 63.69},
-}
-"""The paper's Fig. 5 numbers (its own layout)."""
+from mauav.runs.jobs import Job, best_evaluation, job_dir, load_result, run_job
 
 
 def main_jobs(
@@ -88,10 +84,7 @@ def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) ->
             raise RuntimeError(f"{name} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})")
         result = load_result(out, job)
         evaluations = result["evaluations"]
-        best = min(
-            range(len(evaluations)),
-            key=lambda i: evaluations[i]["mission_time_s"] if evaluations[i]["all_read"] else 1e9,
-        )
+        best = best_evaluation(evaluations)
         summary = evaluations[best]
         methods[name] = summary | {"antenna": job.antenna, "kind": job.kind}
         if job.kind == "learn":
@@ -121,7 +114,7 @@ def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) ->
         "sac_paper": next(j.agent for j in jobs if j.setup == SETUP_PAPER),
         "methods": methods,
         "lower_bound": bounds,
-        "paper": PAPER,
+        "paper": PAPER_FIG5,
     }
     write_json_atomic(out / "results.json", results)
     write_json_atomic(out / "trajectories.json", trajectories)
@@ -137,7 +130,8 @@ def results_table(results: dict[str, Any]) -> str:
     """The comparison table (Markdown)."""
     head = (
         "| method | all read | mission time [s] | flying [s] | MA [s] | reading [s] | energy [J] | "
-        "flight / hover / comm / MA [J] | distance [m] | hover points | gap to bound | / planner |"
+        f"{' / '.join(ENERGY_LABELS[p] for p in ENERGY_PARTS)} [J] | distance [m] | hover points | "
+        "gap to bound | / planner |"
     )
     lines = [head, "|" + "---|" * 12]
     for name, m in results["methods"].items():
@@ -147,8 +141,9 @@ def results_table(results: dict[str, Any]) -> str:
         ratio = f"{m['vs_planner']:.3f}" if m["all_read"] else "–"
         lines.append(
             f"| {name} | {status} | {m['mission_time_s']:.2f} | {m['fly_time_s']:.2f} | {m['ma_time_s']:.2f} | "
-            f"{m['read_time_s']:.3f} | {m['total_energy_j']:.0f} | {e['flight']:.0f} / {e['hover']:.0f} / "
-            f"{e['comm']:.2f} / {e['ma']:.1f} | {m['distance_m']:.1f} | {m['hover_points']} | {gap} | {ratio} |"
+            f"{m['read_time_s']:.3f} | {m['total_energy_j']:.0f} | "
+            + " / ".join(f"{e[p]:.{d}f}" for p, d in zip(ENERGY_PARTS, (0, 0, 2, 1), strict=True))
+            + f" | {m['distance_m']:.1f} | {m['hover_points']} | {gap} | {ratio} |"
         )
     for ant, b in results["lower_bound"].items():
         lines.append(

@@ -13,7 +13,7 @@ from mauav.physics.propulsion import hover_power_w, propulsion_power_w
 
 
 class MissionEnergy(NamedTuple):
-    """Energy by part [J]."""
+    """Energy by part [J], in the order of :data:`mauav.physics.parts.ENERGY_PARTS`."""
 
     flight_j: jnp.ndarray
     hover_j: jnp.ndarray

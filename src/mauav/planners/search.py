@@ -200,19 +200,23 @@ class TourSearch:
         a, b, c = np.sort(self.rng.choice(np.arange(1, self.k), 3, replace=False))
         return np.concatenate([order[:a], order[b:c], order[a:b], order[c:]])
 
-    def run(self, time_limit_s: float, keep: int = 6, exact_share: float = 0.5) -> list[Tour]:
+    def run(
+        self, time_limit_s: float, keep: int = 6, exact_share: float = 0.5, max_rounds: int | None = None
+    ) -> list[Tour]:
         """The ``keep`` best distinct tours found within ``time_limit_s`` [s], shortest first.
 
         ``exact_share`` of the time goes to the close-enough branch-and-bound
         (``bound.close_enough_bound``, with the search's best as its upper
         bound), whose best complete solution, when it finds one, joins the pool.
+        ``max_rounds`` also ends the local search after that many kicks, so a
+        run is bounded by work rather than by the clock (tests on a loaded machine).
         """
         from mauav.planners.bound import close_enough_bound
 
         t0 = time.perf_counter()
         if self.k <= EXHAUSTIVE_MAX:
             return self.exhaustive()
-        pool = self._iterated_local_search(time_limit_s * (1.0 - exact_share))
+        pool = self._iterated_local_search(time_limit_s * (1.0 - exact_share), max_rounds)
         best = min(pool.values(), key=lambda t: t.length_m)
         remaining = t0 + time_limit_s - time.perf_counter()
         if remaining > 0 and self.k > 2:
@@ -235,7 +239,9 @@ class TourSearch:
         )
         return [Tour(orders[i], q[i], float(lengths[i])) for i in np.argsort(lengths)]
 
-    def _iterated_local_search(self, time_limit_s: float) -> dict[tuple[int, ...], Tour]:
+    def _iterated_local_search(
+        self, time_limit_s: float, max_rounds: int | None = None
+    ) -> dict[tuple[int, ...], Tour]:
         t0 = time.perf_counter()
         deadline = t0 + time_limit_s
         tsp_time = float(np.clip(0.02 * self.k, 0.05, 2.0))
@@ -243,7 +249,7 @@ class TourSearch:
         best = self.improve(first, deadline)
         pool = {tuple(best.order): best}
         rounds = 0
-        while time.perf_counter() < deadline and self.k > 2:
+        while time.perf_counter() < deadline and self.k > 2 and (max_rounds is None or rounds < max_rounds):
             rounds += 1
             if rounds % 2:
                 jitter = self.rng.uniform(-1.0, 1.0, (self.k, 2)) * self.radius * self.rng.uniform(0.1, 1.0)

@@ -20,7 +20,11 @@ from mauav.reports.plots import plot_trajectories, save_figure
 from mauav.reports.stats import summarize
 from mauav.runs.jobs import Job, best_evaluation, load_result, missing_jobs, partial_note
 
-PAPER = {"SAC + MA": (365.01, 49.00), "AC + MA": (447.89, 63.69)}
+PAPER_FIG5 = {
+    "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
+    "AC + MA": {"distance_m": 447.89, "mission_time_s": 63.69},
+}
+"""The paper's Fig. 5 numbers (its own layout, its own labels): the one copy every report quotes."""
 STYLE = {
     "SAC + MA": ("tab:blue", "o"),
     "SAC + FPA": ("tab:cyan", "s"),
@@ -234,8 +238,8 @@ def headline(manifest, root: Path) -> tuple[str, dict]:
             if here is None or here[0] is None
             else f"{here[0]['iqm']:.1f} m / {here[1]['iqm']:.2f} s ({here[2]}/{here[3]} seeds read all)"
         )
-        paper = PAPER.get(name)
-        paper_txt = f"{paper[0]} m / {paper[1]} s" if paper else "–"
+        paper = PAPER_FIG5.get(name)
+        paper_txt = f"{paper['distance_m']} m / {paper['mission_time_s']} s" if paper else "–"
         gap_txt = "–" if gap is None else f"{gap['iqm']:.0%} [{gap['ci_low']:.0%}, {gap['ci_high']:.0%}]"
         rows.append(
             f"| {name} | {fig5_txt} | {fmt(dist, ' m')} | {fmt(time, ' s')} | {gap_txt} | {failed} | {paper_txt} |"

@@ -123,11 +123,21 @@ def _from_training_run(root: Path) -> list[Mission]:
     for seed, entry in report.items():
         if not isinstance(entry, dict):
             raise SourceError(f"{str(path)!r}: entry {seed!r} is not a mission")
-        method = entry.get("method") or f"{run.get('algo', 'agent').upper()} + {antenna.upper()}, {seed}"
+        method = entry.get("method") or f"{_run_label(run, antenna)}, {seed}"
         missions.append(
             _mission(method, entry.get("antenna", antenna), entry.get("trajectory"), config, str(path))
         )
     return missions
+
+
+def _run_label(run: dict[str, Any], antenna: str) -> str:
+    """A training run's label from its run.json (the same rule as its evaluation's)."""
+    from mauav.runs.spec import learned_label
+
+    try:
+        return learned_label(run.get("algo", ""), antenna)
+    except (ConfigError, KeyError, TypeError):
+        return "learned policy"
 
 
 def _from_file(path: Path) -> list[Mission]:

@@ -36,10 +36,12 @@ from typing import Any
 import numpy as np
 
 from mauav.physics.antennas import ANTENNAS
+from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
 from mauav.reports.missions import Mission
 
 TIME_PARTS = (("fly_time_s", "flying"), ("ma_time_s", "turning"), ("read_time_s", "reading"))
-ENERGY_PARTS = ("flight", "hover", "communication", "MA")
+ENERGY_NAMES = tuple(ENERGY_LABELS[p] for p in ENERGY_PARTS)
+"""The energy parts as the page names them, in the order of the [T, 4] ``energy_j`` arrays."""
 _VIRIDIS = (
     "#440154", "#482878", "#3e4989", "#31688e", "#26828e",
     "#1f9e89", "#35b779", "#6ece58", "#b5de2b", "#fde725",
@@ -120,7 +122,7 @@ def check_mission(mission: Mission) -> None:
         "energy_j",
         energy,
         (steps, 4) if steps else energy.shape,
-        f"{per_step}: {', '.join(ENERGY_PARTS)}",
+        f"{per_step}: {', '.join(ENERGY_NAMES)}",
     )
     if "sequence" in mission.trajectory and steps * k:
         _shape(
@@ -177,7 +179,7 @@ def _totals(data: dict[str, Any]) -> dict[str, float]:
         "mission": sum(time.values()),
         **time,
         "energy": float(energy.sum()),
-        **{part: float(e) for part, e in zip(ENERGY_PARTS, energy, strict=True)},
+        **{part: float(e) for part, e in zip(ENERGY_NAMES, energy, strict=True)},
         "distance": float(sum(data["distance"])),
         "hover_points": len(data["hover_steps"]),
     }
@@ -238,7 +240,9 @@ def _svg_method(index: int, data: dict[str, Any], side: float) -> str:
         tip = (
             f"hover point {n}, step {s}: flew {data['distance'][s - 1]:.1f} m in {fly:.2f} s; "
             f"turned {ma:.3f} s; read {len(data['served'][s - 1])} BD(s) in {rd:.4f} s; "
-            f"energy {sum(e):.1f} J (flight {e[0]:.1f}, hover {e[1]:.1f}, comm {e[2]:.3f}, MA {e[3]:.2f})"
+            f"energy {sum(e):.1f} J ("
+            + ", ".join(f"{name} {v:.{d}f}" for name, v, d in zip(ENERGY_NAMES, e, (1, 1, 3, 2), strict=True))
+            + ")"
         )
         parts.append(
             f'<g class="hover-point" data-step="{s}" data-order="{n}"><circle cx="{hx:.2f}" cy="{y(hy):.2f}" '
@@ -300,7 +304,7 @@ def render_html(
         for i, d in enumerate(datas)
     )
     stops = ", ".join(_VIRIDIS)
-    payload = script_json({"side": side, "methods": datas})
+    payload = script_json({"side": side, "methods": datas, "energy_parts": list(ENERGY_NAMES)})
     css = _CSS.replace("UNIT", f"{unit:.4f}")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
@@ -400,7 +404,7 @@ _JS = r"""
   const readable = document.getElementById("readable");
   const playButton = document.getElementById("play");
   const TIME = [["fly_time_s", "flying"], ["ma_time_s", "turning"], ["read_time_s", "reading"]];
-  const ENERGY = ["flight", "hover", "communication", "MA"];
+  const ENERGY = DATA.energy_parts;
   let current = 0, step = 0, selected = null, timer = null;
 
   function group(i) { return document.querySelector('g.method[data-index="' + i + '"]'); }

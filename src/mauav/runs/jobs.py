@@ -47,13 +47,11 @@ class Method:
         """``"SAC + MA"``, ``"SAC (paper) + MA"``, ``"planner + FPA"``."""
         from mauav.physics.antennas import get_antenna
 
-        antenna = get_antenna(self.antenna).label
         if self.kind == "learn":
-            from mauav.agents.registry import get_algorithm
+            from mauav.runs.spec import learned_label
 
-            shown = f" ({self.setup})" if self.setup else ""
-            return f"{get_algorithm(self.algo).label}{shown} + {antenna}"
-        return f"{PLANNERS[self.planner or 'cetsp']} + {antenna}"
+            return learned_label(self.algo, self.antenna, self.setup)
+        return f"{PLANNERS[self.planner or 'cetsp']} + {get_antenna(self.antenna).label}"
 
 
 @dataclasses.dataclass(frozen=True)
