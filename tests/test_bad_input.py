@@ -1,4 +1,4 @@
-"""Bad input through the CLI: each case is one line naming the problem, never a traceback (issue 10)."""
+"""Bad input through the CLI: each case is one line naming the problem, never a traceback."""
 
 import json
 import os
@@ -31,7 +31,7 @@ def write(path, text):
 @pytest.mark.parametrize(
     ("override", "needle"),
     [
-        ("scenario.speed_m_s=1e-300", "scenario.speed_m_s"),  # item 10: would overflow float32
+        ("scenario.speed_m_s=1e-300", "scenario.speed_m_s"),  # would overflow float32
         ("scenario.altitude_m=1e308", "scenario.altitude_m"),
         ("scenario.num_bds=1e308", "scenario.num_bds"),
         ("scenario.num_bds=100000", "an integer in [1, 2000]"),  # the planner's candidates stay bounded
@@ -147,7 +147,7 @@ def test_outputs_under_a_file_or_unwritable(tmp_path):
 def test_plan_time_limits_and_step_limit(tmp_path):
     for value in ("nan", "inf", "-1"):
         one_line_error(["plan", "--layout-seed", "0", "--time-limit", value], "--time-limit")
-    # item 11: a plan that cannot fit in the episode says so instead of a cut-short "gap"
+    # a plan that cannot fit in the episode says so instead of a cut-short "gap"
     one_line_error(
         ["plan", "--layout-seed", "0", "--set", "mdp.max_steps=3", "--time-limit", "0.3"],
         "cannot plan within mdp.max_steps = 3",
@@ -156,7 +156,7 @@ def test_plan_time_limits_and_step_limit(tmp_path):
 
 @pytest.mark.parametrize("seed", ["-1", str(2**32), "4294967296"])
 def test_layout_seeds_out_of_range(seed):
-    # item 13: seed 2^32 used to be seed 0
+    # seed 2^32 used to be seed 0
     one_line_error(["plan", "--layout-seed", seed], "layout seed", "[0, 4294967295]")
 
 

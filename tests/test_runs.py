@@ -1,5 +1,5 @@
 """Trustworthy training runs: spec-matched resume and extension, exact steps, checkpoints that belong
-to their run, locks, Ctrl-C, divergence, layouts (issue items 1-9, each a test that failed before)."""
+to their run, locks, Ctrl-C, divergence, layouts, sweeps (each a test that failed before its fix)."""
 
 import json
 import shutil
@@ -60,7 +60,7 @@ def copy_run(run_dir, tmp_path, name="copy"):
     return dest
 
 
-# ---------------------------------------------------------------- 1: resume only what matches; extend
+# ---------------------------------------------------------------- resume only what matches; extend
 def test_resume_refuses_other_options_naming_the_fields(run_dir, tmp_path):
     out = copy_run(run_dir, tmp_path)
     for extra, field in (
@@ -101,7 +101,7 @@ def test_main_job_keys_its_training_by_the_options():
     assert not a & c  # another layout: nothing reused
 
 
-# ---------------------------------------------------------------- 2: exact steps
+# ---------------------------------------------------------------- exact steps
 def test_train_runs_exactly_the_steps_asked(tmp_path):
     result = train(tmp_path / "odd", "--steps", "1000")  # 2 windows of 400 and one of 200
     assert result.exit_code == 0, result.output
@@ -115,7 +115,7 @@ def test_train_runs_exactly_the_steps_asked(tmp_path):
     assert result.exit_code != 0 and "multiple of num_envs x n_steps = 80" in result.output
 
 
-# ---------------------------------------------------------------- 3: checkpoints belong to their run
+# ---------------------------------------------------------------- checkpoints belong to their run
 def test_a_checkpoint_of_another_run_or_with_flipped_bytes_is_refused(run_dir, tmp_path):
     other = tmp_path / "other"
     assert train(other, "--steps", "800", "--seed-base", "7").exit_code == 0
@@ -135,7 +135,7 @@ def test_a_checkpoint_of_another_run_or_with_flipped_bytes_is_refused(run_dir, t
     assert result.exit_code != 0 and "checksum" in result.output and len(result.output.splitlines()) == 1
 
 
-# ---------------------------------------------------------------- 4: one writer per directory
+# ---------------------------------------------------------------- one writer per directory
 def test_a_second_writer_of_a_directory_is_refused(tmp_path):
     out = tmp_path / "locked"
     with directory_lock(out, "training run"):
@@ -148,7 +148,7 @@ def test_a_second_writer_of_a_directory_is_refused(tmp_path):
         pass
 
 
-# ---------------------------------------------------------------- 5 and 8: layouts
+# ---------------------------------------------------------------- layouts
 def test_a_run_whose_layout_is_gone_is_not_evaluated_elsewhere(run_dir, tmp_path):
     out = copy_run(run_dir, tmp_path)
     (out / "layout.json").unlink()
@@ -160,7 +160,7 @@ def test_a_run_whose_layout_is_gone_is_not_evaluated_elsewhere(run_dir, tmp_path
     assert report["seed0"]["layout"] == {"seed": 5}
 
 
-# ---------------------------------------------------------------- 6: no lost work, no false promise
+# ---------------------------------------------------------------- no lost work, no false promise
 def test_ctrl_c_saves_what_was_trained_and_says_so(run_dir, tmp_path, monkeypatch):
     spec = training_run.load_spec(run_dir)
     calls = {"n": 0}
@@ -197,7 +197,7 @@ def test_the_first_window_is_checkpointed(run_dir, tmp_path, monkeypatch):
     assert saved == [1, 4]  # after the first window and at the end, whatever the interval
 
 
-# ---------------------------------------------------------------- 9: divergence
+# ---------------------------------------------------------------- divergence
 def test_non_finite_losses_stop_the_run_and_metrics_stay_json(run_dir, tmp_path):
     spec = training_run.load_spec(run_dir)
     trainer = training_run.build(spec)[2]
@@ -230,7 +230,7 @@ def test_non_finite_losses_stop_the_run_and_metrics_stay_json(run_dir, tmp_path)
         spec.algorithm.make_config({"gamma": "nan"})
 
 
-# ---------------------------------------------------------------- 12: a BD directly below; exact targets
+# ---------------------------------------------------------------- a BD directly below; exact targets
 def test_a_bd_directly_below_costs_only_the_elevation_change():
     """Hovering over A (plus float32-sized noise in any direction), A then B: the time does not depend on
     the noise. Turning to A costs only its elevation change; then A -> B turns from the initial azimuth."""
@@ -273,7 +273,7 @@ def test_a_planned_target_is_reached_exactly():
     )
 
 
-# ---------------------------------------------------------------- 7: sweep workers and job directories
+# ---------------------------------------------------------------- sweep workers and job directories
 def test_a_running_job_directory_is_not_run_twice(tmp_path):
     from mauav.experiments.paper import BUDGETS, experiment_jobs
     from mauav.runs.jobs import job_dir, result_path, run_job
@@ -333,7 +333,7 @@ def _state(pid):
         return "X"
 
 
-# ---------------------------------------------------------------- second round
+# ---------------------------------------------------------------- results that were silently wrong
 def test_a_run_shorter_than_one_log_window_is_not_extended_into_nothing(tmp_path):
     out = tmp_path / "short"
     assert train(out, "--steps", "200").exit_code == 0  # one window of 200, shorter than the 400 interval

@@ -416,11 +416,11 @@ class MDPParams(_Section):
     """'clip' the new position to the square (default) or 'reject' the move (docs/physics.md reading 9)."""
     observation: str = "paper"
     """'paper': azimuths as phi / 2 pi (reading 12); 'relative': each BD's displacement (dx, dy) / d_max
-    instead of (phi / 2 pi, d / d_max), with no jump across the +x direction (docs/agents.md, study)."""
+    instead of (phi / 2 pi, d / d_max), with no jump across the +x direction (docs/study.md)."""
     action: str = "polar"
     """'polar': the paper's move (a_f, a_r) of eq. (17)-(18) (reading 9); 'target': the first two action
     values are the hover point (x, y) / L itself, reached exactly (a_f and a_r follow from it;
-    docs/agents.md, study)."""
+    docs/study.md)."""
     observe_idle: bool = False
     """Append one observation value: the consecutive steps that read no BD, min(n, 3) / 3 (0 in the paper's
     observation, which has no memory: a deterministic policy that misses a BD may repeat the miss forever)."""

@@ -13,7 +13,7 @@ Equations (paper Sec. III-C; the objective with entropy is eq. (20)):
 - temperature    J(alpha) = E[-alpha (log pi(a|s) + H_target)], H_target = -dim(A) (eq. (23));
 - targets        theta'_i <- tau theta_i + (1 - tau) theta'_i.
 
-Beyond the paper (docs/agents.md, study), all off by default: prior data, a
+Beyond the paper (docs/study.md), all off by default: prior data, a
 fixed set of transitions (a planner's mission) from which a share of every
 batch is drawn (symmetric sampling as in RLPD, Ball et al. 2023); a
 behaviour-cloning term  bc_weight E_s[|tanh(mu(s)) - a_guide(s)|^2]  added to the

@@ -16,7 +16,7 @@
   that the copy is precise and a small slip costs nothing. AC stays a plain
   advantage actor-critic.
 
-docs/agents.md ("Study") has the measurements that chose them.
+docs/study.md has the measurements that chose them.
 """
 
 import dataclasses

@@ -4,7 +4,7 @@ With ``sac.prior_data = "planner"`` a training run plans the mission of its
 antenna on its fixed layout (the close-enough planner, its visit points
 ``sac.prior_margin_m`` inside the readable discs), replays
 it through the agent's action space and hands the transitions to the learner,
-which draws a share of every batch from them (docs/agents.md, study). They are
+which draws a share of every batch from them (docs/study.md). They are
 saved as ``prior.json`` in the run directory when the run starts; a resumed or
 evaluated run reads that file, so it keeps exactly the data it started with
 (the planner's search is time-limited, so a new plan could differ).
