@@ -161,7 +161,7 @@ def planner_mission_s(layout_seed: int = 0) -> float:
 
 def ours_time_to_quality(goal_s: float, max_steps: int = 300_000, window: int = 5_000) -> dict:
     """Guided SAC + MA, one seed: train window by window, evaluate deterministically after each."""
-    from mauav.experiments.setups import SETUPS, apply_setup
+    from mauav.runs.setups import SETUPS, apply_setup
     from mauav.runs.spec import RunSpec
     from mauav.runs.training import build
     from mauav.policy import LearnedPolicy

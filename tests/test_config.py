@@ -121,3 +121,23 @@ def test_energy_parts_are_named_in_the_physics_order():
 
     assert tuple(f.removesuffix("_j") for f in MissionEnergy._fields) == ENERGY_PARTS
     assert set(ENERGY_LABELS) == set(ENERGY_PARTS)
+
+
+def test_every_option_value_is_documented_where_users_read_it():
+    """OPTION_VALUES is the one list; docs/physics.md and each field's docstring (shown by --help
+    and in the API docs) must name every value of it, so neither can drift."""
+    import pathlib
+
+    from mauav.cli.common import source_fields
+    from mauav.config import OPTION_VALUES
+
+    physics = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "physics.md").read_text()
+    classes = {"radio": "RadioParams", "ma": "MAParams", "rotor": "RotorParams", "mdp": "MDPParams"}
+    for section, fields in OPTION_VALUES.items():
+        docs = {name: doc for name, _, doc in source_fields(f"mauav.config:{classes[section]}")}
+        for name, allowed in fields.items():
+            assert f"{section}.{name}" in physics or name in physics, (section, name)
+            for value in allowed:
+                if isinstance(value, str):
+                    assert value in physics, (section, name, value)
+                    assert value in docs[name], (section, name, value, docs[name])

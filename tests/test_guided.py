@@ -129,7 +129,7 @@ def test_setups_apply_before_the_users_overrides_and_the_cli_lists_them_all():
     from mauav.cli.train import train_command
     from mauav.config import preset
     from mauav.experiments.main_job import main_jobs
-    from mauav.experiments.setups import SETUPS, apply_setup
+    from mauav.runs.setups import SETUPS, apply_setup
 
     (option,) = [p for p in train_command.params if p.name == "setup"]
     assert list(option.type.choices) == list(SETUPS) and option.default == "paper"
@@ -138,10 +138,15 @@ def test_setups_apply_before_the_users_overrides_and_the_cli_lists_them_all():
     assert SETUPS["guided"].with_user_overrides(("mdp.action=polar",))[-1] == "mdp.action=polar"
     jobs = main_jobs(preset("paper"))
     learn = {j.method.label: j for j in jobs if j.kind == "learn"}
-    assert set(learn) == {"SAC + MA", "SAC + FPA", "SAC (paper) + MA", "SAC (paper) + FPA"}
-    assert learn["SAC + MA"].agent["prior_data"] == "planner"
-    assert learn["SAC (paper) + MA"].agent.get("prior_data") == "none"
-    assert learn["SAC (paper) + MA"].scenario["mdp"]["action"] == "polar"
+    assert set(learn) == {
+        "SAC + MA (planner-guided)",
+        "SAC + FPA (planner-guided)",
+        "SAC + MA (paper setup)",
+        "SAC + FPA (paper setup)",
+    }
+    assert learn["SAC + MA (planner-guided)"].agent["prior_data"] == "planner"
+    assert learn["SAC + MA (paper setup)"].agent.get("prior_data") == "none"
+    assert learn["SAC + MA (paper setup)"].scenario["mdp"]["action"] == "polar"
 
 
 def test_idle_observation_counts_steps_that_read_nothing_and_the_guide_recovers_by_it():

@@ -1,6 +1,7 @@
 """The main job, end to end at a tiny budget."""
 
 import json
+import re
 
 import pytest
 from click.testing import CliRunner
@@ -15,10 +16,10 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
     assert result.exit_code == 0, result.output
     results = json.loads((out / "results.json").read_text())
     assert set(results["methods"]) == {
-        "SAC + MA",
-        "SAC + FPA",
-        "SAC (paper) + MA",
-        "SAC (paper) + FPA",
+        "SAC + MA (planner-guided)",
+        "SAC + FPA (planner-guided)",
+        "SAC + MA (paper setup)",
+        "SAC + FPA (paper setup)",
         "planner + MA",
         "planner + FPA",
         "nearest neighbour + MA",
@@ -43,7 +44,14 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
     assert finished  # the nearest-neighbour baseline reads every BD, whatever SAC did
     for m in finished:  # each ratio is its mission time over the same antenna's planner
         assert m["vs_planner"] == pytest.approx(m["mission_time_s"] / planner[m["antenna"]])
-    assert "SAC + FPA" in result.output
+    assert "SAC + FPA (planner-guided)" in result.output
+    # every learned label names its setup, in the JSON, the report and the viewer's buttons
+    buttons = re.findall(r'<button class="method-button" data-index="\d+">([^<]*)</button>', page)
+    for labels in (list(results["methods"]), buttons):
+        learned = [name for name in labels if name.startswith("SAC")]
+        assert len(learned) == 4 and all(n.endswith(("(planner-guided)", "(paper setup)")) for n in learned)
+    assert "| SAC + MA (planner-guided) |" in report and "| SAC + MA (paper setup) |" in report
+    assert "| SAC + MA |" not in report
     # a second run finds the finished training runs and does not train again
     mtimes = [c.stat().st_mtime for c in checkpoints]
     again = CliRunner().invoke(main, args)

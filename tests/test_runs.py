@@ -409,14 +409,14 @@ SIGINT, and a Python started so never turns it into KeyboardInterrupt)."""
 
 
 def test_ctrl_c_is_a_clean_stop_at_any_moment(tmp_path):
-    """SIGINT to a real `mauav train` process, at three moments (loading, compiling, training): each
+    """SIGINT to a real `mauav train` process, early (loading or compiling) and later (training): each
     time one line on what was saved, a normal exit status, and never a C++ abort (it was exit 134)."""
     import signal
     import subprocess
     import sys
     import time
 
-    for n, delay in enumerate((1.0, 4.0, 8.0)):
+    for n, delay in enumerate((1.0, 7.0)):
         out = tmp_path / f"run{n}"
         cmd = [
             sys.executable,

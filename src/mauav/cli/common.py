@@ -17,10 +17,10 @@ import click
 
 from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
-from mauav.experiments.setups import SETUPS
 from mauav.fileio import check_output_path, ensure_writable_dir, write_json_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
+from mauav.runs.setups import SETUPS
 from mauav.scenario_file import load_scenario
 
 if TYPE_CHECKING:
@@ -113,7 +113,7 @@ def config_options(
     ``agent_values`` maps each algorithm to its raw values. Other commands
     ignore such tables in a shared file and refuse such overrides. With
     ``setup_default`` there is a ``--setup`` option (a learning setup of
-    ``experiments/setups.py``), applied after the file and before ``--set``.
+    ``runs/setups.py``), applied after the file and before ``--set``.
     """
 
     def decorate(func: Callable[..., Any]) -> Callable[..., Any]:

@@ -86,7 +86,7 @@ def train_command(
     ):
         summary = _train(
             ctx, config, agent_values, algo, antenna, steps, seeds, seed_base, layout_file, layout_seed,
-            random_layouts, out, resume, log_interval, quiet,
+            random_layouts, out, resume, log_interval, quiet, setup,
         )  # fmt: skip
     for row in summary["final"]:
         mt = row["mean_mission_time_s"]
@@ -115,6 +115,7 @@ def _train(
     resume: bool,
     log_interval: int,
     quiet: bool,
+    setup: str,
 ) -> dict:
     from mauav.runs.spec import RunSpec, check_spec, run_warnings
     from mauav.runs.training import Interrupted, train_run
@@ -136,6 +137,7 @@ def _train(
             seeds=seeds,
             seed_base=seed_base,
             log_interval_steps=log_interval,
+            setup=setup,
         )
     check_spec(spec)
     for warning in run_warnings(spec):
@@ -185,6 +187,8 @@ def _resumed_spec(
         changes["layout_seed"] = None  # a layout file: compared through the saved layout.json
     if any(_given(ctx, n) for n in ("preset_name", "config_file", "overrides", "setup")):
         changes["scenario"] = config.to_dict()
+    if _given(ctx, "setup"):
+        changes["setup"] = ctx.params["setup"]
     algo = changes.get("algo", saved.algo)
     if algo != saved.algo:
         raise UserError(

@@ -17,7 +17,6 @@ from typing import Any
 from mauav import __version__
 from mauav.agents.registry import get_algorithm
 from mauav.config import Config
-from mauav.experiments.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
 from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
@@ -25,6 +24,7 @@ from mauav.reports.figures import PAPER_FIG5
 from mauav.reports.missions import load_missions
 from mauav.reports.plots import plot_trajectories
 from mauav.runs.jobs import Job, best_evaluation, job_dir, load_result, run_job
+from mauav.runs.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 
 
 def main_jobs(
@@ -33,12 +33,12 @@ def main_jobs(
     """SAC in the default (guided) and the paper setup and the planner with every registered antenna,
     and the nearest-neighbour baseline (MA).
 
-    The guided jobs come first, labelled "SAC + MA"; the paper's "SAC (paper) + MA".
+    The guided jobs come first, labelled "SAC + MA (planner-guided)"; the paper's "SAC + MA (paper setup)".
     ``sac_steps`` sets both setups' steps (default: each setup's own).
     """
     sac = get_algorithm("sac")
     jobs = []
-    for name, shown in ((DEFAULT_SETUP, None), (SETUP_PAPER, SETUP_PAPER)):
+    for name in (DEFAULT_SETUP, SETUP_PAPER):
         setup_config, agents = apply_setup(get_setup(name), config, (sac.name,))
         values = dict(agents[sac.name])
         if sac_steps is not None:
@@ -46,7 +46,7 @@ def main_jobs(
         agent = sac.config_dict(sac.make_config(values))
         scenario = setup_config.to_dict()
         jobs += [
-            Job("learn", antenna, scenario, layout_seed, algo="sac", agent=agent, seeds=seeds, setup=shown)
+            Job("learn", antenna, scenario, layout_seed, algo="sac", agent=agent, seeds=seeds, setup=name)
             for antenna in ANTENNAS
         ]
     scenario = config.to_dict()
@@ -160,14 +160,17 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             "# mauav main job",
             "",
             f"Paper scenario (K = {results['config']['scenario']['num_bds']}, L = {results['config']['scenario']['side_m']:g} m), "
-            f"layout seed {results['layout_seed']}, mauav {results['mauav_version']}. SAC (guided setup: "
-            "target actions, learning from the planner's mission): "
-            f"{results['sac']['total_steps']} env steps per seed; SAC (paper setup): "
+            f"layout seed {results['layout_seed']}, mauav {results['mauav_version']}. "
+            "**SAC (planner-guided)** names its hover points and learns from a robust copy of the "
+            "planner's mission on this layout (prior data and behaviour cloning toward it): its quality "
+            "is largely the teacher's, not a tour SAC found. **SAC (paper setup)** is the paper's MDP and "
+            "SAC with no help from the planner. "
+            f"Steps per seed: planner-guided {results['sac']['total_steps']}, paper setup "
             f"{results['sac_paper']['total_steps']}; learned policies evaluated deterministically.",
             "",
             results_table(results),
             "",
-            f"Paper (its own layout): SAC + MA {paper['SAC + MA']['distance_m']} m / {paper['SAC + MA']['mission_time_s']} s; "
+            f"The paper's own results (its layout, its SAC without a planner): SAC + MA {paper['SAC + MA']['distance_m']} m / {paper['SAC + MA']['mission_time_s']} s; "
             f"AC + MA {paper['AC + MA']['distance_m']} m / {paper['AC + MA']['mission_time_s']} s.",
             "",
             f"![trajectories]({figures[0]})",

@@ -17,8 +17,8 @@ from typing import Any
 
 from mauav.agents.registry import get_algorithm
 from mauav.config import Config, ConfigError, preset
-from mauav.experiments.setups import SETUP_PAPER, apply_setup, get_setup
 from mauav.runs.jobs import Job
+from mauav.runs.setups import SETUP_PAPER, apply_setup, get_setup
 
 EXPERIMENTS = ("curves", "vs-k", "vs-l", "trajectories", "headline")
 K_VALUES = (10, 15, 20, 25, 30)
@@ -85,6 +85,7 @@ def method_jobs(
                 agent=agent,
                 seeds=budget.seeds,
                 log_interval_steps=log,
+                setup=setup,
             )
         )
     jobs += [Job(kind="plan", antenna=a, scenario=scenario, layout_seed=layout_seed) for a in PLANNED]

@@ -9,10 +9,10 @@ from typing import Any
 from mauav import __version__
 from mauav.config import Config, ConfigError
 from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
-from mauav.experiments.setups import DEFAULT_SETUP
 from mauav.fileio import directory_lock, write_json_atomic
 from mauav.reports.figures import draw_all
 from mauav.runs.jobs import pending_jobs, run_local, run_ray
+from mauav.runs.setups import DEFAULT_SETUP
 
 
 def reproduce(

@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from mauav.agents.registry import get_algorithm
 from mauav.config import ConfigError
 from mauav.fileio import read_document, write_json_atomic, write_text_atomic
 from mauav.reports.plots import plot_trajectories, save_figure
@@ -36,7 +37,21 @@ STYLE = {
 
 
 def method_name(job: Job) -> str:
-    return job.method.label
+    """The key of a method in :data:`STYLE` (its colour and marker): algorithm or planner and antenna,
+    whatever the setup. What a figure or table shows is :func:`shown_name`."""
+    from mauav.physics.antennas import get_antenna
+
+    kind = job.method.label.split(" + ")[0] if job.kind == "plan" else get_algorithm(job.algo).label
+    return f"{kind} + {get_antenna(job.antenna).label}"
+
+
+def shown_name(points: dict[str, dict[str, tuple[Job, Any]]], name: str) -> str:
+    """The label a figure or table shows for the method ``name``: it names the setup that produced it
+    ("SAC + MA (planner-guided)")."""
+    for methods in points.values():
+        if name in methods:
+            return methods[name][0].method.label
+    return name
 
 
 def _point_stats(result: dict[str, Any] | None) -> dict[str, Any]:
@@ -82,7 +97,7 @@ def figure_curves(manifest, root: Path, figdir: Path) -> list[str]:
         if job.kind != "learn":
             continue
         if result is None:
-            notes.append(f"{name}: no result")
+            notes.append(f"{job.method.label}: no result")
             continue
         rows = result["metrics"]
         steps = sorted({r["env_steps"] for r in rows})
@@ -94,7 +109,7 @@ def figure_curves(manifest, root: Path, figdir: Path) -> list[str]:
             lo.append(st["ci_low"])
             hi.append(st["ci_high"])
         colour, _marker = STYLE[name]
-        ax.plot(steps, mid, color=colour, label=name)
+        ax.plot(steps, mid, color=colour, label=job.method.label)
         ax.fill_between(steps, lo, hi, color=colour, alpha=0.2)
     ax.set_xscale("log")
     ax.set_xlabel("environment steps (log scale)")
@@ -116,13 +131,14 @@ def figure_sweep(
     table: dict[str, dict] = {}
     for name in STYLE:
         colour, marker = STYLE[name]
+        shown = shown_name(points, name)
         for ax, metric in zip(axes, ("mission_time_s", "energy_j"), strict=True):
             x_ok, y, err_lo, err_hi, x_bad = [], [], [], [], []
             for x, point in zip(xs, points.values(), strict=True):
                 if name not in point:
                     continue
                 st = _point_stats(point[name][1])
-                table.setdefault(name, {})[x] = st
+                table.setdefault(shown, {})[x] = st
                 if metric in st:
                     x_ok.append(x)
                     y.append(st[metric]["iqm"])
@@ -134,7 +150,7 @@ def figure_sweep(
                     x_bad.append(x)
             if x_ok:
                 ax.errorbar(
-                    x_ok, y, yerr=[err_lo, err_hi], color=colour, marker=marker, capsize=3, label=name
+                    x_ok, y, yerr=[err_lo, err_hi], color=colour, marker=marker, capsize=3, label=shown
                 )
             if x_bad:
                 # some or all seeds did not read every BD: hollow markers in a band above the panel,
@@ -149,7 +165,7 @@ def figure_sweep(
                     marker=marker,
                     s=36,
                     clip_on=False,
-                    label=None if x_ok else f"{name} (no run read all)",
+                    label=None if x_ok else f"{shown} (no run read all)",
                 )
     axes[0].set_ylabel("mission time [s]")
     axes[1].set_ylabel("energy [J]")
@@ -172,7 +188,7 @@ def figure_trajectories(manifest, root: Path, figdir: Path) -> list[str]:
         return []
     trajs = {}
     side = 200.0
-    for name, (job, result) in next(iter(points.values())).items():
+    for job, result in next(iter(points.values())).values():
         side = float(job.scenario["scenario"]["side_m"])
         if result is None:
             continue
@@ -180,8 +196,8 @@ def figure_trajectories(manifest, root: Path, figdir: Path) -> list[str]:
         best = best_evaluation(evals)
         e = evals[best]
         status = "" if e["all_read"] else f", only {e['bds_read']}/{e['num_bds']} read"
-        trajs[name] = result["trajectories"][best] | {
-            "label": f"{name}: {e['distance_m']:.0f} m, {e['mission_time_s']:.1f} s{status}"
+        trajs[job.method.label] = result["trajectories"][best] | {
+            "label": f"{job.method.label}: {e['distance_m']:.0f} m, {e['mission_time_s']:.1f} s{status}"
         }
     paths = plot_trajectories(
         trajs, side, figdir / "fig5_trajectories", _note(manifest, root, "trajectories")
@@ -222,7 +238,8 @@ def headline(manifest, root: Path) -> tuple[str, dict]:
         dist = summarize([d for d, _ in per_layout]) if per_layout else None
         time = summarize([t for _, t in per_layout]) if per_layout else None
         gap = summarize(bounds) if bounds else None
-        data[name] = {
+        shown = shown_name(points, name)
+        data[shown] = {
             "fig5": here,
             "held_out_distance_m": dist,
             "held_out_mission_time_s": time,
@@ -242,12 +259,12 @@ def headline(manifest, root: Path) -> tuple[str, dict]:
         paper_txt = f"{paper['distance_m']} m / {paper['mission_time_s']} s" if paper else "–"
         gap_txt = "–" if gap is None else f"{gap['iqm']:.0%} [{gap['ci_low']:.0%}, {gap['ci_high']:.0%}]"
         rows.append(
-            f"| {name} | {fig5_txt} | {fmt(dist, ' m')} | {fmt(time, ' s')} | {gap_txt} | {failed} | {paper_txt} |"
+            f"| {shown} | {fig5_txt} | {fmt(dist, ' m')} | {fmt(time, ' s')} | {gap_txt} | {failed} | {paper_txt} |"
         )
     table = "\n".join(
         [
             "| method | Fig. 5 layout: distance / mission time (IQM over seeds) | all layouts: distance, IQM [95% CI] "
-            "| all layouts: mission time | gap to lower bound | runs not reading all BDs | paper (its own layout) |",
+            "| all layouts: mission time | gap to lower bound | runs not reading all BDs | paper's own SAC/AC (its layout) |",
             "|---|---|---|---|---|---|---|",
             *rows,
         ]
@@ -277,6 +294,25 @@ def _sweep_table(title: str, table: dict) -> str:
     return "\n".join(lines)
 
 
+def setup_statement(setup: str | None) -> str:
+    """The report's first line: which learning setup produced its learned results, and what that
+    means for comparing them."""
+    from mauav.runs.setups import SETUPS
+
+    if setup is None:
+        return "**Learning setup: not recorded** (a reproduction written before mauav 0.2.0)."
+    if setup not in SETUPS:
+        return f"**Learning setup: `{setup}`** (unknown to this version)."
+    described = f"**Learning setup: `{setup}` ({SETUPS[setup].label})**: {SETUPS[setup].description}."
+    if setup == "paper":
+        return described + " No learner gets help from the planner: SAC and AC are compared as equals."
+    return (
+        described + " Only SAC learns from the planner's mission (prior data and behaviour cloning toward "
+        "it); AC gets no teacher, so SAC against AC here is not a comparison of the algorithms, and "
+        "SAC's quality is largely the teacher's. Compare algorithms in the `paper` setup."
+    )
+
+
 def draw_all(root: str | Path) -> Path:
     """Draw every figure and write ``REPORT.md`` from the data in ``root``."""
     root = Path(root)
@@ -290,7 +326,8 @@ def draw_all(root: str | Path) -> Path:
     figdir = root / "figures"
     figdir.mkdir(exist_ok=True)
     sections = [
-        f"# Reproduction report\n\nmauav {manifest['mauav_version']}, budget `{manifest['budget']['name']}` "
+        f"# Reproduction report\n\n{setup_statement(manifest.get('setup'))}\n\n"
+        f"mauav {manifest['mauav_version']}, budget `{manifest['budget']['name']}` "
         f"({', '.join(f'{a.upper()} {n} steps' for a, n in manifest['budget']['steps'].items())}, "
         f"{manifest['budget']['seeds']} seeds per point, {manifest['budget']['held_out_layouts']} held-out "
         "layouts). Learned policies are evaluated deterministically on the layout they trained on. "

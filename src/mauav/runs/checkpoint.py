@@ -113,7 +113,9 @@ def load_checkpoint(
     meta, raw = _read(path)
     if part is not None:
         if not isinstance(raw, dict) or part not in raw:
-            raise CheckpointError(f"checkpoint {str(path)!r} does not match this run: no {part!r} in its state")
+            raise CheckpointError(
+                f"checkpoint {str(path)!r} does not match this run: no {part!r} in its state"
+            )
         raw = raw[part]
     try:
         raw = _with_new_fields(serialization.to_state_dict(template), raw)

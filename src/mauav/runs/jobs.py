@@ -152,6 +152,7 @@ def _learn(job: Job, out: Path, progress: bool = False) -> dict[str, Any]:
         layout_seed=job.layout_seed,
         seeds=job.seeds,
         log_interval_steps=job.log_interval_steps,
+        setup=job.setup,
     )
     run = out / "run"
     summary = train_or_resume(spec, run, progress=progress)

@@ -18,10 +18,10 @@ import numpy as np
 from mauav.config import ConfigError
 from mauav.env import DataCollectionEnv, EnvParams
 from mauav.env.plan import plan_to_actions, plan_transitions
-from mauav.planners.guide import make_plan_guide, plan_guide_data
-from mauav.planners.robust import robust_actions
 from mauav.fileio import read_document, write_json_atomic
 from mauav.physics.link import coverage_radius_m
+from mauav.planners.guide import make_plan_guide, plan_guide_data
+from mauav.planners.robust import robust_actions
 
 PRIOR_FILE = "prior.json"
 PLAN_TIME_FACTOR = 3.0

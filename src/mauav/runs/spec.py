@@ -12,10 +12,15 @@ from mauav.physics.antennas import AntennaModel, get_antenna
 
 
 def learned_label(algo: str, antenna: str, setup: str | None = None) -> str:
-    """The label of a learned method: ``"SAC + MA"``, ``"SAC (paper) + MA"`` with a setup shown (the one
-    rule every table, figure and page uses)."""
-    shown = f" ({setup})" if setup else ""
-    return f"{get_algorithm(algo).label}{shown} + {get_antenna(antenna).label}"
+    """The label of a learned method, naming what produced it: ``"SAC + MA (planner-guided)"``,
+    ``"SAC + MA (paper setup)"``; ``"SAC + MA"`` only where no setup is known (a hand-made spec).
+    The one rule every table, figure, JSON file and page uses."""
+    from mauav.runs.setups import SETUPS
+
+    base = f"{get_algorithm(algo).label} + {get_antenna(antenna).label}"
+    if setup is None:
+        return base
+    return f"{base} ({SETUPS[setup].label if setup in SETUPS else setup})"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,6 +36,7 @@ class RunSpec:
     seeds: int = 1
     seed_base: int = 0
     log_interval_steps: int = 5_000
+    setup: str | None = None  # the learning setup the spec was built in (runs/setups.py), for its label
 
     @property
     def algorithm(self) -> Algorithm:
@@ -43,7 +49,7 @@ class RunSpec:
     @property
     def label(self) -> str:
         """``"SAC + MA"``."""
-        return learned_label(self.algo, self.antenna)
+        return learned_label(self.algo, self.antenna, self.setup)
 
     def agent_config(self) -> Any:
         return self.algorithm.make_config(self.agent)
@@ -104,6 +110,8 @@ def spec_differences(saved: RunSpec, requested: RunSpec, with_total_steps: bool 
                 for name in sorted(set(sa) | set(sb)):
                     if sa.get(name) != sb.get(name):
                         out.append(f"{section}.{name}: {sa.get(name)!r} -> {sb.get(name)!r}")
+        elif key == "setup":  # a label of the spec: what a setup changes is in agent and scenario
+            continue
         elif a[key] != b[key]:
             out.append(f"{key}: {a[key]!r} -> {b[key]!r}")
     return out

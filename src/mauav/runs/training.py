@@ -34,7 +34,14 @@ from mauav.runs.metrics import check_finite, metrics_rows, read_metrics, write_m
 from mauav.runs.prior_data import PRIOR_FILE, load_or_make_prior, uses_prior
 from mauav.runs.progress import Progress
 from mauav.runs.spec import RunSpec, check_spec, load_spec, spec_differences
-from mauav.runs.state import CHECKPOINT, checked_meta, load_actor_params, load_run_state, run_layout, seed_keys
+from mauav.runs.state import (
+    CHECKPOINT,
+    checked_meta,
+    load_actor_params,
+    load_run_state,
+    run_layout,
+    seed_keys,
+)
 from mauav.scenario_file import dumps_toml
 
 
@@ -157,7 +164,9 @@ def _open_resume(out: Path, spec: RunSpec) -> _Resumed:
         )
     if asked != int(saved.agent["total_steps"]):  # an extension: the saved windows must be whole
         windows = window_plan(
-            int(saved.agent["total_steps"]), saved.agent_config().steps_per_iteration, saved.log_interval_steps
+            int(saved.agent["total_steps"]),
+            saved.agent_config().steps_per_iteration,
+            saved.log_interval_steps,
         )
         if windows.tail_steps and int(meta["windows_done"]) >= windows.total_windows:
             raise ConfigError(
@@ -216,7 +225,9 @@ def _train_locked(
         # finished: report from the metadata without loading the (large) state
         done = trainer.total_windows
         rows = [r for r in read_metrics(out) if r["window"] < done]
-        return _summary(out, trainer.window_end_steps(done - 1), float(resumed.meta.get("wall_s", 0.0)), rows, done - 1)
+        return _summary(
+            out, trainer.window_end_steps(done - 1), float(resumed.meta.get("wall_s", 0.0)), rows, done - 1
+        )
     return _train_windows(spec, out, trainer, resumed, progress, checkpoint_interval_s, stop_after_windows)
 
 

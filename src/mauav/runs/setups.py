@@ -29,6 +29,7 @@ class Setup:
     """A named learning setup: ``--set`` overrides applied before the user's own."""
 
     name: str
+    label: str  # how every result of this setup is labelled: "SAC + MA (planner-guided)"
     description: str
     overrides: tuple[str, ...] = ()
 
@@ -38,9 +39,10 @@ class Setup:
 
 
 SETUPS: dict[str, Setup] = {
-    "paper": Setup("paper", "the paper's MDP (polar moves) and plain SAC/AC"),
+    "paper": Setup("paper", "paper setup", "the paper's MDP (polar moves) and plain SAC/AC"),
     "guided": Setup(
         "guided",
+        "planner-guided",
         "target hover-point actions; SAC learns from the planner's robust mission (prior data, guide, LayerNorm)",
         (
             "mdp.action=target",
