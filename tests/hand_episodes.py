@@ -72,3 +72,18 @@ FPA_EXPECT = {
     "rewards": [39.9908, 47.9815, 540.0774],
     "hover_points": 3,
 }
+
+
+def one_step_trajectory() -> dict:
+    """The smallest mission file trajectory (``Trajectory.to_dict()`` fields): one step from (0, 0)
+    to (10, 10) m reading one BD at (12, 10) m, for the viewer's input checks."""
+    return {
+        "positions_m": [[0.0, 0.0], [10.0, 10.0]],
+        "served": [[True]],
+        "bd_xy_m": [[12.0, 10.0]],
+        "distance_m": [14.1],
+        "fly_time_s": [1.4],
+        "ma_time_s": [0.0],
+        "read_time_s": [0.1],
+        "energy_j": [[1.0, 2.0, 0.1, 0.0]],
+    }

@@ -6,6 +6,7 @@ import os
 import pytest
 from click.testing import CliRunner
 
+import hand_episodes as hand
 from mauav.cli import main
 from mauav.experiments.paper import BUDGETS, experiment_jobs
 from mauav.runs.jobs import Job, result_path, run_job
@@ -247,17 +248,7 @@ def test_an_empty_path_is_a_usage_error(args):
 
 
 def minimal_mission(**changes):
-    trajectory = {
-        "positions_m": [[0.0, 0.0], [10.0, 10.0]],
-        "served": [[True]],
-        "bd_xy_m": [[12.0, 10.0]],
-        "distance_m": [14.1],
-        "fly_time_s": [1.4],
-        "ma_time_s": [0.0],
-        "read_time_s": [0.1],
-        "energy_j": [[1.0, 2.0, 0.1, 0.0]],
-    }
-    return {"antenna": "ma", "method": "hand", "trajectory": trajectory | changes}
+    return {"antenna": "ma", "method": "hand", "trajectory": hand.one_step_trajectory() | changes}
 
 
 def test_view_refuses_to_write_over_its_input(tmp_path):

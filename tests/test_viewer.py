@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+import hand_episodes as hand
 from browser import Browser, find_chromium
 from mauav.cli import main
 from mauav.reports.missions import load_missions
@@ -171,16 +172,7 @@ def test_strings_in_the_page_are_inert():
 
     from mauav.reports.missions import Mission
 
-    trajectory = {
-        "positions_m": [[0.0, 0.0], [10.0, 10.0]],
-        "served": [[True]],
-        "bd_xy_m": [[12.0, 10.0]],
-        "distance_m": [14.1],
-        "fly_time_s": [1.4],
-        "ma_time_s": [0.0],
-        "read_time_s": [0.1],
-        "energy_j": [[1.0, 2.0, 0.1, 0.0]],
-    }
+    trajectory = hand.one_step_trajectory()
     base = Mission("m", "ma", trajectory, 200.0, 36.0)
     missions = [dataclasses.replace(base, method=p) for p in PAYLOADS]
     page = render_html(missions, " | ".join(PAYLOADS), notes=list(PAYLOADS))

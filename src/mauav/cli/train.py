@@ -2,7 +2,7 @@
 
 import dataclasses
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -58,22 +58,7 @@ if TYPE_CHECKING:
 @click.pass_context
 @friendly_errors
 def train_command(
-    ctx: click.Context,
-    config: Config,
-    agent_values: dict[str, dict],
-    algo: str,
-    antenna: str,
-    steps: int | None,
-    seeds: int,
-    seed_base: int,
-    layout_file: str | None,
-    layout_seed: int | None,
-    random_layouts: bool,
-    out: str,
-    resume: bool,
-    log_interval: int,
-    quiet: bool,
-    setup: str,
+    ctx: click.Context, config: Config, agent_values: dict[str, dict], out: str, **options: Any
 ) -> None:
     """Train a learning algorithm (SAC or AC) with one antenna model (MA or FPA).
 
@@ -84,10 +69,7 @@ def train_command(
         "(press Ctrl-C again to quit at once, keeping the last checkpoint)",
         "stopped at once; the last checkpoint is kept: rerun with --resume",
     ):
-        summary = _train(
-            ctx, config, agent_values, algo, antenna, steps, seeds, seed_base, layout_file, layout_seed,
-            random_layouts, out, resume, log_interval, quiet, setup,
-        )  # fmt: skip
+        summary = _train(ctx, config, agent_values, out=out, **options)
     for row in summary["final"]:
         mt = row["mean_mission_time_s"]
         click.echo(
@@ -117,6 +99,7 @@ def _train(
     quiet: bool,
     setup: str,
 ) -> dict:
+    """Build (or resume) the run of ``mauav train``'s options, each documented on its click option."""
     from mauav.runs.spec import RunSpec, check_spec, run_warnings
     from mauav.runs.training import Interrupted, train_run
 
