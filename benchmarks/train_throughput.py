@@ -161,10 +161,10 @@ def planner_mission_s(layout_seed: int = 0) -> float:
 
 def ours_time_to_quality(goal_s: float, max_steps: int = 300_000, window: int = 5_000) -> dict:
     """Guided SAC + MA, one seed: train window by window, evaluate deterministically after each."""
+    from mauav.policy import LearnedPolicy
     from mauav.runs.setups import SETUPS, apply_setup
     from mauav.runs.spec import RunSpec
     from mauav.runs.training import build
-    from mauav.policy import LearnedPolicy
 
     config, agents = apply_setup(SETUPS["guided"], preset("paper"), ("sac",))
     agent = {**agents["sac"], "total_steps": max_steps}

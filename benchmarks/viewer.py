@@ -23,10 +23,10 @@ from browser import Browser, find_chromium
 from mauav.config import preset
 from mauav.env import layout_from_seed, make_env
 from mauav.env.rollout import rollout_actions
-from mauav.reports.missions import Mission
-from mauav.reports.viewer import render_html
 from mauav.physics.link import coverage_radius_m
 from mauav.planners import PlannerOptions, plan_actions, plan_mission
+from mauav.reports.missions import Mission
+from mauav.reports.viewer import render_html
 
 
 def main() -> None:
