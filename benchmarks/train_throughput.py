@@ -228,7 +228,7 @@ def time_to_quality(sb3_budget_s: float) -> None:
     ours = ours_time_to_quality(goal)
     state = "reached" if ours["reached"] else "NOT reached"
     print(
-        f"mauav SAC (guided setup): {state} after {ours['steps']} steps, {ours['wall_s']:.1f} s wall "
+        f"mauav SAC + MA (planner-guided: learns from the planner's mission): {state} after {ours['steps']} steps, {ours['wall_s']:.1f} s wall "
         f"(mission {ours['mission_s']:.2f} s)"
     )
     sb3 = sb3_time_to_quality(goal, sb3_budget_s)
@@ -238,11 +238,15 @@ def time_to_quality(sb3_budget_s: float) -> None:
     found = f"best all-read mission {sb3['mission_s']:.2f} s" if sb3["mission_s"] else "never read every BD"
     if sb3["reached"]:
         print(f"SB3 SAC defaults: reached after {sb3['steps']} steps, {sb3['wall_s']:.1f} s wall")
-        print(f"time to quality: mauav is {sb3['wall_s'] / ours['wall_s']:.1f}x faster")
+        print(
+            f"time to quality: mauav (planner-guided) is {sb3['wall_s'] / ours['wall_s']:.1f}x faster than "
+            "SB3 without a teacher: not a like-for-like comparison of the algorithms"
+        )
     else:
         print(f"SB3 SAC defaults: NOT reached in {sb3['wall_s']:.0f} s ({sb3['steps']} steps; {found})")
         print(
-            f"time to quality: mauav is more than {sb3['wall_s'] / ours['wall_s']:.1f}x faster (a lower bound)"
+            f"time to quality: mauav (planner-guided) is more than {sb3['wall_s'] / ours['wall_s']:.1f}x "
+            "faster than SB3 without a teacher (a lower bound; not a like-for-like comparison)"
         )
 
 
