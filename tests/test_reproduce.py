@@ -41,6 +41,16 @@ def test_the_default_reproduction_trains_in_the_guided_setup():
     )
     assert learn["sac", "ma"].agent["prior_data"] == "planner" and "prior_data" not in learn["ac", "ma"].agent
     assert learn["sac", "ma"].agent["total_steps"] == BUDGETS["tiny"].steps["sac"]  # the budget decides
+    # each label says what produced it: only SAC has the planner as teacher here
+    assert learn["sac", "ma"].method.label == "SAC + MA (planner-guided)"
+    assert learn["ac", "ma"].method.label == "AC + MA (guided MDP, no teacher)"
+    paper = experiment_jobs("trajectories", BUDGETS["tiny"], setup="paper")["K=20 L=200"]
+    assert {j.method.label for j in paper if j.kind == "learn"} == {
+        "SAC + MA (paper setup)",
+        "SAC + FPA (paper setup)",
+        "AC + MA (paper setup)",
+        "AC + FPA (paper setup)",
+    }
     plans = [j for j in jobs if j.kind == "plan"]
     assert all(j.scenario["mdp"]["action"] == "polar" for j in plans)  # shared by both setups
 

@@ -41,16 +41,17 @@ class Method:
     algo: str | None = None  # a registered algorithm's name, for learn
     planner: str | None = None  # a key of PLANNERS, for plan
     setup: str | None = None  # a learning setup shown in the label (None: not shown)
+    teacher: bool = False  # the learner learns from the planner's mission (its label says so)
 
     @property
     def label(self) -> str:
-        """``"SAC + MA"``, ``"SAC (paper) + MA"``, ``"planner + FPA"``."""
+        """``"SAC + MA (planner-guided)"``, ``"AC + MA (guided MDP, no teacher)"``, ``"planner + FPA"``."""
         from mauav.physics.antennas import get_antenna
 
         if self.kind == "learn":
             from mauav.runs.spec import learned_label
 
-            return learned_label(self.algo, self.antenna, self.setup)
+            return learned_label(self.algo, self.antenna, self.setup, self.teacher)
         return f"{PLANNERS[self.planner or 'cetsp']} + {get_antenna(self.antenna).label}"
 
 
@@ -83,8 +84,15 @@ class Job:
 
     @property
     def method(self) -> Method:
+        from mauav.runs.spec import uses_teacher
+
         return Method(
-            self.kind, self.antenna, self.algo, self.planner if self.kind == "plan" else None, self.setup
+            self.kind,
+            self.antenna,
+            self.algo,
+            self.planner if self.kind == "plan" else None,
+            self.setup,
+            uses_teacher(self.agent),
         )
 
     def label(self) -> str:

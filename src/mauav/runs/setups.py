@@ -29,9 +29,14 @@ class Setup:
     """A named learning setup: ``--set`` overrides applied before the user's own."""
 
     name: str
-    label: str  # how every result of this setup is labelled: "SAC + MA (planner-guided)"
+    label: str  # how a result of this setup that learned from the planner is labelled: "planner-guided"
     description: str
     overrides: tuple[str, ...] = ()
+    label_without_teacher: str = ""  # a learner of this setup that gets no teacher (default: label)
+
+    def label_for(self, teacher: bool) -> str:
+        """The setup's part of a result's label: it says whether the learner had the planner as teacher."""
+        return self.label if teacher or not self.label_without_teacher else self.label_without_teacher
 
     def with_user_overrides(self, overrides: tuple[str, ...]) -> tuple[str, ...]:
         """This setup's overrides, then ``overrides`` (which win)."""
@@ -56,6 +61,7 @@ SETUPS: dict[str, Setup] = {
             "sac.final_lr_fraction=0.1",
             "sac.total_steps=100000",
         ),
+        label_without_teacher="guided MDP, no teacher",
     ),
 }
 DEFAULT_SETUP = "guided"

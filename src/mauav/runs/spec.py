@@ -11,16 +11,22 @@ from mauav.config import Config, ConfigError
 from mauav.physics.antennas import AntennaModel, get_antenna
 
 
-def learned_label(algo: str, antenna: str, setup: str | None = None) -> str:
-    """The label of a learned method, naming what produced it: ``"SAC + MA (planner-guided)"``,
-    ``"SAC + MA (paper setup)"``; ``"SAC + MA"`` only where no setup is known (a hand-made spec).
-    The one rule every table, figure, JSON file and page uses."""
+def uses_teacher(agent: dict[str, Any] | None) -> bool:
+    """Whether hyperparameters ``agent`` make the learner learn from the planner (prior data)."""
+    return bool(agent) and agent.get("prior_data", "none") != "none"
+
+
+def learned_label(algo: str, antenna: str, setup: str | None = None, teacher: bool = False) -> str:
+    """The label of a learned method, naming what produced it: ``"SAC + MA (planner-guided)"`` (it
+    learned from the planner), ``"AC + MA (guided MDP, no teacher)"``, ``"SAC + MA (paper setup)"``;
+    ``"SAC + MA"`` only where no setup is known (a hand-made spec). The one rule every table, figure,
+    JSON file and page uses."""
     from mauav.runs.setups import SETUPS
 
     base = f"{get_algorithm(algo).label} + {get_antenna(antenna).label}"
     if setup is None:
         return base
-    return f"{base} ({SETUPS[setup].label if setup in SETUPS else setup})"
+    return f"{base} ({SETUPS[setup].label_for(teacher) if setup in SETUPS else setup})"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,7 +55,7 @@ class RunSpec:
     @property
     def label(self) -> str:
         """``"SAC + MA"``."""
-        return learned_label(self.algo, self.antenna, self.setup)
+        return learned_label(self.algo, self.antenna, self.setup, uses_teacher(self.agent))
 
     def agent_config(self) -> Any:
         return self.algorithm.make_config(self.agent)
