@@ -102,7 +102,7 @@ def _ensure_pytree(cls: type) -> None:
     if "jax" in sys.modules:
         _register(cls)
         return
-    if not _PENDING and not any(isinstance(f, _RegisterWhenJaxLoads) for f in sys.meta_path):
+    if not any(isinstance(f, _RegisterWhenJaxLoads) for f in sys.meta_path):
         sys.meta_path.insert(0, _RegisterWhenJaxLoads())
     _PENDING.add(cls)
 

@@ -7,7 +7,6 @@ import click
 from mauav.cli.common import (
     POSITIVE_INT,
     Config,
-    UserError,
     config_options,
     friendly_errors,
     interruptible,
@@ -44,8 +43,6 @@ def run_command(
 
     Rerunning with the same --out resumes an interrupted run.
     """
-    if seeds < 1 or (sac_steps is not None and sac_steps < 1):
-        raise UserError("--seeds and --sac-steps must be >= 1")
     from mauav.experiments.main_job import results_table, run_main_job
 
     echo = (lambda *_: None) if quiet else click.echo

@@ -43,11 +43,12 @@ def simulate_command(
     import jax
 
     from mauav.env import make_env
-    from mauav.env.plan import load_plan, plan_antenna, plan_to_actions
+    from mauav.env.plan import load_plan, plan_to_actions
     from mauav.env.rollout import rollout_actions
 
     check_output_file(save_trajectory_file, [plan_file, layout_file])
-    planned_for = plan_antenna(plan_file)
+    plan = load_plan(plan_file, config.mdp.max_steps)
+    planned_for = plan.antenna
     if planned_for is not None and planned_for != antenna:
         if ctx.get_parameter_source("antenna") == click.core.ParameterSource.DEFAULT:
             antenna = planned_for  # the plan says which antenna it was made for
@@ -56,7 +57,7 @@ def simulate_command(
                 f"plan file {plan_file!r} was made for the {planned_for!r} antenna but --antenna {antenna} "
                 "was given: drop --antenna, or use a plan of that antenna"
             )
-    steps = load_plan(plan_file, config.mdp.max_steps)
+    steps = plan.steps
     layout = resolve_layout(config, layout_file, layout_seed)
     env, params = make_env(config, antenna, layout)
     actions = plan_to_actions(env, params, steps)

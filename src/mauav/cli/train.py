@@ -122,7 +122,7 @@ def _train(
             log_interval_steps=log_interval,
             setup=setup,
         )
-    check_spec(spec)
+    check_spec(spec)  # (train_run checks it too) so that a refused spec prints no warning first
     for warning in run_warnings(spec):
         click.echo(f"warning: {warning}", err=True)
     try:

@@ -17,7 +17,7 @@ import math
 import os
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -39,20 +39,36 @@ PLAN_KEYS = ("steps", "antenna")
 """The keys of a plan file's top-level object (as ``mauav plan --save-plan`` writes it)."""
 
 
-def load_plan(path: str | os.PathLike[str], max_steps: int | None = None) -> list[dict[str, float]]:
-    """Read a plan file into a list of step dicts; problems raise :class:`PlanError`.
+class PlanFile(NamedTuple):
+    """A plan file as read: its steps and the antenna it names (None: it names none)."""
+
+    steps: list[dict[str, float]]
+    antenna: str | None
+
+
+def load_plan(path: str | os.PathLike[str], max_steps: int | None = None) -> PlanFile:
+    """Read a plan file (its steps and antenna); problems raise :class:`PlanError`.
 
     Reading is strict: numbers must be JSON numbers (not strings or booleans),
-    unknown keys are named, and a plan of more than ``max_steps`` steps (the
-    env's ``mdp.max_steps``) is refused before anything is simulated.
+    unknown keys are named, the antenna must be a registered one, and a plan of
+    more than ``max_steps`` steps (the env's ``mdp.max_steps``) is refused
+    before anything is simulated.
     """
+    from mauav.physics.antennas import antenna_names
+
     source = f"plan file {str(Path(path))!r}"
     doc = read_document(path, "plan file", PlanError)
+    antenna = None
     if isinstance(doc, dict):
         unknown = sorted(set(doc) - set(PLAN_KEYS))
         if unknown:
             raise PlanError(
                 f"{source}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: steps, antenna"
+            )
+        antenna = doc.get("antenna")
+        if "antenna" in doc and (not isinstance(antenna, str) or antenna not in antenna_names()):
+            raise PlanError(
+                f"{source}: antenna = {antenna!r} is invalid: allowed is {', '.join(antenna_names())}"
             )
     steps = doc.get("steps") if isinstance(doc, dict) else doc
     if not isinstance(steps, list) or not steps:
@@ -62,22 +78,7 @@ def load_plan(path: str | os.PathLike[str], max_steps: int | None = None) -> lis
             f"{source} has {len(steps)} steps, more than mdp.max_steps = {max_steps} (an episode's limit; "
             "raise it with --set mdp.max_steps=N, at most 100000)"
         )
-    return [_check_step(step, i, source) for i, step in enumerate(steps)]
-
-
-def plan_antenna(path: str | os.PathLike[str]) -> str | None:
-    """The antenna a plan file names (its ``"antenna"`` key), or None; an unknown name is a :class:`PlanError`."""
-    from mauav.physics.antennas import antenna_names
-
-    doc = read_document(path, "plan file", PlanError)
-    if not isinstance(doc, dict) or "antenna" not in doc:
-        return None
-    name = doc["antenna"]
-    if not isinstance(name, str) or name not in antenna_names():
-        raise PlanError(
-            f"plan file {str(Path(path))!r}: antenna = {name!r} is invalid: allowed is {', '.join(antenna_names())}"
-        )
-    return name
+    return PlanFile([_check_step(step, i, source) for i, step in enumerate(steps)], antenna)
 
 
 def _check_step(step: Any, i: int, source: str) -> dict[str, float]:

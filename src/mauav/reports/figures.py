@@ -19,7 +19,7 @@ from mauav.config import ConfigError
 from mauav.fileio import read_document, write_json_atomic, write_text_atomic
 from mauav.reports.plots import plot_trajectories, save_figure
 from mauav.reports.stats import summarize
-from mauav.runs.jobs import Job, best_evaluation, load_result, missing_jobs, partial_note
+from mauav.runs.jobs import PLANNERS, Job, best_evaluation, load_result, missing_jobs, partial_note
 
 PAPER_FIG5 = {
     "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
@@ -41,7 +41,7 @@ def method_name(job: Job) -> str:
     whatever the setup. What a figure or table shows is :func:`shown_name`."""
     from mauav.physics.antennas import get_antenna
 
-    kind = job.method.label.split(" + ")[0] if job.kind == "plan" else get_algorithm(job.algo).label
+    kind = PLANNERS[job.planner or "cetsp"] if job.kind == "plan" else get_algorithm(job.algo).label
     return f"{kind} + {get_antenna(job.antenna).label}"
 
 
@@ -72,9 +72,12 @@ def _point_stats(result: dict[str, Any] | None) -> dict[str, Any]:
     return out
 
 
-def _note(manifest: dict[str, Any], root: Path, experiment: str) -> str | None:
-    """The figure's line on the jobs of ``experiment`` that have no result (None: it is whole)."""
-    return partial_note(missing_jobs(manifest, root, experiment))
+def _note(points: dict[str, dict[str, tuple[Job, Any]]]) -> str | None:
+    """A figure's line on the jobs of its loaded ``points`` that have no result (None: it is whole)."""
+    missing = [
+        job.label() for methods in points.values() for job, result in methods.values() if result is None
+    ]
+    return partial_note(list(dict.fromkeys(missing)))
 
 
 def _load(manifest: dict[str, Any], root: Path, experiment: str) -> dict[str, dict[str, tuple[Job, Any]]]:
@@ -116,7 +119,7 @@ def figure_curves(manifest, root: Path, figdir: Path) -> list[str]:
     ax.set_ylabel("mean episode return")
     ax.set_title("Training curves (IQM and 95% bootstrap interval over seeds)", fontsize=9)
     ax.legend(fontsize=8)
-    paths = save_figure(fig, figdir / "fig2_training_curves", _note(manifest, root, "curves"))
+    paths = save_figure(fig, figdir / "fig2_training_curves", _note(points))
     return [p.name for p in paths] + notes
 
 
@@ -178,7 +181,7 @@ def figure_sweep(
         fontsize=8,
         y=1.1,
     )
-    paths = save_figure(fig, figdir / stem, _note(manifest, root, experiment))
+    paths = save_figure(fig, figdir / stem, _note(points))
     return [p.name for p in paths], table
 
 
@@ -199,9 +202,7 @@ def figure_trajectories(manifest, root: Path, figdir: Path) -> list[str]:
         trajs[job.method.label] = result["trajectories"][best] | {
             "label": f"{job.method.label}: {e['distance_m']:.0f} m, {e['mission_time_s']:.1f} s{status}"
         }
-    paths = plot_trajectories(
-        trajs, side, figdir / "fig5_trajectories", _note(manifest, root, "trajectories")
-    )
+    paths = plot_trajectories(trajs, side, figdir / "fig5_trajectories", _note(points))
     return [p.name for p in paths]
 
 

@@ -132,11 +132,11 @@ def _from_training_run(root: Path) -> list[Mission]:
 
 def _run_label(run: dict[str, Any], antenna: str) -> str:
     """A training run's label from its run.json (the same rule as its evaluation's)."""
-    from mauav.runs.spec import learned_label
+    from mauav.runs.spec import learned_label, uses_teacher
 
     try:
-        return learned_label(run.get("algo", ""), antenna)
-    except (ConfigError, KeyError, TypeError):
+        return learned_label(run.get("algo", ""), antenna, run.get("setup"), uses_teacher(run.get("agent")))
+    except (ConfigError, KeyError, TypeError, AttributeError):
         return "learned policy"
 
 

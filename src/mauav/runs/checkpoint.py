@@ -11,6 +11,7 @@ configuration); any mismatch is one :class:`CheckpointError` line.
 import hashlib
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -103,14 +104,21 @@ def _with_new_fields(template: Any, raw: Any) -> Any:
 
 
 def load_checkpoint(
-    path: str | os.PathLike[str], template: Any, part: str | None = None
+    path: str | os.PathLike[str],
+    template: Any,
+    part: str | None = None,
+    check_meta: Callable[[dict[str, Any]], None] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     """Restore a state shaped like ``template`` and the metadata; mismatches raise CheckpointError.
 
     With ``part``, only that field of the saved state (e.g. ``"actor_params"``) is restored, shaped
-    like ``template``: what evaluation needs, whatever else the state holds.
+    like ``template``: what evaluation needs, whatever else the state holds. ``check_meta`` sees
+    the metadata before the state is restored (a checkpoint of another run is named as such, not
+    as a shape mismatch), from the same single read of the file.
     """
     meta, raw = _read(path)
+    if check_meta is not None:
+        check_meta(meta)
     if part is not None:
         if not isinstance(raw, dict) or part not in raw:
             raise CheckpointError(

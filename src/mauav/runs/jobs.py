@@ -336,13 +336,11 @@ def pending_jobs(jobs: Iterable[Job], root: Path) -> list[Job]:
     return out
 
 
-def missing_jobs(manifest: dict[str, Any], root: Path, experiment: str | None = None) -> list[str]:
-    """Labels of the jobs a sweep's manifest lists (``experiments -> point -> [job]``; one experiment's,
-    or all) that have no result in ``root`` (not run yet, interrupted, or failed), each once, in order."""
+def missing_jobs(manifest: dict[str, Any], root: Path) -> list[str]:
+    """Labels of the jobs a sweep's manifest lists (``experiments -> point -> [job]``) that have no
+    result in ``root`` (not run yet, interrupted, or failed), each once, in order."""
     seen, out = set(), []
-    experiments = manifest.get("experiments", {})
-    chosen = [experiments.get(experiment, {})] if experiment is not None else list(experiments.values())
-    for points in chosen:
+    for points in manifest.get("experiments", {}).values():
         for jobs in points.values():
             for job_dict in jobs:
                 job = Job(**job_dict)

@@ -42,6 +42,13 @@ def checked_meta(out: Path, spec: RunSpec) -> dict[str, Any]:
     in its length, is one :class:`CheckpointError` line. (An extension writes run.json only after its
     first checkpoint, so the two always agree.)"""
     meta = read_meta(out / CHECKPOINT)
+    check_belongs(out, meta, spec)
+    return meta
+
+
+def check_belongs(out: Path, meta: dict[str, Any], spec: RunSpec) -> None:
+    """Refuse checkpoint metadata ``meta`` (of the run in ``out``) that is not ``spec``'s (see
+    :func:`checked_meta`)."""
     saved = meta.get("spec")
     if not isinstance(saved, dict):
         raise CheckpointError(f"checkpoint in {str(out)!r} does not say which run it belongs to")
@@ -55,26 +62,30 @@ def checked_meta(out: Path, spec: RunSpec) -> dict[str, Any]:
         )
     if not isinstance(meta.get("windows_done"), int) or not isinstance(meta.get("env_steps"), int):
         raise CheckpointError(f"checkpoint in {str(out)!r} is corrupt: no progress recorded")
-    return meta
 
 
 def load_run_state(out: Path, spec: RunSpec, trainer: Trainer) -> tuple[Any, dict]:
     """The checkpointed, seed-batched train state of the run in ``out``, checked to belong to ``spec``."""
-    checked_meta(out, spec)
-    template = jax.eval_shape(jax.vmap(trainer.init), seed_keys(spec))
-    template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
-    return load_checkpoint(out / CHECKPOINT, template)
+    belongs = lambda meta: check_belongs(out, meta, spec)  # noqa: E731
+    return load_checkpoint(out / CHECKPOINT, _state_template(spec, trainer), check_meta=belongs)
 
 
 def load_actor_params(out: Path, spec: RunSpec, trainer: Trainer) -> Any:
     """Only the seed-batched actor parameters of the run's checkpoint (checked to belong to ``spec``):
     evaluation needs nothing else, so ``trainer`` may be one built without the run's prior data."""
-    checked_meta(out, spec)
-    template = jax.eval_shape(jax.vmap(trainer.init), seed_keys(spec))
-    template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
+    template = _state_template(spec, trainer)
     part = "actor_params" if hasattr(template, "actor_params") else "params"
-    actor, _ = load_checkpoint(out / CHECKPOINT, trainer.actor_params(template), part=part)
+    belongs = lambda meta: check_belongs(out, meta, spec)  # noqa: E731
+    actor, _ = load_checkpoint(
+        out / CHECKPOINT, trainer.actor_params(template), part=part, check_meta=belongs
+    )
     return actor
+
+
+def _state_template(spec: RunSpec, trainer: Trainer) -> Any:
+    """Zeros shaped like the seed-batched train state of ``spec`` (to restore a checkpoint into)."""
+    template = jax.eval_shape(jax.vmap(trainer.init), seed_keys(spec))
+    return jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
 
 
 def checkpoint_progress(out_dir: str | Path) -> dict[str, Any]:

@@ -131,6 +131,8 @@ def train_run(
     after a checkpoint: for tests of ``resume``.
     """
     out = Path(out_dir)
+    if spec is not None:
+        check_spec(spec)  # before the lock creates ``out``: a refused spec leaves nothing behind
     with directory_lock(out, "training run"):
         return _train_locked(spec, out, resume, progress, layout, checkpoint_interval_s, stop_after_windows)
 
@@ -205,14 +207,15 @@ def _train_locked(
 ) -> dict[str, Any]:
     resumed = None
     if resume:
-        spec = spec or load_spec(out)
+        if spec is None:
+            spec = load_spec(out)
+            check_spec(spec)
         resumed = _open_resume(out, spec)
         layout = resumed.layout
     elif (out / CHECKPOINT).is_file():
         raise ConfigError(f"{str(out)!r} already holds a run: pass --resume, or choose another --out")
     if spec is None:
         raise ConfigError("a new training run needs its spec")
-    check_spec(spec)
     if resumed is None:
         # (a run.json without a checkpoint is a run interrupted before its first checkpoint: start over)
         out.mkdir(parents=True, exist_ok=True)
