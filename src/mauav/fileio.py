@@ -105,10 +105,8 @@ MAX_DOCUMENT_BYTES = 256 * 2**20
 """The largest configuration, layout or plan file read [bytes]."""
 
 
-def read_document(path: str | os.PathLike[str], what: str, error: type[Exception], fmt: str = "json") -> Any:
-    """Parse a JSON or TOML file; a missing or unparsable file raises ``error`` with one line."""
-    import tomllib
-
+def read_text(path: str | os.PathLike[str], what: str, error: type[Exception]) -> str:
+    """The UTF-8 text of a file; a missing, unreadable or oversized file raises ``error`` with one line."""
     file = Path(path)
     source = f"{what} {str(file)!r}"
     problem = path_problem(file)
@@ -122,9 +120,20 @@ def read_document(path: str | os.PathLike[str], what: str, error: type[Exception
     if len(raw) > MAX_DOCUMENT_BYTES:
         raise error(f"{source} is larger than {MAX_DOCUMENT_BYTES // 2**20} MiB")
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise error(f"{source} is not UTF-8 text: {err}") from None
+
+
+def read_document(path: str | os.PathLike[str], what: str, error: type[Exception], fmt: str = "json") -> Any:
+    """Parse a JSON or TOML file; a missing or unparsable file raises ``error`` with one line."""
+    import tomllib
+
+    source = f"{what} {str(Path(path))!r}"
+    text = read_text(path, what, error)
+    try:
         return json.loads(text) if fmt == "json" else tomllib.loads(text)
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as err:
         raise error(f"{source} is not valid {fmt.upper()}: {err}") from None
     except RecursionError:
         raise error(f"{source} is nested too deeply to be a {what}") from None

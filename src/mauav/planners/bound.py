@@ -129,43 +129,53 @@ class BranchAndBound:
 
 
 def close_enough_bound(
-    bd_xy: np.ndarray, start: np.ndarray, radius: float, time_limit_s: float, upper_m: float = np.inf
+    bd_xy: np.ndarray,
+    start: np.ndarray,
+    radius: float | np.ndarray,
+    time_limit_s: float,
+    upper_m: float = np.inf,
+    closed: bool = False,
 ) -> BranchAndBound:
-    """Best-first branch-and-bound on the shortest open close-enough path (lower bound and incumbent).
+    """Best-first branch-and-bound on the shortest close-enough path (lower bound and incumbent).
 
-    Discs of ``radius`` [m] around ``bd_xy`` [K, 2], from ``start``; best-first
-    branch-and-bound for ``time_limit_s`` [s] (see the module docstring).
-    ``upper_m`` (any feasible path length) only prunes. The square is left
-    out: a relaxation.
+    Discs of ``radius`` [m] (one, or one per disc [K]) around ``bd_xy`` [K, 2],
+    from ``start`` (and back to it if ``closed``: every node's path then ends
+    pinned at the start); best-first branch-and-bound for ``time_limit_s`` [s]
+    (see the module docstring). ``upper_m`` (any feasible path length) only
+    prunes. The square is left out: a relaxation.
     """
-    bd = np.asarray(bd_xy, np.float64)
+    bd = np.asarray(bd_xy, np.float64).reshape(-1, 2)
     k = len(bd)
+    radii = np.broadcast_to(np.asarray(radius, np.float64), (k,))
     start = np.asarray(start, np.float64)
     if k == 0:
         return BranchAndBound(0.0, 0, True, (), np.zeros((0, 2)), 0.0)
     deadline = time.perf_counter() + time_limit_s
-    first = int(np.argmax(np.linalg.norm(bd - start, axis=1)))
-    root_bound = max(float(np.linalg.norm(bd[first] - start)) - radius, 0.0)
+    reach = np.linalg.norm(bd - start, axis=1) - radii
+    first = int(np.argmax(reach))
+    # the farthest disc must be reached (and, closed, left again back to the start)
+    root_bound = max(float(reach[first]), 0.0) * (2.0 if closed else 1.0)
     # frontier entries: (bound, tie, sequence, visit points)
     frontier: list[tuple[float, int, tuple[int, ...], np.ndarray]] = []
     heapq.heappush(frontier, (root_bound, 0, (first,), bd[first][None]))
-    closed = np.inf
+    complete_bound = np.inf
     upper = float(upper_m)
     best: tuple[float, tuple[int, ...] | None, np.ndarray | None] = (np.inf, None, None)
     tie, nodes = 1, 1
+    home = start[None] if closed else np.zeros((0, 2))
     while frontier and time.perf_counter() < deadline:
-        if frontier[0][0] >= min(upper, closed) - 1e-9:
+        if frontier[0][0] >= min(upper, complete_bound) - 1e-9:
             break
         popped = [heapq.heappop(frontier) for _ in range(min(32, len(frontier)))]
         children: list[tuple[int, ...]] = []
         warm: list[np.ndarray] = []
         for bound, _, seq, q in popped:
-            dist = segment_distances(start, q, bd)
-            dist[list(seq)] = -np.inf
-            far = int(np.argmax(dist))
-            if dist[far] <= radius:  # the path touches every disc: a complete solution
-                closed = min(closed, bound)
-                length = float(path_lengths(start, q[None])[0])
+            beyond = segment_distances(start, np.vstack([q, home]), bd) - radii
+            beyond[list(seq)] = -np.inf
+            far = int(np.argmax(beyond))
+            if beyond[far] <= 0.0:  # the path touches every disc: a complete solution
+                complete_bound = min(complete_bound, bound)
+                length = float(path_lengths(start, np.vstack([q, home])[None])[0])
                 upper = min(upper, length)
                 if length < best[0]:
                     best = (length, seq, q)
@@ -176,16 +186,19 @@ def close_enough_bound(
         if not children:
             continue
         n = len(children)
-        lengths = np.array([len(c) for c in children])
-        centres = np.zeros((n, k, 2))
-        q0 = np.zeros((n, k, 2))
+        lengths = np.array([len(c) + closed for c in children])
+        m = k + closed
+        centres = np.zeros((n, m, 2))
+        child_radii = np.zeros((n, m))
+        q0 = np.zeros((n, m, 2))
         for i, (c, w) in enumerate(zip(children, warm, strict=True)):
             centres[i, : len(c)] = bd[list(c)]
+            child_radii[i, : len(c)] = radii[list(c)]
             q0[i, : len(c)] = w
-        q, y = place_batches(
-            centres, np.repeat(start[None], n, 0), np.full((n, k), radius), np.inf, lengths, q0, iters=200
-        )
-        bounds = dual_lower_bound(start, centres, radius, y, lengths)
+            if closed:  # pinned at the start: radius 0
+                centres[i, len(c)] = q0[i, len(c)] = start
+        q, y = place_batches(centres, np.repeat(start[None], n, 0), child_radii, np.inf, lengths, q0, iters=200)
+        bounds = dual_lower_bound(start, centres, child_radii, y, lengths)
         nodes += n
         for i, c in enumerate(children):
             b = max(float(bounds[i]), 0.0)
@@ -194,8 +207,8 @@ def close_enough_bound(
                 tie += 1
     best_open = frontier[0][0] if frontier else np.inf
     # float32 visit points may sit ~1e-5 m outside their discs: a relative 1e-6 covers that
-    lb = min(best_open, closed, upper) * (1.0 - 1e-6)
-    optimal = not frontier or best_open >= min(upper, closed) - 1e-9
+    lb = min(best_open, complete_bound, upper) * (1.0 - 1e-6)
+    optimal = not frontier or best_open >= min(upper, complete_bound) - 1e-9
     return BranchAndBound(float(max(lb, 0.0)), nodes, optimal, best[1], best[2], best[0])
 
 

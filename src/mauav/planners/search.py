@@ -28,7 +28,13 @@ import time
 
 import numpy as np
 
-from mauav.planners.cetsp import path_lengths, place_batches, segment_projections, warm_up
+from mauav.planners.cetsp import (
+    path_lengths,
+    place_batches,
+    segment_distances,
+    segment_projections,
+    warm_up,
+)
 from mauav.planners.tour import open_tour
 
 
@@ -57,29 +63,41 @@ def window_moves(width: int) -> np.ndarray:
     return np.asarray(ordered, dtype=np.int64)
 
 
+def _nearest_in_disc(points: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """[P, 2] the point of the disc (``centre``, ``radius``) nearest each of ``points`` [P, 2]."""
+    off = points - centre
+    return centre + off * np.minimum(1.0, radius / np.maximum(np.linalg.norm(off, axis=1), 1e-24))[:, None]
+
+
 EXHAUSTIVE_MAX = 6
 """Up to this many BDs every order is placed (720 at most): the search is exact."""
 
 
 class TourSearch:
-    """Close-enough tours over discs of one radius around ``bd_xy`` from ``start``, inside [0, side]^2."""
+    """Close-enough tours over discs around ``bd_xy`` from ``start``, inside [0, side]^2.
+
+    ``radius``: one radius [m] or one per disc [K]; ``closed``: the tour flies
+    back to ``start`` (its return leg counts in every length).
+    """
 
     def __init__(
         self,
         bd_xy: np.ndarray,
         start: np.ndarray,
-        radius: float,
+        radius: float | np.ndarray,
         side: float,
         window: int = 7,
         iters: int = 300,
         seed: int = 0,
         tour_solver: str = "auto",
+        closed: bool = False,
     ) -> None:
-        self.bd = np.asarray(bd_xy, np.float64)
+        self.bd = np.asarray(bd_xy, np.float64).reshape(-1, 2)
         self.start = np.asarray(start, np.float64)
-        self.radius = float(radius)
-        self.side = float(side)
         self.k = len(self.bd)
+        self.radii = np.broadcast_to(np.asarray(radius, np.float64), (self.k,)).copy()
+        self.side = float(side)
+        self.closed = bool(closed)
         self.width = min(window, self.k)
         self.moves = window_moves(self.width)
         self.iters = iters
@@ -88,7 +106,7 @@ class TourSearch:
 
     def warm_up(self) -> None:
         """Compile every batch shape the search will use, so that its time limit is search time."""
-        warm_up(self.k)
+        warm_up(self.k + self.closed)
         warm_up(self.width + 1)
 
     # exact placement --------------------------------------------------------------------------
@@ -97,17 +115,28 @@ class TourSearch:
         q, _ = place_batches(centres, starts, radii, self.side, lengths, q0, self.iters)
         return q, path_lengths(starts, q, lengths)
 
+    def _orders_batch(self, orders: np.ndarray, q0: np.ndarray | None = None):
+        """Placement inputs of full orders [B, K]: a closed tour ends pinned at the start (radius 0)."""
+        b = len(orders)
+        centres, radii = self.bd[orders], self.radii[orders]
+        if self.closed:
+            home = np.repeat(self.start[None, None], b, 0)
+            centres = np.concatenate([centres, home], axis=1)
+            radii = np.concatenate([radii, np.zeros((b, 1))], axis=1)
+            if q0 is not None:
+                q0 = np.concatenate([q0, home], axis=1)
+        return centres, np.repeat(self.start[None], b, 0), radii, np.full(b, self.k + self.closed), q0
+
     def place(self, order: np.ndarray, q0: np.ndarray | None = None) -> Tour:
         """The exact visit points of ``order`` (warm-started from ``q0`` [K, 2] in order, if given)."""
-        centres = self.bd[order][None]
-        q, length = self._place_batch(
-            centres,
-            self.start[None],
-            np.full((1, self.k), self.radius),
-            np.array([self.k]),
-            None if q0 is None else q0[None],
-        )
-        return Tour(np.asarray(order), q[0], float(length[0]))
+        order = np.asarray(order, int)
+        q, length = self._place_batch(*self._orders_batch(order[None], None if q0 is None else q0[None]))
+        return Tour(order, q[0, : self.k], float(length[0]))
+
+    def polyline(self, visits_xy: np.ndarray) -> np.ndarray:
+        """The visit points [m, 2] as the flown polyline after the start (the start again if closed)."""
+        visits_xy = np.asarray(visits_xy, np.float64).reshape(-1, 2)
+        return np.vstack([visits_xy, self.start[None]]) if self.closed else visits_xy
 
     def complete(self, sequence: tuple[int, ...], visits_xy: np.ndarray) -> Tour:
         """A full order from a path over a subset of BDs that touches every other disc.
@@ -116,38 +145,90 @@ class TourSearch:
         its radius, at the segment's closest point (no extra distance), and
         the whole order is placed again.
         """
-        poly = np.vstack([self.start[None], np.asarray(visits_xy, np.float64)])
+        flown = self.polyline(visits_xy)
+        poly = np.vstack([self.start[None], flown])
         members = set(sequence)
         others = [k for k in range(self.k) if k not in members]
-        t, closest, dist = segment_projections(self.start, visits_xy, self.bd[others])
-        inserted: dict[int, list[tuple[float, int, np.ndarray]]] = {i: [] for i in range(len(sequence))}
-        for row, k in enumerate(others):
-            touching = np.flatnonzero(dist[row] <= self.radius + 1e-6)
-            seg = int(touching[0]) if len(touching) else int(np.argmin(dist[row]))
-            inserted[seg].append((float(t[row, seg]), k, closest[row, seg]))
+        inserted: dict[int, list[tuple[float, int, np.ndarray]]] = {i: [] for i in range(len(flown))}
+        if others:
+            t, closest, dist = segment_projections(self.start, flown, self.bd[others])
+            for row, k in enumerate(others):
+                touching = np.flatnonzero(dist[row] <= self.radii[k] + 1e-6)
+                seg = int(touching[0]) if len(touching) else int(np.argmin(dist[row]))
+                inserted[seg].append((float(t[row, seg]), k, closest[row, seg]))
         order, q0 = [], []
-        for i, k in enumerate(sequence):
+        for i in range(len(flown)):
             for _, j, point in sorted(inserted[i], key=lambda e: e[0]):
                 order.append(j)
                 q0.append(point)
-            order.append(k)
-            q0.append(poly[i + 1])
+            if i < len(sequence):
+                order.append(sequence[i])
+                q0.append(poly[i + 1])
         return self.place(np.asarray(order), np.asarray(q0))
 
+    def place_subset(self, sequence: list[int], q0: np.ndarray) -> tuple[np.ndarray, float]:
+        """Exact visit points [m, 2] and length of a path through the discs of ``sequence`` only."""
+        seq = np.asarray(sequence, int)
+        centres, radii = self.bd[seq][None], self.radii[seq][None]
+        q0 = np.asarray(q0, np.float64)[None]
+        if self.closed:
+            centres = np.concatenate([centres, self.start[None, None]], axis=1)
+            radii = np.concatenate([radii, np.zeros((1, 1))], axis=1)
+            q0 = np.concatenate([q0, self.start[None, None]], axis=1)
+        q, length = self._place_batch(centres, self.start[None], radii, np.array([centres.shape[1]]), q0)
+        return q[0, : len(seq)], float(length[0])
+
+    def insertion_start(self) -> Tour:
+        """A start for dense instances: farthest insertion over the discs the path does not yet touch.
+
+        The path starts at the disc farthest from the start; the disc farthest
+        outside the path is then inserted where it lengthens the path least
+        (at its point nearest that segment) and the path is placed again,
+        until it touches every disc; the others join it (:meth:`complete`).
+        """
+        reach = np.linalg.norm(self.bd - self.start, axis=1) - self.radii
+        sequence = [int(np.argmax(reach))]
+        visits = self.bd[sequence]
+        while True:
+            flown = self.polyline(visits)
+            beyond = segment_distances(self.start, flown, self.bd) - self.radii
+            beyond[sequence] = -np.inf
+            far = int(np.argmax(beyond))
+            if beyond[far] <= 1e-9:
+                break
+            poly = np.vstack([self.start[None], flown])
+            a, b = poly[:-1], poly[1:]
+            ab = b - a
+            t = np.clip(np.sum(ab * (self.bd[far] - a), 1) / np.maximum(np.sum(ab * ab, 1), 1e-24), 0.0, 1.0)
+            point = _nearest_in_disc(a + t[:, None] * ab, self.bd[far], self.radii[far])
+            cost = np.linalg.norm(point - a, axis=1) + np.linalg.norm(b - point, axis=1)
+            cands = [(float(c), s) for s, c in enumerate(cost - np.linalg.norm(ab, axis=1))]
+            if not self.closed:  # or at the end of an open path
+                tail = _nearest_in_disc(visits[-1:], self.bd[far], self.radii[far])
+                cands.append((float(np.linalg.norm(tail[0] - visits[-1])), len(sequence)))
+                point = np.vstack([point, tail])
+            _, s = min(cands)
+            sequence.insert(s, far)
+            visits = np.insert(visits, s, point[s], axis=0)
+            visits, _ = self.place_subset(sequence, visits)
+        return self.complete(tuple(sequence), visits)
+
     # windowed local search ----------------------------------------------------------------------
-    def _window_candidates(self, tour: Tour):
+    def _window_candidates(self, tour: Tour, starts_i: np.ndarray):
         w, k = self.width, self.k
-        starts_i = np.arange(0, k - w + 1)
         anchored = starts_i + w < k  # the window ends before the path does: pin the next visit
         m = w + 1
         n_win, n_mov = len(starts_i), len(self.moves)
+        if self.closed:  # the last window ends pinned at the start
+            anchored = np.ones_like(anchored)
         idx = starts_i[:, None, None] + self.moves[None]  # [n_win, P, w] positions in the tour
         centres = np.zeros((n_win, n_mov, m, 2))
         centres[:, :, :w] = self.bd[tour.order[idx]]
-        radii = np.full((n_win, n_mov, m), self.radius)
+        radii = np.zeros((n_win, n_mov, m))
+        radii[:, :, :w] = self.radii[tour.order[idx]]
+        anchor = self.polyline(tour.visits_xy_m)
         nxt = np.where(anchored, starts_i + w, k - 1)
-        centres[:, :, w] = tour.visits_xy_m[nxt][:, None]
-        radii[:, :, w] = 0.0
+        centres[:, :, w] = anchor[nxt][:, None]
         lengths = np.where(anchored, m, w)[:, None].repeat(n_mov, 1)
         prev = np.where(starts_i > 0, starts_i - 1, 0)
         starts = np.where((starts_i > 0)[:, None], tour.visits_xy_m[prev], self.start[None])
@@ -158,12 +239,116 @@ class TourSearch:
         flat = (centres.reshape(-1, m, 2), starts.reshape(-1, 2), radii.reshape(-1, m), lengths.reshape(-1))
         return starts_i, flat, q0.reshape(-1, m, 2)
 
-    def improve(self, tour: Tour, deadline: float) -> Tour:
-        """Windowed Or-opt / 2-opt with exact placement, until no window improves or time is up."""
+    def improve(self, tour: Tour, deadline: float, dirty: np.ndarray | None = None) -> Tour:
+        """Windowed moves and relocations, alternated until neither improves or time is up.
+
+        ``dirty``: the positions to search windows around first (all when None).
+        """
         if self.k < 2:
             return tour
         while time.perf_counter() < deadline:
-            starts_i, (centres, starts, radii, lengths), q0 = self._window_candidates(tour)
+            tour = self.improve_windows(tour, deadline, dirty)
+            moved = self.relocate(tour, deadline)
+            if moved is None:
+                return tour
+            dirty = self.changed_positions(tour.order, moved.order)
+            tour = moved
+        return tour
+
+    def relocate(self, tour: Tour, deadline: float) -> Tour | None:
+        """Move visits anywhere in the tour while the length falls; None when no move helps.
+
+        A visit's removal saves |a q| + |q b| - |a b| (a, b its neighbours);
+        its disc's insertion into another segment AB costs nothing when AB
+        passes through the disc (the visit moves onto it) and otherwise
+        |A q'| + |q' B| - |A B| for q' the disc's point nearest AB (an upper
+        bound on the exact insertion). The best non-overlapping moves of all
+        visits are applied together (their changes add up: they touch
+        different segments) and the tour is placed exactly again.
+        """
+        improved = None
+        while time.perf_counter() < deadline:
+            moved = self._relocation_round(tour)
+            if moved is None or moved.length_m >= tour.length_m - 1e-6:
+                return improved
+            tour = improved = moved
+        return improved
+
+    def _relocation_round(self, tour: Tour) -> Tour | None:
+        k = self.k
+        poly = np.vstack([self.start[None], self.polyline(tour.visits_xy_m)])  # [S + 1, 2]
+        a, b = poly[:-1], poly[1:]  # segments s: poly[s] -> poly[s + 1]
+        seg_len = np.linalg.norm(b - a, axis=1)
+        p = self.bd[tour.order]  # [K, 2] disc of each position
+        r = self.radii[tour.order]
+        q = tour.visits_xy_m
+        # removal saving of position i (poly index i + 1)
+        before = seg_len[:k]
+        after = np.zeros(k)
+        shortcut = np.zeros(k)
+        n_after = min(len(seg_len) - 1, k)  # positions with a segment after them
+        after[:n_after] = seg_len[1 : n_after + 1]
+        shortcut[:n_after] = np.linalg.norm(poly[2 : n_after + 2] - poly[:n_after], axis=1)
+        saving = before + after - shortcut
+        # insertion cost of each position's disc into each segment [K, S]
+        ab = b - a
+        t = np.einsum("sd,ksd->ks", ab, p[:, None] - a[None]) / np.maximum(np.sum(ab * ab, 1), 1e-24)
+        closest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
+        off = closest - p[:, None]
+        dist = np.linalg.norm(off, axis=-1)
+        point = p[:, None] + off * np.minimum(1.0, r[:, None] / np.maximum(dist, 1e-24))[..., None]
+        cost = (
+            np.linalg.norm(point - a[None], axis=-1) + np.linalg.norm(b[None] - point, axis=-1) - seg_len[None]
+        )
+        cost = np.where(dist <= r[:, None], 0.0, cost)
+        cols = np.arange(len(seg_len))
+        own = (cols[None] == np.arange(k)[:, None]) | (cols[None] == np.arange(k)[:, None] + 1)
+        cost = np.where(own, np.inf, cost)
+        if not self.closed:  # an open tour may also end at the disc
+            tail_off = q[-1][None] - p
+            tail_d = np.linalg.norm(tail_off, axis=1)
+            tail_cost = np.maximum(tail_d - r, 0.0)
+            tail_cost[k - 1] = np.inf
+            tail_pt = p + tail_off * np.minimum(1.0, r / np.maximum(tail_d, 1e-24))[:, None]
+            cost = np.concatenate([cost, tail_cost[:, None]], axis=1)
+            point = np.concatenate([point, tail_pt[:, None]], axis=1)
+        best_seg = np.argmin(cost, axis=1)
+        gain = saving - cost[np.arange(k), best_seg]
+        if not (gain > 1e-6).any():
+            return None
+        used: set[int] = set()
+        keys = np.arange(k, dtype=np.float64)
+        points = q.copy()
+        for i in np.argsort(-gain):
+            if gain[i] <= 1e-6:
+                break
+            s = int(best_seg[i])
+            touched = {i, i + 1, i + 2, s, s + 1}  # poly indices: its neighbours' and the target's
+            if touched & used:
+                continue
+            used |= touched
+            keys[i] = s - 0.5  # between poly[s] (position s - 1) and poly[s + 1] (position s)
+            points[i] = point[i, s]
+        perm = np.argsort(keys, kind="stable")
+        return self.place(tour.order[perm], points[perm])
+
+    def improve_windows(self, tour: Tour, deadline: float, dirty: np.ndarray | None = None) -> Tour:
+        """Windowed Or-opt / 2-opt with exact placement, until no window improves or time is up.
+
+        ``dirty`` [K] bool marks the positions whose neighbours changed: only
+        windows that overlap them are searched at first (all when None), then
+        those around each applied move (don't-look windows).
+        """
+        if self.k < 2:
+            return tour
+        all_starts = np.arange(0, self.k - self.width + 1)
+        dirty = np.ones(self.k, bool) if dirty is None else np.asarray(dirty, bool)
+        while time.perf_counter() < deadline:
+            span = np.convolve(dirty.astype(int), np.ones(self.width, int), mode="full")[self.width - 1 :]
+            starts_i = all_starts[span[all_starts] > 0]
+            if not len(starts_i):
+                break
+            _, (centres, starts, radii, lengths), q0 = self._window_candidates(tour, starts_i)
             _, cost = self._place_batch(centres, starts, radii, lengths, q0)
             cost = cost.reshape(len(starts_i), len(self.moves))
             delta = cost - cost[:, :1]  # move 0 is the identity, placed the same way
@@ -188,11 +373,29 @@ class TourSearch:
             if new.length_m >= tour.length_m - 1e-4:
                 break
             tour = new
+            dirty = np.zeros(self.k, bool)
+            for t in taken:
+                dirty[max(t - 1, 0) : t + self.width + 1] = True
         return tour
+
+    def changed_positions(self, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+        """[K] bool: the positions of ``new`` whose predecessor or successor differs from ``old``'s."""
+        def neighbours(order):
+            ext = np.concatenate([[-1], order, [-1]])
+            prev, nxt = np.empty(self.k, int), np.empty(self.k, int)
+            prev[order], nxt[order] = ext[:-2], ext[2:]
+            return prev, nxt
+
+        p0, n0 = neighbours(np.asarray(old))
+        p1, n1 = neighbours(np.asarray(new))
+        bd = np.asarray(new)
+        same = ((p0[bd] == p1[bd]) & (n0[bd] == n1[bd])) | ((p0[bd] == n1[bd]) & (n0[bd] == p1[bd]))
+        return ~same
 
     # re-sequencing and kicks --------------------------------------------------------------------
     def _tour_over(self, points: np.ndarray, time_limit_s: float) -> np.ndarray:
-        return open_tour(self.start, points, time_limit_s, self.tour_solver, int(self.rng.integers(1 << 30)))
+        seed = int(self.rng.integers(1 << 30))
+        return open_tour(self.start, points, time_limit_s, self.tour_solver, seed, self.closed)
 
     def _double_bridge(self, order: np.ndarray) -> np.ndarray:
         if self.k < 8:
@@ -220,7 +423,9 @@ class TourSearch:
         best = min(pool.values(), key=lambda t: t.length_m)
         remaining = t0 + time_limit_s - time.perf_counter()
         if remaining > 0 and self.k > 2:
-            exact = close_enough_bound(self.bd, self.start, self.radius, remaining, best.length_m + 1e-3)
+            exact = close_enough_bound(
+                self.bd, self.start, self.radii, remaining, best.length_m + 1e-3, closed=self.closed
+            )
             if exact.best_sequence is not None:
                 tour = self.complete(exact.best_sequence, exact.best_visits_xy_m)
                 tour = self.improve(tour, time.perf_counter() + 0.2 * time_limit_s)
@@ -230,36 +435,34 @@ class TourSearch:
     def exhaustive(self) -> list[Tour]:
         """Every order, placed exactly, shortest first (for K <= EXHAUSTIVE_MAX)."""
         orders = np.array(list(itertools.permutations(range(self.k))), dtype=int).reshape(-1, self.k)
-        n = len(orders)
-        q, lengths = self._place_batch(
-            self.bd[orders],
-            np.repeat(self.start[None], n, 0),
-            np.full((n, self.k), self.radius),
-            np.full(n, self.k),
-        )
-        return [Tour(orders[i], q[i], float(lengths[i])) for i in np.argsort(lengths)]
+        q, lengths = self._place_batch(*self._orders_batch(orders))
+        return [Tour(orders[i], q[i, : self.k], float(lengths[i])) for i in np.argsort(lengths)]
 
     def _iterated_local_search(
         self, time_limit_s: float, max_rounds: int | None = None
     ) -> dict[tuple[int, ...], Tour]:
         t0 = time.perf_counter()
         deadline = t0 + time_limit_s
-        tsp_time = float(np.clip(0.02 * self.k, 0.05, 2.0))
-        first = self.place(self._tour_over(self.bd, tsp_time))
-        best = self.improve(first, deadline)
+        first_time = float(np.clip(0.02 * self.k, 0.05, 2.0))
+        tsp_time = float(np.clip(0.004 * self.k, 0.05, 1.0))  # a re-sequencing round starts near a good order
+        first = self.improve(self.place(self._tour_over(self.bd, first_time)), deadline)
+        second = self.improve(self.insertion_start(), deadline)
+        best = min(first, second, key=lambda t: t.length_m)
         pool = {tuple(best.order): best}
         rounds = 0
         while time.perf_counter() < deadline and self.k > 2 and (max_rounds is None or rounds < max_rounds):
             rounds += 1
             if rounds % 2:
-                jitter = self.rng.uniform(-1.0, 1.0, (self.k, 2)) * self.radius * self.rng.uniform(0.1, 1.0)
+                scale = self.radii[best.order][:, None] * self.rng.uniform(0.1, 1.0)
+                jitter = self.rng.uniform(-1.0, 1.0, (self.k, 2)) * scale
                 pts = np.clip(best.visits_xy_m + jitter, 0.0, self.side)
                 order = best.order[self._tour_over(pts, tsp_time)]
             else:
                 order = self._double_bridge(best.order)
             pos = {int(b): i for i, b in enumerate(best.order)}
             q0 = best.visits_xy_m[[pos[int(b)] for b in order]]
-            cand = self.improve(self.place(order, q0), deadline)
+            dirty = self.changed_positions(best.order, order)
+            cand = self.improve(self.place(order, q0), deadline, dirty)
             pool.setdefault(tuple(cand.order), cand)
             if cand.length_m < best.length_m - 1e-4:
                 best = cand

@@ -1,9 +1,9 @@
-"""Open tours from a start point over a set of points: PyVRP, or a built-in 2-opt/Or-opt.
+"""Tours from a start point over a set of points: PyVRP, or a built-in 2-opt/Or-opt.
 
-The tour starts at ``start`` and ends at its last point (no return). PyVRP
-(MIT licence, an iterated local search of the state of the art for vehicle
-routing) solves it as a one-vehicle VRP whose edges back to the depot cost
-nothing. Without PyVRP (a core dependency; the fallback serves installs without it), nearest neighbour
+An open tour starts at ``start`` and ends at its last point; a closed one
+flies back to ``start``. PyVRP (MIT licence, an iterated local search of the
+state of the art for vehicle routing) solves it as a one-vehicle VRP (for an
+open tour, its edges back to the depot cost nothing). Without PyVRP (a core dependency; the fallback serves installs without it), nearest neighbour
 followed by 2-opt and Or-opt moves to a local optimum is used.
 """
 
@@ -19,11 +19,11 @@ def pyvrp_available() -> bool:
     return importlib.util.find_spec("pyvrp") is not None
 
 
-def path_length(start: np.ndarray, points: np.ndarray, order: np.ndarray) -> float:
-    """Length [m] of the open path start -> points[order[0]] -> ... -> points[order[-1]]."""
+def path_length(start: np.ndarray, points: np.ndarray, order: np.ndarray, closed: bool = False) -> float:
+    """Length [m] of the path start -> points[order[0]] -> ... -> points[order[-1]] (-> start if closed)."""
     if len(order) == 0:
         return 0.0
-    seq = np.vstack([start[None], points[order]])
+    seq = np.vstack([start[None], points[order], start[None] if closed else np.zeros((0, 2))])
     return float(np.sum(np.linalg.norm(np.diff(seq, axis=0), axis=1)))
 
 
@@ -32,7 +32,9 @@ def _distance_matrix(start: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.linalg.norm(all_pts[:, None] - all_pts[None], axis=-1)
 
 
-def _pyvrp_order(start: np.ndarray, points: np.ndarray, time_limit_s: float, seed: int) -> np.ndarray:
+def _pyvrp_order(
+    start: np.ndarray, points: np.ndarray, time_limit_s: float, seed: int, closed: bool
+) -> np.ndarray:
     from pyvrp import Model
     from pyvrp.stop import MaxRuntime
 
@@ -49,8 +51,9 @@ def _pyvrp_order(start: np.ndarray, points: np.ndarray, time_limit_s: float, see
     for i, a in enumerate(locs):
         for j, b in enumerate(locs):
             if i != j:
-                # the way back to the depot is free: an open tour
-                model.add_edge(a, b, distance=0 if j == 0 else round(dist[i, j] * _SCALE))
+                # an open tour's way back to the depot is free
+                free = j == 0 and not closed
+                model.add_edge(a, b, distance=0 if free else round(dist[i, j] * _SCALE))
     result = model.solve(stop=MaxRuntime(time_limit_s), seed=seed, display=False, collect_stats=False)
     route = result.best.routes()[0]
     return np.asarray([act.idx for act in route if act.is_client()], dtype=int)
@@ -68,14 +71,14 @@ def _nearest_neighbour(dist: np.ndarray) -> list[int]:
     return order
 
 
-def _cost(dist: np.ndarray, route: list[int]) -> float:
-    seq = [0, *route]
+def _cost(dist: np.ndarray, route: list[int], closed: bool = False) -> float:
+    seq = [0, *route, 0] if closed else [0, *route]
     return float(sum(dist[a, b] for a, b in itertools.pairwise(seq)))
 
 
-def _two_opt_or_opt(dist: np.ndarray, route: list[int]) -> list[int]:
-    """Local search to a 2-opt and Or-opt (segments of 1-3) local optimum of the open path."""
-    best = _cost(dist, route)
+def _two_opt_or_opt(dist: np.ndarray, route: list[int], closed: bool = False) -> list[int]:
+    """Local search to a 2-opt and Or-opt (segments of 1-3) local optimum of the path."""
+    best = _cost(dist, route, closed)
     improved = True
     while improved:
         improved = False
@@ -83,7 +86,7 @@ def _two_opt_or_opt(dist: np.ndarray, route: list[int]) -> list[int]:
         for i in range(n - 1):
             for j in range(i + 1, n):
                 cand = route[:i] + route[i : j + 1][::-1] + route[j + 1 :]
-                c = _cost(dist, cand)
+                c = _cost(dist, cand, closed)
                 if c < best - 1e-9:
                     route, best, improved = cand, c, True
         for seg in (1, 2, 3):
@@ -92,7 +95,7 @@ def _two_opt_or_opt(dist: np.ndarray, route: list[int]) -> list[int]:
                 for k in range(len(rest) + 1):
                     for p in (piece, piece[::-1]):
                         cand = rest[:k] + p + rest[k:]
-                        c = _cost(dist, cand)
+                        c = _cost(dist, cand, closed)
                         if c < best - 1e-9:
                             route, best, improved = cand, c, True
                             break
@@ -102,17 +105,22 @@ def _two_opt_or_opt(dist: np.ndarray, route: list[int]) -> list[int]:
     return route
 
 
-def local_search_order(start: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Built-in open tour: nearest neighbour, then 2-opt and Or-opt."""
+def local_search_order(start: np.ndarray, points: np.ndarray, closed: bool = False) -> np.ndarray:
+    """Built-in tour: nearest neighbour, then 2-opt and Or-opt."""
     dist = _distance_matrix(start, points)
-    route = _two_opt_or_opt(dist, _nearest_neighbour(dist))
+    route = _two_opt_or_opt(dist, _nearest_neighbour(dist), closed)
     return np.asarray(route, dtype=int) - 1
 
 
 def open_tour(
-    start: np.ndarray, points: np.ndarray, time_limit_s: float = 1.0, solver: str = "auto", seed: int = 0
+    start: np.ndarray,
+    points: np.ndarray,
+    time_limit_s: float = 1.0,
+    solver: str = "auto",
+    seed: int = 0,
+    closed: bool = False,
 ) -> np.ndarray:
-    """Visiting order (indices into ``points``) of a short open tour from ``start``.
+    """Visiting order (indices into ``points``) of a short tour from ``start`` (back to it if ``closed``).
 
     ``solver``: ``"pyvrp"``, ``"local"`` (built-in) or ``"auto"`` (PyVRP when
     installed). The better of PyVRP's tour and the local search's is kept.
@@ -127,10 +135,12 @@ def open_tour(
         raise ValueError("solver 'pyvrp' requested but PyVRP is not installed (pip install pyvrp)")
     # the pure-Python local search is O(n^3) per pass: with PyVRP at hand, only for small sets
     use_local = solver == "local" or not pyvrp_available() or (solver == "auto" and len(points) <= 60)
-    local = local_search_order(start, points) if use_local else None
+    local = local_search_order(start, points, closed) if use_local else None
     if solver == "local" or not pyvrp_available():
         return local
-    vrp = _pyvrp_order(start, points, time_limit_s, seed)
-    if local is not None and path_length(start, points, local) < path_length(start, points, vrp):
+    vrp = _pyvrp_order(start, points, time_limit_s, seed, closed)
+    if local is not None and path_length(start, points, local, closed) < path_length(
+        start, points, vrp, closed
+    ):
         return local
     return vrp
