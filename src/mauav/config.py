@@ -171,6 +171,7 @@ OPTION_VALUES: dict[str, dict[str, tuple[Any, ...]]] = {
         "azimuth_wrap": (False, True),
         "turn_order": ("greedy", "index", "optimal"),
     },
+    "scenario": {"return_to_start": (False, True)},
     "rotor": {"p0_includes_solidity": (True, False)},
     "mdp": {
         "move_mode": ("clip", "reject"),
@@ -187,7 +188,7 @@ class ScenarioParams(_Section):
     """Geometry and traffic of the data-collection mission (paper Table I, Sec. IV)."""
 
     _SECTION = "scenario"
-    _META = ("num_bds",)
+    _META = ("num_bds", "return_to_start")
 
     num_bds: int = 20
     """K [-]: number of backscatter devices (Table I). Static: it fixes array shapes."""
@@ -207,6 +208,9 @@ class ScenarioParams(_Section):
     """Upper bound of S_k [Mbit] (Sec. IV)."""
     battery_j: float | None = None
     """E_tot [J] of constraint C6; None = unlimited (the paper gives no value, docs/physics.md reading 13)."""
+    return_to_start: bool = False
+    """The mission ends back at the start: after the last read the UAV flies straight home, and that
+    flight counts in the mission's time and energy (off: the paper's mission, docs/physics.md reading 17)."""
 
     def _validate(self) -> None:
         if (

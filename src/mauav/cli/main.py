@@ -17,6 +17,7 @@ COMMANDS = {
     "link-budget": ("mauav.cli.link_budget:link_budget_command", "Coverage radius, powers, SNR and rates of each antenna model."),
     "simulate": ("mauav.cli.simulate:simulate_command", "Evaluate a plan (actions or hover points) under the package's physics."),
     "plan": ("mauav.cli.plan:plan_command", "Plan hover points and a tour; report the mission, the lower bound and the gap."),
+    "cetsp": ("mauav.cli.cetsp:cetsp_command", "Solve a close-enough TSP instance file with the planner's tour search."),
     "train": ("mauav.cli.train:train_command", "Train a learning algorithm (SAC or AC) with one antenna model (MA or FPA)."),
     "evaluate": ("mauav.cli.train:evaluate_command", "Deterministic evaluation of a trained run (each seed)."),
     "reproduce": ("mauav.cli.reproduce:reproduce_command", "Run the paper's experiments as independent jobs and write REPORT.md."),

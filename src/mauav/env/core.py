@@ -15,7 +15,9 @@ State (16), action (17), move (18) and reward (19); one step (docs/physics.md re
    them in the configured order (greedy by default), T_MA and E_MA the sums of
    eqs. (13)-(14) over its turns; the FPA has no turns;
 5. reward [s] = r_bs n_s + r_f [all read] - T_fly - T_MA - T_BC;
-6. terminated when all K are read (or the battery of C6 is spent, if set);
+6. with ``scenario.return_to_start`` the step that reads the last BD also
+   flies straight back to the start (charged as flight, reading 15);
+7. terminated when all K are read (or the battery of C6 is spent, if set);
    truncated at ``mdp.max_steps``.
 """
 
@@ -262,6 +264,18 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             theta, pointing_azimuth_rad(d_h, phi), served, act.theta_init, act.phi_init, cfg
         )
 
+        # -- the flight home after the last read (docs/physics.md reading 15)
+        hover_xy = new_xy
+        if sc.return_to_start:
+            home = jnp.array([sc.start_x_m, sc.start_y_m], jnp.float32)
+            finishing = jnp.all(state.read | served) & ~jnp.all(state.read)
+            return_m = jnp.where(finishing, horizontal_distance_m(new_xy, home), 0.0)
+            new_xy = jnp.where(finishing, home, new_xy)
+            flown_m = flown_m + return_m
+            fly_time_s = flown_m / sc.speed_m_s
+        else:
+            return_m = jnp.zeros((), jnp.float32)
+
         # -- accounting (docs/physics.md reading 13)
         energy = mission_energy(fly_time_s, read_time, ma_time, ma_energy, cfg)
         step_energy = jnp.stack([energy.flight_j, energy.hover_j, energy.comm_j, energy.ma_j])
@@ -306,7 +320,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             "pointing_rad": jnp.stack(  # initial pointing (theta_init, phi_init) [rad]; 0 if fixed
                 [jnp.clip(act.theta_init, 0.0, 0.5 * jnp.pi), jnp.mod(act.phi_init, TWO_PI)]
             ).astype(jnp.float32),
-            "hover_xy_m": new_xy,
+            "hover_xy_m": hover_xy,
+            "return_m": return_m,  # the flight home after the last read [m] (scenario.return_to_start)
             "move_rejected": jnp.logical_and(~inside, cfg.mdp.move_mode == "reject"),
             "all_read": all_read,
             "battery_empty": battery_empty,
@@ -315,6 +330,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             "episode_energy_j": jnp.sum(energy_so_far),
             "episode_bds_read": jnp.sum(read),
         }
+        if sc.return_to_start:  # the UAV may be home again: observe from where it is
+            phi, d_h = azimuth_rad(new_xy, layout.bd_xy_m), horizontal_distance_m(new_xy, layout.bd_xy_m)
         obs = self._observation(new_xy, read, phi, d_h, cfg, new_state.idle_steps)
         return obs, new_state, reward.astype(jnp.float32), terminated, info
 
@@ -338,8 +355,9 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         phi = azimuth_rad(xy_m, layout.bd_xy_m)
         gain = self.antenna.gain_dbi(cfg)
         loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
-        served = meets_sensitivity(loss_db, cfg.radio) & ~state.read
-        t_read = jnp.where(served, read_time_s(layout.data_bits, data_rate_bps(loss_db, cfg.radio)), 0.0)
+        served = meets_sensitivity(loss_db, cfg.radio, layout.xi_db) & ~state.read
+        rate = data_rate_bps(loss_db, cfg.radio, layout.xi_db)
+        t_read = jnp.where(served, read_time_s(layout.data_bits, rate), 0.0)
         return served, theta, phi, d_h, t_read
 
     def is_terminated(self, state: EnvState, params: EnvParams) -> jax.Array:

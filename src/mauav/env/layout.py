@@ -10,9 +10,15 @@ Layout JSON schema (``mauav`` reads and writes exactly this)::
       "side_m": 200.0,                      # optional; checked against the scenario's L
       "bds": [
         {"x_m": 12.5, "y_m": 80.0, "data_mbit": 0.31},
+        {"x_m": 40.0, "y_m": 10.0, "data_mbit": 2.0, "xi_db": -6.0},
         ...                                  # K entries
       ]
     }
+
+Each BD has its own data volume; ``xi_db`` (optional, per BD) is its own
+backscatter efficiency xi_k [dB] (docs/physics.md reading 16): it changes the
+power reaching the reader (C4) and the rate, so the BD's readable radius and
+read time; a BD without it has the radio's xi.
 """
 
 import math
@@ -35,6 +41,8 @@ class Layout:
 
     bd_xy_m: jax.Array  # [K, 2] BD ground positions [m]
     data_bits: jax.Array  # [K] data volume S_k [bit]
+    xi_db: jax.Array | None = None
+    """[K] each BD's own backscatter efficiency xi_k [dB] (NaN: the radio's); None: all the radio's."""
 
     @property
     def num_bds(self) -> int:
@@ -53,6 +61,9 @@ def generate_layout(key: jax.Array, scenario: ScenarioParams) -> Layout:
     mbit = jax.random.uniform(k_data, (k,), minval=scenario.data_min_mbit, maxval=scenario.data_max_mbit)
     return Layout(bd_xy_m=xy, data_bits=mbit * BITS_PER_MBIT)
 
+
+XI_RANGE_DB = (-100.0, 0.0)
+"""A BD's own xi [dB]: a passive tag returns at most what it receives (xi <= 1)."""
 
 MAX_SEED = 2**32 - 1
 """Layout seeds are 32-bit (JAX's PRNG key); larger ones would wrap round to smaller ones."""
@@ -74,6 +85,15 @@ def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "lay
         raise LayoutError(
             f"{source}: has {xy.shape[0] if xy.ndim else 0} BDs, the scenario needs num_bds = {k}"
         )
+    xi = None if layout.xi_db is None else np.asarray(layout.xi_db, dtype=np.float64)
+    if xi is not None:
+        if xi.shape != (k,):
+            raise LayoutError(f"{source}: xi_db has shape {xi.shape}, the scenario needs ({k},)")
+        lo, hi = XI_RANGE_DB
+        bad_xi = np.flatnonzero(~np.isnan(xi) & ~((xi >= lo) & (xi <= hi)))
+        if bad_xi.size:
+            i = int(bad_xi[0])
+            raise LayoutError(f"{source}: BD {i} has xi_db = {xi[i]:g}; allowed is a number in [{lo:g}, {hi:g}] dB")
     if not (np.isfinite(xy).all() and np.isfinite(bits).all()):
         raise LayoutError(f"{source}: positions and volumes must be finite numbers")
     side = float(scenario.side_m)
@@ -89,7 +109,11 @@ def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "lay
         raise LayoutError(
             f"{source}: BD {i} has data volume {bits[i] / BITS_PER_MBIT:g} Mbit; it must be > 0"
         )
-    return Layout(bd_xy_m=jnp.asarray(xy, jnp.float32), data_bits=jnp.asarray(bits, jnp.float32))
+    return Layout(
+        bd_xy_m=jnp.asarray(xy, jnp.float32),
+        data_bits=jnp.asarray(bits, jnp.float32),
+        xi_db=None if xi is None else jnp.asarray(xi, jnp.float32),
+    )
 
 
 def layout_to_json(layout: Layout, side_m: float) -> dict:
@@ -99,6 +123,10 @@ def layout_to_json(layout: Layout, side_m: float) -> dict:
     bds = [
         {"x_m": float(x), "y_m": float(y), "data_mbit": float(m)} for (x, y), m in zip(xy, mbit, strict=True)
     ]
+    if layout.xi_db is not None:
+        for bd, xi in zip(bds, np.asarray(layout.xi_db, dtype=np.float64), strict=True):
+            if not np.isnan(xi):
+                bd["xi_db"] = float(xi)
     return {"side_m": float(side_m), "bds": bds}
 
 
@@ -123,10 +151,18 @@ def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layou
         missing = [f for f in ("x_m", "y_m", "data_mbit") if not isinstance(bd, dict) or f not in bd]
         if missing:
             raise LayoutError(f"{source}: BD {i} is missing field {missing[0]!r}")
-        try:
-            rows.append((float(bd["x_m"]), float(bd["y_m"]), float(bd["data_mbit"])))
-        except (TypeError, ValueError):
-            raise LayoutError(f"{source}: BD {i} has a non-numeric field") from None
-    arr = np.asarray(rows, dtype=np.float64).reshape(-1, 3)
-    layout = Layout(bd_xy_m=arr[:, :2], data_bits=arr[:, 2] * BITS_PER_MBIT)
+        unknown = sorted(set(bd) - set(BD_FIELDS))
+        if unknown:
+            raise LayoutError(f"{source}: BD {i} has unknown field {unknown[0]!r} (allowed: {', '.join(BD_FIELDS)})")
+        values = [bd.get(f, math.nan) for f in BD_FIELDS]
+        if any(isinstance(v, bool) or not isinstance(v, int | float) for v in values):
+            raise LayoutError(f"{source}: BD {i} has a non-numeric field")
+        rows.append([float(v) for v in values])
+    arr = np.asarray(rows, dtype=np.float64).reshape(-1, len(BD_FIELDS))
+    xi = arr[:, 3] if np.isfinite(arr[:, 3]).any() else None
+    layout = Layout(bd_xy_m=arr[:, :2], data_bits=arr[:, 2] * BITS_PER_MBIT, xi_db=xi)
     return validate_layout(layout, scenario, source)
+
+
+BD_FIELDS = ("x_m", "y_m", "data_mbit", "xi_db")
+"""The fields of one BD in a layout file (``xi_db`` optional)."""

@@ -37,28 +37,41 @@ def bd_received_power_dbm(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.nd
     return watt_to_dbm(radio.reader_power_w) - jnp.asarray(path_loss_db)
 
 
-def reader_received_power_dbm(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.ndarray:
-    """P_r^TR = xi P_c |h|^4 [dBm]: backscattered power reaching the reader."""
-    return (
-        backscatter_efficiency_db(radio) + watt_to_dbm(radio.reader_power_w) - 2.0 * jnp.asarray(path_loss_db)
-    )
+def bd_xi_db(radio: RadioParams, xi_db: ArrayLike | None = None) -> jnp.ndarray:
+    """xi [dB] of each BD: its own ``xi_db`` where given (not NaN), else the radio's (reading 16).
+
+    A BD's xi = chi^2 M_k / Theta^2 carries its modulation factor M_k, set by
+    its two reflection coefficients; ``xi_db`` None: every BD has the radio's.
+    """
+    base = backscatter_efficiency_db(radio)
+    if xi_db is None:
+        return base
+    xi_db = jnp.asarray(xi_db, jnp.float32)
+    return jnp.where(jnp.isnan(xi_db), base, xi_db)
 
 
-def snr_db(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.ndarray:
+def reader_received_power_dbm(
+    path_loss_db: ArrayLike, radio: RadioParams, xi_db: ArrayLike | None = None
+) -> jnp.ndarray:
+    """P_r^TR = xi P_c |h|^4 [dBm]: backscattered power reaching the reader (``xi_db``: per BD, optional)."""
+    return bd_xi_db(radio, xi_db) + watt_to_dbm(radio.reader_power_w) - 2.0 * jnp.asarray(path_loss_db)
+
+
+def snr_db(path_loss_db: ArrayLike, radio: RadioParams, xi_db: ArrayLike | None = None) -> jnp.ndarray:
     """xi P_c |h|^4 / N_0 [dB]: the SNR inside the rate formula."""
-    return reader_received_power_dbm(path_loss_db, radio) - radio.noise_dbm
+    return reader_received_power_dbm(path_loss_db, radio, xi_db) - radio.noise_dbm
 
 
-def meets_sensitivity(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.ndarray:
-    """C4 and C5 [bool]: P_r^TR >= P_sen^TR and P_r^BD >= P_sen^BD."""
-    c4 = reader_received_power_dbm(path_loss_db, radio) >= radio.reader_sensitivity_dbm
+def meets_sensitivity(path_loss_db: ArrayLike, radio: RadioParams, xi_db: ArrayLike | None = None) -> jnp.ndarray:
+    """C4 and C5 [bool]: P_r^TR >= P_sen^TR and P_r^BD >= P_sen^BD (xi enters C4 only)."""
+    c4 = reader_received_power_dbm(path_loss_db, radio, xi_db) >= radio.reader_sensitivity_dbm
     c5 = bd_received_power_dbm(path_loss_db, radio) >= radio.bd_sensitivity_dbm
     return jnp.logical_and(c4, c5)
 
 
-def data_rate_bps(path_loss_db: ArrayLike, radio: RadioParams) -> jnp.ndarray:
+def data_rate_bps(path_loss_db: ArrayLike, radio: RadioParams, xi_db: ArrayLike | None = None) -> jnp.ndarray:
     """R_k = B log2(1 + SNR) [bit/s] (eqs. (9)-(10)); log1p keeps low SNRs accurate in float32."""
-    snr = db_to_linear(snr_db(path_loss_db, radio))
+    snr = db_to_linear(snr_db(path_loss_db, radio, xi_db))
     return radio.bandwidth_hz * jnp.log1p(snr) / jnp.log(2.0)
 
 

@@ -63,20 +63,29 @@ class LinkBudget:
         return out
 
 
-def _margins_db(horizontal_m: np.ndarray, gain_dbi: float, config: Config) -> tuple[np.ndarray, np.ndarray]:
+def _margins_db(
+    horizontal_m: np.ndarray, gain_dbi: float, config: Config, xi_db: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     d = jnp.asarray(horizontal_m, dtype=jnp.float32)
     h = config.scenario.altitude_m
     loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
-    c4 = reader_received_power_dbm(loss, config.radio) - config.radio.reader_sensitivity_dbm
+    c4 = reader_received_power_dbm(loss, config.radio, xi_db) - config.radio.reader_sensitivity_dbm
     c5 = bd_received_power_dbm(loss, config.radio) - config.radio.bd_sensitivity_dbm
     return np.asarray(c4), np.asarray(c5)
 
 
-def coverage_radius_m(config: Config, antenna: str | AntennaModel) -> tuple[float | None, str, bool]:
-    """(radius [m] or None, binding constraint, contiguous) for ``antenna`` (a name or a model)."""
+def coverage_radius_m(
+    config: Config, antenna: str | AntennaModel, xi_db: float | None = None
+) -> tuple[float | None, str, bool]:
+    """(radius [m] or None, binding constraint, contiguous) for ``antenna`` (a name or a model).
+
+    ``xi_db``: a BD's own xi [dB] (None or NaN: the radio's, docs/physics.md reading 16).
+    """
+    if xi_db is not None and np.isnan(xi_db):
+        xi_db = None
     gain = get_antenna(antenna).gain_dbi(config)
     grid = np.arange(0.0, _SEARCH_LIMIT_M + _GRID_STEP_M, _GRID_STEP_M)
-    c4, c5 = _margins_db(grid, gain, config)
+    c4, c5 = _margins_db(grid, gain, config, xi_db)
     ok = (c4 >= 0) & (c5 >= 0)
     if not ok.any():
         return None, "C4" if c4[0] < 0 else "C5", True
@@ -85,12 +94,31 @@ def coverage_radius_m(config: Config, antenna: str | AntennaModel) -> tuple[floa
     if last == len(grid) - 1:
         return float(grid[-1]), "none within the search limit", contiguous
     fine = np.linspace(grid[last], grid[last + 1], 1001)
-    f4, f5 = _margins_db(fine, gain, config)
+    f4, f5 = _margins_db(fine, gain, config, xi_db)
     fine_ok = (f4 >= 0) & (f5 >= 0)
     idx = int(np.flatnonzero(fine_ok)[-1]) if fine_ok.any() else 0
     beyond = min(idx + 1, len(fine) - 1)
     binding = "C4" if f4[beyond] < 0 else "C5"
     return float(fine[idx]), binding, contiguous
+
+
+def bd_radii_m(
+    config: Config, antenna: str | AntennaModel, xi_db: np.ndarray | None, num_bds: int
+) -> tuple[np.ndarray, bool]:
+    """([K] coverage radius [m] of each BD, NaN where it is never readable; all contiguous).
+
+    BDs with the same xi share one radius (one search per distinct value);
+    ``xi_db`` None: every BD has the radio's radius.
+    """
+    xi = np.full(num_bds, np.nan) if xi_db is None else np.asarray(xi_db, np.float64)
+    radii = np.full(num_bds, np.nan)
+    contiguous = True
+    keys = np.where(np.isnan(xi), np.inf, xi)  # NaN: the radio's xi, one group
+    for value in np.unique(keys):
+        radius, _, cont = coverage_radius_m(config, antenna, None if np.isinf(value) else float(value))
+        contiguous &= cont
+        radii[keys == value] = np.nan if radius is None else radius
+    return radii, contiguous
 
 
 def link_budget(config: Config, antenna: str | AntennaModel) -> LinkBudget:

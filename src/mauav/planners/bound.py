@@ -98,20 +98,34 @@ def _mst_weight(weights: np.ndarray) -> float:
     return total
 
 
-def _max_rate_and_radius(config: Config, antenna: AntennaModel) -> tuple[float, float]:
+def _max_rate_and_radius(
+    config: Config, antenna: AntennaModel, xi_db: float | None = None
+) -> tuple[float, float]:
+    """(the largest rate [bit/s] at any distance, the largest readable distance r_max [m]) of one xi."""
     gain = antenna.gain_dbi(config)
     h = config.scenario.altitude_m
     d = jnp.linspace(0.0, 2.0 * float(config.scenario.side_m) + 100.0, 20001)
     loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain, config.radio)
-    ok = np.asarray(meets_sensitivity(loss, config.radio))
-    rates = np.asarray(data_rate_bps(loss, config.radio))
-    radius, _, _ = coverage_radius_m(config, antenna)
+    ok = np.asarray(meets_sensitivity(loss, config.radio, xi_db))
+    rates = np.asarray(data_rate_bps(loss, config.radio, xi_db))
+    radius, _, _ = coverage_radius_m(config, antenna, xi_db)
     if radius is None or not ok.any():
         raise ValueError(f"the {antenna.label} can read no BD at all under this configuration")
     grid_step = float(d[1] - d[0])
     # the largest readable distance (the grid point after it, to be safe)
     r_max = max(radius, float(np.asarray(d)[np.flatnonzero(ok)[-1]]) + grid_step)
     return float(rates[ok].max()) * (1 + 1e-6), r_max
+
+
+def _per_bd_rate_and_radius(config: Config, antenna: AntennaModel, layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """[K] largest rate and [K] r_max of each BD (its own xi, docs/physics.md reading 16)."""
+    k = config.scenario.num_bds
+    xi = np.full(k, np.nan) if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
+    rates, radii = np.zeros(k), np.zeros(k)
+    for value in np.unique(np.where(np.isnan(xi), np.inf, xi)):
+        group = np.isinf(value) & np.isnan(xi) if np.isinf(value) else xi == value
+        rates[group], radii[group] = _max_rate_and_radius(config, antenna, None if np.isinf(value) else float(value))
+    return rates, radii
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,31 +240,38 @@ def lower_bound(
     """
     sc = config.scenario
     antenna = get_antenna(antenna)
-    rate, r_max = _max_rate_and_radius(config, antenna)
+    rates, radii = _per_bd_rate_and_radius(config, antenna, layout)
+    closed = bool(sc.return_to_start)
     bd = np.asarray(layout.bd_xy_m, dtype=np.float64)
     start = np.array([sc.start_x_m, sc.start_y_m])
     pts = np.vstack([start[None], bd])
     dist = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
-    reduced = np.maximum(dist - 2.0 * r_max, 0.0)
-    reduced[0, :] = np.maximum(dist[0, :] - r_max, 0.0)
-    reduced[:, 0] = reduced[0, :]
-    np.fill_diagonal(reduced, 0.0)
+    reduced = np.maximum(dist[1:, 1:] - radii[:, None] - radii[None], 0.0)
     to_start = dist[0, 1:]
+    reach = np.maximum(to_start - radii, 0.0)
+    weights = np.zeros((len(bd) + 1, len(bd) + 1))
+    weights[1:, 1:], weights[0, 1:], weights[1:, 0] = reduced, reach, reach
+    np.fill_diagonal(weights, 0.0)
     between = dist[1:, 1:]
+    # disc i reached first: |s p_i| - r_i, then disc j: |p_i p_j| - r_i - r_j (and the other order)
+    ri, rj = radii[:, None], radii[None]
+    pairs = between + np.minimum(to_start[:, None] - 2.0 * ri - rj, to_start[None] - ri - 2.0 * rj)
     length = max(
-        _mst_weight(reduced),
-        # the farthest BD must be approached to within r_max
-        float(np.max(to_start - r_max)),
-        # any two BDs, in either order: min(|s p_i|, |s p_j|) + |p_i p_j| - 3 r_max
-        float(np.max(np.minimum(to_start[:, None], to_start[None]) + between - 3.0 * r_max)),
+        # a closed tour is a path and a return: at least the spanning tree too
+        _mst_weight(weights),
+        # the farthest BD must be approached to within its r_max (and, closed, left again)
+        float(np.max(reach)) * (2.0 if closed else 1.0),
+        # any two BDs, in the better order
+        float(np.max(pairs)),
         0.0,
     )
     bnb, nodes, optimal = 0.0, 0, False
     if time_limit_s > 0:
-        result = close_enough_bound(bd, start, r_max, time_limit_s, upper_m)
+        result = close_enough_bound(bd, start, radii, time_limit_s, upper_m, closed=closed)
         bnb, nodes, optimal = result.lower_m, result.nodes, result.proved_optimal
         length = max(length, bnb)
-    read = float(np.sum(np.asarray(layout.data_bits, dtype=np.float64)) / rate)
+    read = float(np.sum(np.asarray(layout.data_bits, dtype=np.float64) / rates))
+    rate, r_max = float(rates.max()), float(radii.max())
     return LowerBound(
         fly_time_s=length / float(sc.speed_m_s),
         read_time_s=read,

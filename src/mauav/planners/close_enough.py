@@ -34,7 +34,7 @@ import numpy as np
 from mauav.config import ConfigError
 from mauav.fileio import read_text
 from mauav.planners.cetsp import place_batches
-from mauav.planners.search import EXHAUSTIVE_MAX, TourSearch
+from mauav.planners.search import TourSearch
 
 _SCALE_M = 200.0
 """Width [m] of the bounding box the search works in (the paper's square)."""
@@ -88,8 +88,8 @@ class CloseEnoughTour:
 
 
 def default_time_limit_s(num_discs: int) -> float:
-    """The search time [s] used when none is given: 1 + 0.1 N (the mission planner's), at most 50 s."""
-    return min(1.0 + 0.1 * num_discs, 50.0)
+    """The search time [s] used when none is given: 5 + 0.2 N, at most 50 s (K = 1,000 ends within 60 s)."""
+    return min(5.0 + 0.2 * num_discs, 50.0)
 
 
 def dominated_discs(centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -178,8 +178,8 @@ def solve_close_enough_tour(
         closed=closed,
     )
     search.warm_up()
-    exact_share = 0.5 if len(kept) <= 40 else 0.0  # the branch-and-bound only helps small instances
-    best = search.run(limit, keep=1 if len(kept) > EXHAUSTIVE_MAX else 1, exact_share=exact_share)[0]
+    exact_share = 0.25 if len(kept) <= 24 else 0.0  # the branch-and-bound only helps small instances
+    best = search.run(limit, keep=1, exact_share=exact_share)[0]
     visits = _polish(search, best.order, best.visits_xy_m) / scale + lo
     # float64 projection into each disc: the reported tour is feasible to rounding
     own = centres[kept[best.order]]

@@ -99,36 +99,37 @@ def _first_reads(readable_rows: np.ndarray) -> np.ndarray:
 
 
 def _refine(
-    hover: np.ndarray, start: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel
+    hover: np.ndarray, start: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel, xi_db
 ) -> np.ndarray:
     """One pass: move each hover point towards the segment joining its neighbours (close-enough TSP)."""
     hover = hover.copy()
     fractions = np.linspace(0.0, 1.0, 41)
     # Computed once per pass: each point keeps every BD it was first to read readable, so
     # every BD stays covered whatever the other points do.
-    firsts = _first_reads(readable_matrix(hover, bd_xy, config, antenna))
+    firsts = _first_reads(readable_matrix(hover, bd_xy, config, antenna, xi_db))
     for h in range(len(hover)):
         prev = start if h == 0 else hover[h - 1]
         first = firsts[h]
         if not first.any():
             continue
-        if h + 1 < len(hover):
-            nxt = hover[h + 1]
+        closing = config.scenario.return_to_start and h + 1 == len(hover)
+        if h + 1 < len(hover) or closing:
+            nxt = start if closing else hover[h + 1]
             seg = nxt - prev
             t = np.clip(np.dot(hover[h] - prev, seg) / max(np.dot(seg, seg), 1e-12), 0.0, 1.0)
             goal = prev + t * seg
         else:
             goal = prev  # the last point only has a predecessor
         trials = hover[h] + fractions[:, None] * (goal - hover[h])
-        ok = readable_matrix(trials, bd_xy, config, antenna)[:, first].all(axis=1)
+        ok = readable_matrix(trials, bd_xy, config, antenna, xi_db)[:, first].all(axis=1)
         # the farthest trial before the first infeasible one (trial 0 is the current point)
         stop = len(ok) if ok.all() else int(np.argmin(ok))
         hover[h] = trials[max(stop - 1, 0)]
     return hover
 
 
-def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel) -> np.ndarray:
-    first = _first_reads(readable_matrix(hover, bd_xy, config, antenna))
+def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel, xi_db) -> np.ndarray:
+    first = _first_reads(readable_matrix(hover, bd_xy, config, antenna, xi_db))
     return hover[first.any(axis=1)]
 
 
@@ -144,13 +145,16 @@ def cover_hover_points(
 ) -> np.ndarray:
     """Hover points [H, 2] in visiting order: cover, tour, refinement (see the module docstring).
 
-    radius: the antenna's coverage radius [m] (places candidates only).
+    radius: the antenna's coverage radius [m] (places candidates only); the layout's own
+    xi per BD and ``scenario.return_to_start`` (a closed tour) are honoured.
     """
     sc = config.scenario
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
+    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db)
+    closed = bool(sc.return_to_start)
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
     points = candidate_points(bd_xy, radius, float(sc.side_m))
-    readable = readable_matrix(points, bd_xy, config, antenna)
+    readable = readable_matrix(points, bd_xy, config, antenna, xi_db)
     chosen = points[greedy_cover(readable, points, start)]
 
     def tour(hover, first=False):
@@ -159,14 +163,14 @@ def cover_hover_points(
         use = solver
         if not first and use == "auto" and len(hover) <= 60:
             use = "local"
-        return hover[open_tour(start, hover, time_limit_s, use, seed)]
+        return hover[open_tour(start, hover, time_limit_s, use, seed, closed)]
 
     hover = tour(chosen, first=True)
-    best_len = path_length(start, hover, np.arange(len(hover)))
+    best_len = path_length(start, hover, np.arange(len(hover)), closed)
     for _ in range(passes):
-        moved = _drop_empty(_refine(hover, start, bd_xy, config, antenna), bd_xy, config, antenna)
-        moved = tour(moved)
-        length = path_length(start, moved, np.arange(len(moved)))
+        refined = _refine(hover, start, bd_xy, config, antenna, xi_db)
+        moved = tour(_drop_empty(refined, bd_xy, config, antenna, xi_db))
+        length = path_length(start, moved, np.arange(len(moved)), closed)
         if length >= best_len - 1e-3:
             break
         hover, best_len = moved, length

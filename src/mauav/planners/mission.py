@@ -7,6 +7,8 @@ visit is a hover point, where every unread BD that meets C4 and C5 is read
 
     T = distance / v_u + sum over hover points of (T_MA + T_BC),
 
+the distance including the flight home with ``scenario.return_to_start``,
+
 T_MA the least turning time over the initial pointings (the configured
 serving order, ``physics.turn_order``), T_BC = sum S_k / R_k. The shortest
 tour is not always the quickest mission: a hover point that reads several
@@ -66,8 +68,11 @@ class MissionModel:
         data_bits: np.ndarray,
         start: np.ndarray,
         antenna: str | AntennaModel,
+        xi_db: np.ndarray | None = None,
     ) -> None:
         self.config = config
+        self.xi_db = None if xi_db is None else np.asarray(xi_db, np.float64)
+        self.closed = bool(config.scenario.return_to_start)
         self.bd = np.asarray(bd_xy, np.float64)
         self.bits = np.asarray(data_bits, np.float64)
         self.start = np.asarray(start, np.float64)
@@ -80,7 +85,7 @@ class MissionModel:
 
     def links(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """[P, K] readable and [P, K] read time S_k / R_k [s] (inf where unreadable)."""
-        ok, rate = link_matrix(points, self.bd, self.config, self.antenna)
+        ok, rate = link_matrix(points, self.bd, self.config, self.antenna, self.xi_db)
         return ok, np.where(ok, self.bits[None] / np.maximum(rate, 1e-30), np.inf)
 
     def _turning(self, points: np.ndarray, masks: np.ndarray) -> np.ndarray:
@@ -130,13 +135,19 @@ class MissionModel:
         readable, read_time = self.links(visits) if links is None else links
         kept, masks = self.walk(order, visits, readable)
         pts = visits[kept]
-        path = np.vstack([self.start[None], pts])
+        path = np.vstack([self.start[None], pts, self.start[None] if self.closed else np.zeros((0, 2))])
         fly = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) / self.speed
         reading = float(np.sum(np.where(masks, read_time[kept], 0.0)))
         return fly + reading + float(np.sum(self._turning(pts, masks)))
 
-    def refine(self, order: np.ndarray, visits: np.ndarray, radius: float, deadline: float) -> np.ndarray:
-        """Move hover points one at a time while the mission time falls (visits [K, 2] -> improved)."""
+    def refine(
+        self, order: np.ndarray, visits: np.ndarray, radius: float | np.ndarray, deadline: float
+    ) -> np.ndarray:
+        """Move hover points one at a time while the mission time falls (visits [K, 2] -> improved).
+
+        ``radius``: the BDs' readable radius [m], one or one per BD [K].
+        """
+        radii = np.broadcast_to(np.asarray(radius, np.float64), (self.k,))
         visits = np.asarray(visits, np.float64).copy()
         links = self.links(visits)
         best = self.mission_time(order, visits, links)
@@ -149,8 +160,8 @@ class MissionModel:
                     break
                 own = self.bd[order[i]]
                 prev = self.start if n == 0 else visits[kept[n - 1]]
-                nxt = visits[kept[n + 1]] if n + 1 < len(kept) else None
-                cands = _candidates(visits[i], own, prev, nxt, radius)
+                nxt = visits[kept[n + 1]] if n + 1 < len(kept) else (self.start if self.closed else None)
+                cands = _candidates(visits[i], own, prev, nxt, float(radii[order[i]]))
                 if not len(cands):
                     continue
                 c_ok, c_time = self.links(cands)

@@ -22,6 +22,10 @@ around it, r the largest horizontal distance at which C4 and C5 hold
 4. **MA angles**: at each hover point the initial pointing is the BD that
    gives the least turning time under the configured serving order.
 
+With ``scenario.return_to_start`` the tour is closed (it ends back at the
+start, and every length and mission time counts the flight home); a layout
+whose BDs have their own xi gives each BD its own radius.
+
 Configurations whose readable region is not a disc (a non-monotone LoS
 model), and missions that would need more hover points than ``mdp.max_steps``,
 use the cover planner (``cover.py``), which needs no radius and has the fewest
@@ -40,7 +44,7 @@ from mauav.env import DataCollectionEnv, Layout, make_env
 from mauav.env.plan import plan_to_actions
 from mauav.env.rollout import rollout_actions
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
-from mauav.physics.link import coverage_radius_m
+from mauav.physics.link import bd_radii_m
 from mauav.planners.cover import cover_hover_points
 from mauav.planners.mission import MissionModel, start_turn_times
 from mauav.planners.readability import readable_matrix
@@ -108,7 +112,8 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
     cfg = params.config
     bd = params.layout.bd_xy_m
     read = np.zeros(env.num_bds, bool)
-    readable = readable_matrix(hover, np.asarray(bd), cfg, env.antenna)
+    xi = None if params.layout.xi_db is None else np.asarray(params.layout.xi_db)
+    readable = readable_matrix(hover, np.asarray(bd), cfg, env.antenna, xi)
     thetas, phis = [], []
     for h, xy in enumerate(hover):
         mask = readable[h] & ~read
@@ -166,11 +171,16 @@ def plan_mission(
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
     antenna = get_antenna(antenna)
-    radius, _, contiguous = coverage_radius_m(config, antenna)
-    if radius is None:
+    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
+    radii, contiguous = bd_radii_m(config, antenna, xi_db, sc.num_bds)
+    if np.isnan(radii).any():
+        i = int(np.flatnonzero(np.isnan(radii))[0])
+        which = "no BD" if np.isnan(radii).all() else f"BD {i} (its xi_db = {xi_db[i]:g} dB)"
         raise ValueError(
-            f"the {antenna.label} can read no BD at all under this configuration (see mauav link-budget)"
+            f"the {antenna.label} can read {which} from anywhere under this configuration "
+            "(see mauav link-budget)"
         )
+    radius = float(radii.min())
     limit = options.resolved_time_limit(sc.num_bds)
     env, params = make_env(config, antenna, layout)
 
@@ -189,7 +199,7 @@ def plan_mission(
     margin = max(float(options.margin_m), _MARGIN_M)
     if not margin < radius:
         raise ValueError(
-            f"margin_m = {options.margin_m} is invalid: allowed is less than the radius {radius:.3f} m"
+            f"margin_m = {options.margin_m} is invalid: allowed is less than the smallest radius {radius:.3f} m"
         )
     method = options.method if contiguous else "cover"
     if method == "cover":
@@ -198,13 +208,14 @@ def plan_mission(
         search = TourSearch(
             bd_xy,
             start,
-            radius - margin,
+            radii - margin,
             float(sc.side_m),
             options.window,
             seed=options.seed,
             tour_solver=options.solver,
+            closed=bool(sc.return_to_start),
         )
-        model = MissionModel(config, bd_xy, np.asarray(layout.data_bits), start, antenna)
+        model = MissionModel(config, bd_xy, np.asarray(layout.data_bits), start, antenna, xi_db)
         search.warm_up()
         model.mission_time(np.arange(sc.num_bds), bd_xy)
         search_start = time.perf_counter()  # the time limit is search time; compiling came before
@@ -215,7 +226,7 @@ def plan_mission(
         candidates = []
         for n, tour in enumerate(ranked[:3]):
             share = (refine_until - time.perf_counter()) / max(3 - n, 1)
-            visits = model.refine(tour.order, tour.visits_xy_m, radius - margin, time.perf_counter() + share)
+            visits = model.refine(tour.order, tour.visits_xy_m, radii - margin, time.perf_counter() + share)
             candidates.append((model.mission_time(tour.order, visits), tour.order, visits))
         _, order, visits = min(candidates, key=lambda c: c[0])
         hover = _verified_hover_points(env, params, model, order, visits)
@@ -229,7 +240,7 @@ def plan_mission(
             f"{len(hover)} (raise mdp.max_steps)"
         )
     theta, phi = _initial_angles(env, params, hover)
-    length = path_length(start, hover, np.arange(len(hover)))
+    length = path_length(start, hover, np.arange(len(hover)), bool(sc.return_to_start))
     return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
 
 
@@ -243,18 +254,19 @@ def nearest_neighbour_plan(
     pos = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
     start = pos.copy()
     read = np.zeros(len(bd_xy), bool)
+    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db)
     hover = []
     while not read.all():
         left = np.flatnonzero(~read)
         k = left[np.argmin(np.linalg.norm(bd_xy[left] - pos, axis=1))]
         pos = bd_xy[k]
         hover.append(pos)
-        read |= readable_matrix(pos[None], bd_xy, config, antenna)[0]
+        read |= readable_matrix(pos[None], bd_xy, config, antenna, xi_db)[0]
         read[k] = True
     hover = np.asarray(hover)
     env, params = make_env(config, antenna, layout)
     theta, phi = _initial_angles(env, params, hover)
-    length = path_length(start, hover, np.arange(len(hover)))
+    length = path_length(start, hover, np.arange(len(hover)), bool(sc.return_to_start))
     return PlanResult(hover, theta, phi, length, time.perf_counter() - t0)
 
 

@@ -12,10 +12,11 @@ open path from the start through their discs in that order
    all candidates of all windows in one batch. The best improving moves of
    non-overlapping windows are applied and the whole path is placed again;
    repeated until no window improves.
-3. **Re-sequencing**: an open tour over the current visit points (jittered
-   by up to the disc radius after the first time) gives a new order, placed
-   and improved by (2); kept when shorter (iterated local search, with a
-   double-bridge kick of the best order every other round).
+3. **Re-sequencing**: in turn, a tour over the current visit points
+   (jittered by up to the disc radius), a tour over the discs by the gaps
+   between them (radii shrunk at random), and a double-bridge kick of the
+   best order give a new order, placed and improved by (2); kept when
+   shorter (iterated local search).
    With at most ``EXHAUSTIVE_MAX`` BDs every order is placed instead.
 4. Repeated until the time limit; the best distinct orders are returned
    so that the caller can choose by mission time (turning and reading
@@ -35,7 +36,7 @@ from mauav.planners.cetsp import (
     segment_projections,
     warm_up,
 )
-from mauav.planners.tour import open_tour
+from mauav.planners.tour import open_tour, pyvrp_available
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,6 +69,12 @@ def _nearest_in_disc(points: np.ndarray, centre: np.ndarray, radius: float) -> n
     off = points - centre
     return centre + off * np.minimum(1.0, radius / np.maximum(np.linalg.norm(off, axis=1), 1e-24))[:, None]
 
+
+ACCEPT_WORSE = 0.002
+"""The iterated local search moves on to a tour at most this much longer (relative) than its current one."""
+
+RESTART_EVERY = 30
+"""... and goes back to the best tour every this many rounds."""
 
 EXHAUSTIVE_MAX = 6
 """Up to this many BDs every order is placed (720 at most): the search is exact."""
@@ -110,9 +117,9 @@ class TourSearch:
         warm_up(self.width + 1)
 
     # exact placement --------------------------------------------------------------------------
-    def _place_batch(self, centres, starts, radii, lengths, q0=None) -> tuple[np.ndarray, np.ndarray]:
+    def _place_batch(self, centres, starts, radii, lengths, q0=None, iters=None) -> tuple[np.ndarray, np.ndarray]:
         """Place a batch; returns (q [B, m, 2], path lengths [B])."""
-        q, _ = place_batches(centres, starts, radii, self.side, lengths, q0, self.iters)
+        q, _ = place_batches(centres, starts, radii, self.side, lengths, q0, iters or self.iters)
         return q, path_lengths(starts, q, lengths)
 
     def _orders_batch(self, orders: np.ndarray, q0: np.ndarray | None = None):
@@ -167,16 +174,20 @@ class TourSearch:
         return self.place(np.asarray(order), np.asarray(q0))
 
     def place_subset(self, sequence: list[int], q0: np.ndarray) -> tuple[np.ndarray, float]:
-        """Exact visit points [m, 2] and length of a path through the discs of ``sequence`` only."""
+        """Exact visit points [m, 2] and length of a path through the discs of ``sequence`` only.
+
+        Padded to the full tour's shape (unused positions are ignored), so
+        that every subset reuses one compilation.
+        """
         seq = np.asarray(sequence, int)
-        centres, radii = self.bd[seq][None], self.radii[seq][None]
-        q0 = np.asarray(q0, np.float64)[None]
+        m, size = len(seq), self.k + self.closed
+        centres, radii, q = np.zeros((1, size, 2)), np.zeros((1, size)), np.zeros((1, size, 2))
+        centres[0, :m], radii[0, :m], q[0, :m] = self.bd[seq], self.radii[seq], q0
         if self.closed:
-            centres = np.concatenate([centres, self.start[None, None]], axis=1)
-            radii = np.concatenate([radii, np.zeros((1, 1))], axis=1)
-            q0 = np.concatenate([q0, self.start[None, None]], axis=1)
-        q, length = self._place_batch(centres, self.start[None], radii, np.array([centres.shape[1]]), q0)
-        return q[0, : len(seq)], float(length[0])
+            centres[0, m] = q[0, m] = self.start
+        used = np.array([m + self.closed])
+        placed, length = self._place_batch(centres, self.start[None], radii, used, q)
+        return placed[0, :m], float(length[0])
 
     def insertion_start(self) -> Tour:
         """A start for dense instances: farthest insertion over the discs the path does not yet touch.
@@ -187,8 +198,29 @@ class TourSearch:
         until it touches every disc; the others join it (:meth:`complete`).
         """
         reach = np.linalg.norm(self.bd - self.start, axis=1) - self.radii
-        sequence = [int(np.argmax(reach))]
-        visits = self.bd[sequence]
+        first = int(np.argmax(reach))
+        return self.recreate([first], self.bd[[first]])
+
+    def ruin_and_recreate(self, tour: Tour) -> Tour:
+        """A perturbation: take the discs nearest a random one out of the tour, insert them again.
+
+        Between 3 and max(5, K / 8) discs leave; the rest keep their order and
+        points, and :meth:`recreate` inserts the left-out discs the path no
+        longer touches (a large-neighbourhood move that can rebuild a whole
+        region's sequence, where the windows only reorder neighbours).
+        """
+        n_out = int(self.rng.integers(3, max(5, self.k // 8) + 1))
+        centre = self.bd[int(self.rng.integers(self.k))]
+        out = set(np.argsort(np.linalg.norm(self.bd - centre, axis=1))[:n_out].tolist())
+        keep = [i for i, b in enumerate(tour.order) if int(b) not in out]
+        if not keep:
+            return tour
+        return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
+
+    def recreate(self, sequence: list[int], visits: np.ndarray) -> Tour:
+        """Insert the disc farthest outside the path at its cheapest place, until the path touches every disc."""
+        sequence = list(sequence)
+        visits = np.asarray(visits, np.float64).reshape(-1, 2)
         while True:
             flown = self.polyline(visits)
             beyond = segment_distances(self.start, flown, self.bd) - self.radii
@@ -246,6 +278,10 @@ class TourSearch:
         """
         if self.k < 2:
             return tour
+        moved = self.relocate(tour, deadline)  # cheap: settle the relocations before the windows
+        if moved is not None:
+            dirty = None if dirty is None else dirty | self.changed_positions(tour.order, moved.order)
+            tour = moved
         while time.perf_counter() < deadline:
             tour = self.improve_windows(tour, deadline, dirty)
             moved = self.relocate(tour, deadline)
@@ -349,7 +385,8 @@ class TourSearch:
             if not len(starts_i):
                 break
             _, (centres, starts, radii, lengths), q0 = self._window_candidates(tour, starts_i)
-            _, cost = self._place_batch(centres, starts, radii, lengths, q0)
+            # short windows from warm starts: a third of the full placement's iterations rank the moves
+            _, cost = self._place_batch(centres, starts, radii, lengths, q0, max(self.iters // 3, 50))
             cost = cost.reshape(len(starts_i), len(self.moves))
             delta = cost - cost[:, :1]  # move 0 is the identity, placed the same way
             best_move = np.argmin(delta, axis=1)
@@ -393,9 +430,15 @@ class TourSearch:
         return ~same
 
     # re-sequencing and kicks --------------------------------------------------------------------
-    def _tour_over(self, points: np.ndarray, time_limit_s: float) -> np.ndarray:
+    def _tour_over(
+        self, points: np.ndarray, time_limit_s: float, gaps: np.ndarray | None = None, first: bool = False
+    ) -> np.ndarray:
+        """A tour over ``points``; after the first, PyVRP alone when it is at hand (its search is the faster)."""
         seed = int(self.rng.integers(1 << 30))
-        return open_tour(self.start, points, time_limit_s, self.tour_solver, seed, self.closed)
+        solver = self.tour_solver
+        if not first and solver == "auto" and pyvrp_available():
+            solver = "pyvrp"
+        return open_tour(self.start, points, time_limit_s, solver, seed, self.closed, gaps)
 
     def _double_bridge(self, order: np.ndarray) -> np.ndarray:
         if self.k < 8:
@@ -444,26 +487,44 @@ class TourSearch:
         t0 = time.perf_counter()
         deadline = t0 + time_limit_s
         first_time = float(np.clip(0.02 * self.k, 0.05, 2.0))
-        tsp_time = float(np.clip(0.004 * self.k, 0.05, 1.0))  # a re-sequencing round starts near a good order
-        first = self.improve(self.place(self._tour_over(self.bd, first_time)), deadline)
-        second = self.improve(self.insertion_start(), deadline)
-        best = min(first, second, key=lambda t: t.length_m)
-        pool = {tuple(best.order): best}
+        tsp_time = float(np.clip(0.002 * self.k, 0.02, 0.5))  # a re-sequencing round starts near a good order
+        # several starts, each improved for at most a quarter of the time; the best walks on
+        starts = [
+            self.insertion_start,
+            lambda: self.place(self._tour_over(self.bd, first_time, first=True)),
+            lambda: self.place(self._tour_over(self.bd, first_time, self.radii)),
+        ]
+        pool: dict[tuple[int, ...], Tour] = {}
+        for make in starts:
+            if time.perf_counter() < deadline or not pool:
+                tour = self.improve(make(), min(deadline, time.perf_counter() + 0.25 * time_limit_s))
+                pool.setdefault(tuple(tour.order), tour)
+        best = current = min(pool.values(), key=lambda t: t.length_m)
         rounds = 0
         while time.perf_counter() < deadline and self.k > 2 and (max_rounds is None or rounds < max_rounds):
             rounds += 1
-            if rounds % 2:
-                scale = self.radii[best.order][:, None] * self.rng.uniform(0.1, 1.0)
-                jitter = self.rng.uniform(-1.0, 1.0, (self.k, 2)) * scale
-                pts = np.clip(best.visits_xy_m + jitter, 0.0, self.side)
-                order = best.order[self._tour_over(pts, tsp_time)]
+            kind = rounds % 4
+            if kind in (0, 2):  # ruin and recreate a region
+                moved = self.ruin_and_recreate(current)
+                order, q0 = moved.order, moved.visits_xy_m
             else:
-                order = self._double_bridge(best.order)
-            pos = {int(b): i for i, b in enumerate(best.order)}
-            q0 = best.visits_xy_m[[pos[int(b)] for b in order]]
-            dirty = self.changed_positions(best.order, order)
+                if kind == 1:  # re-sequence the visit points, jittered
+                    scale = self.radii[current.order][:, None] * self.rng.uniform(0.1, 1.0)
+                    jitter = self.rng.uniform(-1.0, 1.0, (self.k, 2)) * scale
+                    pts = np.clip(current.visits_xy_m + jitter, 0.0, self.side)
+                    order = current.order[self._tour_over(pts, tsp_time)]
+                else:
+                    order = self._double_bridge(current.order)
+                pos = {int(b): i for i, b in enumerate(current.order)}
+                q0 = current.visits_xy_m[[pos[int(b)] for b in order]]
+            dirty = self.changed_positions(current.order, order)
             cand = self.improve(self.place(order, q0), deadline, dirty)
             pool.setdefault(tuple(cand.order), cand)
+            # the walk may step to a slightly longer tour (it escapes a local optimum that way)
+            if cand.length_m < current.length_m * (1.0 + ACCEPT_WORSE):
+                current = cand
             if cand.length_m < best.length_m - 1e-4:
                 best = cand
+            if rounds % RESTART_EVERY == 0:
+                current = best
         return pool

@@ -27,34 +27,36 @@ def path_length(start: np.ndarray, points: np.ndarray, order: np.ndarray, closed
     return float(np.sum(np.linalg.norm(np.diff(seq, axis=0), axis=1)))
 
 
-def _distance_matrix(start: np.ndarray, points: np.ndarray) -> np.ndarray:
+def _distance_matrix(start: np.ndarray, points: np.ndarray, gaps: np.ndarray | None = None) -> np.ndarray:
+    """[1 + P, 1 + P] distances between the start and the points (less ``gaps`` [P] at each point, >= 0)."""
     all_pts = np.vstack([start[None], points])
-    return np.linalg.norm(all_pts[:, None] - all_pts[None], axis=-1)
+    dist = np.linalg.norm(all_pts[:, None] - all_pts[None], axis=-1)
+    if gaps is not None:
+        g = np.concatenate([[0.0], np.asarray(gaps, np.float64)])
+        dist = np.maximum(dist - g[:, None] - g[None], 0.0)
+        np.fill_diagonal(dist, 0.0)
+    return dist
 
 
 def _pyvrp_order(
-    start: np.ndarray, points: np.ndarray, time_limit_s: float, seed: int, closed: bool
+    start: np.ndarray, points: np.ndarray, time_limit_s: float, seed: int, closed: bool, gaps=None
 ) -> np.ndarray:
-    from pyvrp import Model
+    from pyvrp import Client, Depot, Location, ProblemData, VehicleType, solve
     from pyvrp.stop import MaxRuntime
 
-    dist = _distance_matrix(start, points)
-    model = Model()
-    locs = [
-        model.add_location(x=round(p[0] * _SCALE), y=round(p[1] * _SCALE))
-        for p in np.vstack([start[None], points])
-    ]
-    model.add_depot(locs[0])
-    model.add_vehicle_type(num_available=1)
-    for loc in locs[1:]:
-        model.add_client(loc)
-    for i, a in enumerate(locs):
-        for j, b in enumerate(locs):
-            if i != j:
-                # an open tour's way back to the depot is free
-                free = j == 0 and not closed
-                model.add_edge(a, b, distance=0 if free else round(dist[i, j] * _SCALE))
-    result = model.solve(stop=MaxRuntime(time_limit_s), seed=seed, display=False, collect_stats=False)
+    dist = np.rint(_distance_matrix(start, points, gaps) * _SCALE).astype(np.int64)
+    if not closed:
+        dist[:, 0] = 0  # an open tour's way back to the depot is free
+    pts = np.vstack([start[None], points])
+    data = ProblemData(
+        locations=[Location(x=float(x), y=float(y)) for x, y in pts],
+        clients=[Client(location=i) for i in range(1, len(pts))],
+        depots=[Depot(location=0)],
+        vehicle_types=[VehicleType(num_available=1)],
+        distance_matrices=[dist],
+        duration_matrices=[np.zeros_like(dist)],
+    )
+    result = solve(data, stop=MaxRuntime(time_limit_s), seed=seed, display=False, collect_stats=False)
     route = result.best.routes()[0]
     return np.asarray([act.idx for act in route if act.is_client()], dtype=int)
 
@@ -105,9 +107,9 @@ def _two_opt_or_opt(dist: np.ndarray, route: list[int], closed: bool = False) ->
     return route
 
 
-def local_search_order(start: np.ndarray, points: np.ndarray, closed: bool = False) -> np.ndarray:
+def local_search_order(start: np.ndarray, points: np.ndarray, closed: bool = False, gaps=None) -> np.ndarray:
     """Built-in tour: nearest neighbour, then 2-opt and Or-opt."""
-    dist = _distance_matrix(start, points)
+    dist = _distance_matrix(start, points, gaps)
     route = _two_opt_or_opt(dist, _nearest_neighbour(dist), closed)
     return np.asarray(route, dtype=int) - 1
 
@@ -119,11 +121,14 @@ def open_tour(
     solver: str = "auto",
     seed: int = 0,
     closed: bool = False,
+    gaps: np.ndarray | None = None,
 ) -> np.ndarray:
     """Visiting order (indices into ``points``) of a short tour from ``start`` (back to it if ``closed``).
 
     ``solver``: ``"pyvrp"``, ``"local"`` (built-in) or ``"auto"`` (PyVRP when
     installed). The better of PyVRP's tour and the local search's is kept.
+    ``gaps`` [P]: each point is a disc of that radius, and the distance
+    between two is the gap between their discs (a close-enough estimate).
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     start = np.asarray(start, dtype=float)
@@ -135,12 +140,12 @@ def open_tour(
         raise ValueError("solver 'pyvrp' requested but PyVRP is not installed (pip install pyvrp)")
     # the pure-Python local search is O(n^3) per pass: with PyVRP at hand, only for small sets
     use_local = solver == "local" or not pyvrp_available() or (solver == "auto" and len(points) <= 60)
-    local = local_search_order(start, points, closed) if use_local else None
+    local = local_search_order(start, points, closed, gaps) if use_local else None
     if solver == "local" or not pyvrp_available():
         return local
-    vrp = _pyvrp_order(start, points, time_limit_s, seed, closed)
-    if local is not None and path_length(start, points, local, closed) < path_length(
-        start, points, vrp, closed
-    ):
-        return local
+    vrp = _pyvrp_order(start, points, time_limit_s, seed, closed, gaps)
+    if local is not None:
+        dist = _distance_matrix(start, points, gaps)
+        if _cost(dist, list(local + 1), closed) < _cost(dist, list(vrp + 1), closed):
+            return local
     return vrp

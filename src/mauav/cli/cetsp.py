@@ -1,0 +1,88 @@
+"""``mauav cetsp``: the planner's tour search as a close-enough TSP solver for an instance file."""
+
+import click
+
+from mauav.cli.common import (
+    NonEmptyPath,
+    Seconds,
+    UserError,
+    check_output_file,
+    echo_json,
+    friendly_errors,
+    json_option,
+)
+
+
+class Point(click.ParamType):
+    """A point ``X,Y`` (two finite numbers), checked when the command line is parsed."""
+
+    name = "x,y"
+
+    def convert(self, value, param, ctx):
+        import math
+
+        if isinstance(value, tuple):
+            return value
+        parts = str(value).replace(" ", "").split(",")
+        try:
+            x, y = (float(p) for p in parts)
+        except ValueError:
+            self.fail(f"{value!r} is not a point: give X,Y (two numbers)", param, ctx)
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self.fail(f"{value!r} is invalid: the coordinates must be finite", param, ctx)
+        return (x, y)
+
+
+@click.command("cetsp")
+@click.argument("instance", type=NonEmptyPath(dir_okay=False))
+@click.option(
+    "--depot", type=Point(), default=None, help="The depot X,Y (default: the file's '//Depot is' line)."
+)
+@click.option(
+    "--open", "open_tour", is_flag=True, help="An open tour: it ends at its last disc, not the depot."
+)
+@click.option(
+    "--time-limit",
+    type=Seconds(0.0, 86400.0, low_open=True),
+    default=None,
+    help="Search seconds (default: 5 + 0.2 N, at most 50).",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the search.")
+@click.option(
+    "--out", type=NonEmptyPath(dir_okay=False), default=None, help="Write the tour as JSON here too."
+)
+@json_option
+@friendly_errors
+def cetsp_command(instance, depot, open_tour, time_limit, seed, out, as_json) -> None:
+    """Solve a close-enough TSP instance: a short tour from the depot touching every disc.
+
+    INSTANCE is a text file with one disc per line, 'x y z radius demand'
+    (the format of Mennell's benchmark instances; z and the demand are
+    ignored, '//' starts a comment). The tour is closed (back to the depot)
+    unless --open is given; its length is the JSON key 'length'.
+    """
+    check_output_file(out, (instance,))
+    from mauav.fileio import write_json_atomic
+    from mauav.planners.close_enough import read_instance, solve_close_enough_tour
+
+    inst = read_instance(instance, depot)
+    if inst.depot is None:
+        raise UserError(f"instance file {instance!r} names no depot: give --depot X,Y")
+    tour = solve_close_enough_tour(inst.centres, inst.radii, inst.depot, not open_tour, time_limit, seed)
+    result = {
+        "instance": inst.name,
+        "discs": inst.size,
+        "depot": [float(v) for v in inst.depot],
+        **tour.to_dict(),
+    }
+    if out is not None:
+        write_json_atomic(out, result)
+    if as_json:
+        echo_json(result)
+        return
+    kind = "closed" if tour.closed else "open"
+    click.echo(
+        f"{inst.name}: {inst.size} discs ({tour.searched} after removing dominated ones), "
+        f"{kind} tour from ({inst.depot[0]:g}, {inst.depot[1]:g})\n"
+        f"length {tour.length:.3f}, found in {tour.solve_time_s:.1f} s"
+    )
