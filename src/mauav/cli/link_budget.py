@@ -4,7 +4,15 @@ from typing import TYPE_CHECKING
 
 import click
 
-from mauav.cli.common import Config, antenna_option, config_options, echo_json, friendly_errors, json_option
+from mauav.cli.common import (
+    Config,
+    NonEmptyPath,
+    antenna_option,
+    config_options,
+    echo_json,
+    friendly_errors,
+    json_option,
+)
 from mauav.physics.antennas import ANTENNAS, antenna_names
 
 if TYPE_CHECKING:
@@ -52,20 +60,67 @@ def format_table(budgets: "list[LinkBudget]", config: Config, preset_label: str)
     return "\n".join(lines)
 
 
+def format_bd_radii(radii: "dict[str, list[float | None]]", xi_db, data_mbit) -> str:
+    """One row per BD: its xi, data volume and readable radius with each antenna."""
+    names = list(radii)
+    lines = ["", "Per BD (a layout's own xi_db and data_mbit):"]
+    heads = [f"{ANTENNAS[n].label} radius [m]" for n in names]
+    lines.append("  BD   xi [dB]  data [Mbit]  " + "  ".join(heads))
+    for k, (xi, mbit) in enumerate(zip(xi_db, data_mbit, strict=True)):
+        own = "radio" if xi is None else f"{xi:.2f}"
+        cells = ["unreadable" if radii[n][k] is None else f"{radii[n][k]:.2f}" for n in names]
+        row = "  ".join(c.rjust(len(h)) for c, h in zip(cells, heads, strict=True))
+        lines.append(f"  {k:<4d} {own:>7s}  {mbit:11.3f}  " + row)
+    return "\n".join(lines)
+
+
 @click.command("link-budget")
 @config_options()
 @antenna_option(extra=("all",), default="all")
+@click.option(
+    "--layout",
+    "layout_file",
+    type=NonEmptyPath(dir_okay=False),
+    default=None,
+    help="Also give each BD of this layout file its readable radius (BDs may have their own xi_db).",
+)
 @json_option
 @click.pass_context
 @friendly_errors
-def link_budget_command(ctx: click.Context, config: Config, antenna: str, as_json: bool) -> None:
+def link_budget_command(
+    ctx: click.Context, config: Config, antenna: str, layout_file: str | None, as_json: bool
+) -> None:
     """Coverage radius, powers, SNR and rates of each antenna model (the MA and the FPA)."""
-    from mauav.physics.link import link_budget
+    import numpy as np
+
+    from mauav.physics.link import bd_radii_m, link_budget
 
     antennas = list(antenna_names()) if antenna == "all" else [antenna]
     budgets = [link_budget(config, a) for a in antennas]
     label = ctx.params.get("preset_name") or "paper"
+    per_bd = None
+    if layout_file is not None:
+        from mauav.env.layout import load_layout
+        from mauav.units import BITS_PER_MBIT
+
+        layout = load_layout(layout_file, config.scenario)
+        xi = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
+        k = config.scenario.num_bds
+        radii = {a: bd_radii_m(config, a, xi, k)[0] for a in antennas}
+        per_bd = {
+            "xi_db": [
+                None if xi is None or np.isnan(v) else float(v)
+                for v in (xi if xi is not None else [np.nan] * k)
+            ],
+            "data_mbit": (np.asarray(layout.data_bits, np.float64) / BITS_PER_MBIT).tolist(),
+            "radius_m": {a: [None if np.isnan(r) else float(r) for r in radii[a]] for a in antennas},
+        }
     if as_json:
-        echo_json({"config": config.to_dict(), "antennas": {b.antenna: b.to_dict() for b in budgets}})
+        doc = {"config": config.to_dict(), "antennas": {b.antenna: b.to_dict() for b in budgets}}
+        if per_bd is not None:
+            doc["bds"] = per_bd
+        echo_json(doc)
     else:
         click.echo(format_table(budgets, config, label))
+        if per_bd is not None:
+            click.echo(format_bd_radii(per_bd["radius_m"], per_bd["xi_db"], per_bd["data_mbit"]))

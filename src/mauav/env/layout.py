@@ -93,7 +93,9 @@ def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "lay
         bad_xi = np.flatnonzero(~np.isnan(xi) & ~((xi >= lo) & (xi <= hi)))
         if bad_xi.size:
             i = int(bad_xi[0])
-            raise LayoutError(f"{source}: BD {i} has xi_db = {xi[i]:g}; allowed is a number in [{lo:g}, {hi:g}] dB")
+            raise LayoutError(
+                f"{source}: BD {i} has xi_db = {xi[i]:g}; allowed is a number in [{lo:g}, {hi:g}] dB"
+            )
     if not (np.isfinite(xy).all() and np.isfinite(bits).all()):
         raise LayoutError(f"{source}: positions and volumes must be finite numbers")
     side = float(scenario.side_m)
@@ -153,7 +155,9 @@ def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layou
             raise LayoutError(f"{source}: BD {i} is missing field {missing[0]!r}")
         unknown = sorted(set(bd) - set(BD_FIELDS))
         if unknown:
-            raise LayoutError(f"{source}: BD {i} has unknown field {unknown[0]!r} (allowed: {', '.join(BD_FIELDS)})")
+            raise LayoutError(
+                f"{source}: BD {i} has unknown field {unknown[0]!r} (allowed: {', '.join(BD_FIELDS)})"
+            )
         values = [bd.get(f, math.nan) for f in BD_FIELDS]
         if any(isinstance(v, bool) or not isinstance(v, int | float) for v in values):
             raise LayoutError(f"{source}: BD {i} has a non-numeric field")

@@ -58,6 +58,8 @@ class Trajectory:
     energy_j: np.ndarray  # [T, 4] flight, hover, comm, MA
     bd_xy_m: np.ndarray  # [K, 2]
     data_bits: np.ndarray  # [K]
+    end_xy_m: np.ndarray  # [2] where the UAV ends: its start again after a flight home (return_to_start)
+    xi_db: np.ndarray  # [K] each BD's own xi [dB], NaN where it has the radio's (docs/physics.md reading 16)
 
     def read_at(self) -> np.ndarray:
         """[K] index of the step at which each BD was read (-1 if never)."""
@@ -69,6 +71,7 @@ class Trajectory:
         for f in dataclasses.fields(self):
             out[f.name] = np.asarray(getattr(self, f.name)).tolist()
         out["read_at_step"] = self.read_at().tolist()
+        out["xi_db"] = [None if np.isnan(v) else float(v) for v in np.asarray(self.xi_db, np.float64)]
         return out
 
 
@@ -144,6 +147,10 @@ def _finish(
         energy_j=outs["energy_j"][sl],
         bd_xy_m=np.asarray(final.layout.bd_xy_m),
         data_bits=np.asarray(final.layout.data_bits),
+        end_xy_m=np.asarray(final.uav_xy_m),
+        xi_db=np.full(env.num_bds, np.nan, np.float32)
+        if final.layout.xi_db is None
+        else np.asarray(final.layout.xi_db),
     )
     energy = np.asarray(final.energy_j, dtype=np.float64)
     read = np.asarray(final.read)

@@ -62,7 +62,9 @@ def snr_db(path_loss_db: ArrayLike, radio: RadioParams, xi_db: ArrayLike | None 
     return reader_received_power_dbm(path_loss_db, radio, xi_db) - radio.noise_dbm
 
 
-def meets_sensitivity(path_loss_db: ArrayLike, radio: RadioParams, xi_db: ArrayLike | None = None) -> jnp.ndarray:
+def meets_sensitivity(
+    path_loss_db: ArrayLike, radio: RadioParams, xi_db: ArrayLike | None = None
+) -> jnp.ndarray:
     """C4 and C5 [bool]: P_r^TR >= P_sen^TR and P_r^BD >= P_sen^BD (xi enters C4 only)."""
     c4 = reader_received_power_dbm(path_loss_db, radio, xi_db) >= radio.reader_sensitivity_dbm
     c5 = bd_received_power_dbm(path_loss_db, radio) >= radio.bd_sensitivity_dbm

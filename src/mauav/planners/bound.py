@@ -117,14 +117,18 @@ def _max_rate_and_radius(
     return float(rates[ok].max()) * (1 + 1e-6), r_max
 
 
-def _per_bd_rate_and_radius(config: Config, antenna: AntennaModel, layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+def _per_bd_rate_and_radius(
+    config: Config, antenna: AntennaModel, layout: Layout
+) -> tuple[np.ndarray, np.ndarray]:
     """[K] largest rate and [K] r_max of each BD (its own xi, docs/physics.md reading 16)."""
     k = config.scenario.num_bds
     xi = np.full(k, np.nan) if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
     rates, radii = np.zeros(k), np.zeros(k)
     for value in np.unique(np.where(np.isnan(xi), np.inf, xi)):
         group = np.isinf(value) & np.isnan(xi) if np.isinf(value) else xi == value
-        rates[group], radii[group] = _max_rate_and_radius(config, antenna, None if np.isinf(value) else float(value))
+        rates[group], radii[group] = _max_rate_and_radius(
+            config, antenna, None if np.isinf(value) else float(value)
+        )
     return rates, radii
 
 
@@ -211,7 +215,9 @@ def close_enough_bound(
             q0[i, : len(c)] = w
             if closed:  # pinned at the start: radius 0
                 centres[i, len(c)] = q0[i, len(c)] = start
-        q, y = place_batches(centres, np.repeat(start[None], n, 0), child_radii, np.inf, lengths, q0, iters=200)
+        q, y = place_batches(
+            centres, np.repeat(start[None], n, 0), child_radii, np.inf, lengths, q0, iters=200
+        )
         bounds = dual_lower_bound(start, centres, child_radii, y, lengths)
         nodes += n
         for i, c in enumerate(children):

@@ -128,7 +128,9 @@ def _refine(
     return hover
 
 
-def _drop_empty(hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel, xi_db) -> np.ndarray:
+def _drop_empty(
+    hover: np.ndarray, bd_xy: np.ndarray, config: Config, antenna: AntennaModel, xi_db
+) -> np.ndarray:
     first = _first_reads(readable_matrix(hover, bd_xy, config, antenna, xi_db))
     return hover[first.any(axis=1)]
 

@@ -177,7 +177,7 @@ def plan_mission(
         i = int(np.flatnonzero(np.isnan(radii))[0])
         which = "no BD" if np.isnan(radii).all() else f"BD {i} (its xi_db = {xi_db[i]:g} dB)"
         raise ValueError(
-            f"the {antenna.label} can read {which} from anywhere under this configuration "
+            f"the {antenna.label} cannot read {which} from anywhere under this configuration "
             "(see mauav link-budget)"
         )
     radius = float(radii.min())

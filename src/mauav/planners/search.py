@@ -117,7 +117,9 @@ class TourSearch:
         warm_up(self.width + 1)
 
     # exact placement --------------------------------------------------------------------------
-    def _place_batch(self, centres, starts, radii, lengths, q0=None, iters=None) -> tuple[np.ndarray, np.ndarray]:
+    def _place_batch(
+        self, centres, starts, radii, lengths, q0=None, iters=None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Place a batch; returns (q [B, m, 2], path lengths [B])."""
         q, _ = place_batches(centres, starts, radii, self.side, lengths, q0, iters or self.iters)
         return q, path_lengths(starts, q, lengths)
@@ -218,9 +220,15 @@ class TourSearch:
         return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
 
     def recreate(self, sequence: list[int], visits: np.ndarray) -> Tour:
-        """Insert the disc farthest outside the path at its cheapest place, until the path touches every disc."""
+        """Insert the disc farthest outside the path at its cheapest place, until the path touches every disc.
+
+        The path is placed exactly again after every tenth of its length in
+        insertions (each insertion is at a feasible point, so the path stays
+        valid in between); the whole order is placed at the end.
+        """
         sequence = list(sequence)
         visits = np.asarray(visits, np.float64).reshape(-1, 2)
+        pending = 0
         while True:
             flown = self.polyline(visits)
             beyond = segment_distances(self.start, flown, self.bd) - self.radii
@@ -242,7 +250,10 @@ class TourSearch:
             _, s = min(cands)
             sequence.insert(s, far)
             visits = np.insert(visits, s, point[s], axis=0)
-            visits, _ = self.place_subset(sequence, visits)
+            pending += 1
+            if pending >= max(1, len(sequence) // 10):
+                visits, _ = self.place_subset(sequence, visits)
+                pending = 0
         return self.complete(tuple(sequence), visits)
 
     # windowed local search ----------------------------------------------------------------------
@@ -334,7 +345,9 @@ class TourSearch:
         dist = np.linalg.norm(off, axis=-1)
         point = p[:, None] + off * np.minimum(1.0, r[:, None] / np.maximum(dist, 1e-24))[..., None]
         cost = (
-            np.linalg.norm(point - a[None], axis=-1) + np.linalg.norm(b[None] - point, axis=-1) - seg_len[None]
+            np.linalg.norm(point - a[None], axis=-1)
+            + np.linalg.norm(b[None] - point, axis=-1)
+            - seg_len[None]
         )
         cost = np.where(dist <= r[:, None], 0.0, cost)
         cols = np.arange(len(seg_len))
@@ -417,6 +430,7 @@ class TourSearch:
 
     def changed_positions(self, old: np.ndarray, new: np.ndarray) -> np.ndarray:
         """[K] bool: the positions of ``new`` whose predecessor or successor differs from ``old``'s."""
+
         def neighbours(order):
             ext = np.concatenate([[-1], order, [-1]])
             prev, nxt = np.empty(self.k, int), np.empty(self.k, int)

@@ -17,6 +17,8 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from mauav.config import Config, ConfigError, preset
 from mauav.fileio import path_problem, read_document
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
@@ -31,6 +33,8 @@ class Mission:
     trajectory: dict[str, Any]  # Trajectory.to_dict()
     side_m: float
     readable_radius_m: float | None  # the antenna's coverage radius (None: reads nothing)
+    bd_radii_m: list[float | None] | None = None
+    """Each BD's own radius where the layout gives BDs their own xi (None: all have the antenna's)."""
 
 
 class SourceError(ConfigError):
@@ -65,7 +69,31 @@ def _mission(method: str, antenna: str, trajectory: Any, config: Config, where: 
         raise SourceError(f"{where}: {method!r} has no trajectory (expected the fields {', '.join(needed)})")
     if antenna not in ANTENNAS:
         raise SourceError(f"{where}: unknown antenna {antenna!r}")
-    return Mission(method, antenna, trajectory, float(config.scenario.side_m), _radius(config, antenna))
+    return Mission(
+        method,
+        antenna,
+        trajectory,
+        float(config.scenario.side_m),
+        _radius(config, antenna),
+        _bd_radii(config, antenna, trajectory),
+    )
+
+
+def _bd_radii(config: Config, antenna: str, trajectory: dict[str, Any]) -> list[float | None] | None:
+    """Per-BD radii when the trajectory's BDs have their own xi (a layout with ``xi_db``)."""
+    xi = trajectory.get("xi_db")
+    if xi is None:
+        return None
+    try:
+        xi = np.asarray(xi, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise SourceError("trajectory field 'xi_db' must be a list of numbers (or NaN)") from None
+    if not np.isfinite(xi).any():
+        return None
+    from mauav.physics.link import bd_radii_m
+
+    radii, _ = bd_radii_m(config, antenna, xi, len(xi))
+    return [None if np.isnan(r) else float(r) for r in radii]
 
 
 def _from_main_job(root: Path) -> list[Mission]:

@@ -57,6 +57,9 @@ def plot_trajectories(
         norm = matplotlib.colors.Normalize(1, max(steps, 2))
         colours = [cmap(norm(r + 1)) if r >= 0 else (0.8, 0.1, 0.1, 1.0) for r in read_at]
         ax.plot(pos[:, 0], pos[:, 1], "-", color="0.4", lw=1.2, zorder=1)
+        end = np.asarray(t.get("end_xy_m", pos[-1]), float)
+        if np.linalg.norm(end - pos[-1]) > 1e-6:  # the flight home (scenario.return_to_start)
+            ax.plot([pos[-1, 0], end[0]], [pos[-1, 1], end[1]], "--", color="0.5", lw=1.0, zorder=1)
         served = np.asarray(t["served"]).any(axis=1) if len(t["served"]) else np.zeros(0, bool)
         hp = pos[1:][served] if len(served) else pos[:0]
         ax.scatter(hp[:, 0], hp[:, 1], marker="x", s=40, color="k", zorder=3, label="hover point")

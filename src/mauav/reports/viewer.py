@@ -132,6 +132,10 @@ def check_mission(mission: Mission) -> None:
         _shape(
             mission, "pointing_rad", _numbers(mission, "pointing_rad"), (steps, 2), f"{per_step}: theta, phi"
         )
+    if "end_xy_m" in mission.trajectory:
+        _shape(
+            mission, "end_xy_m", _numbers(mission, "end_xy_m", MAX_COORDINATE_M), (2,), "where the UAV ends"
+        )
     if not (math.isfinite(mission.side_m) and 0 < mission.side_m <= MAX_COORDINATE_M):
         raise ViewerInputError(f"{mission.method!r}: the area side {mission.side_m!r} m cannot be drawn")
 
@@ -159,6 +163,8 @@ def mission_data(mission: Mission) -> dict[str, Any]:
         "side_m": mission.side_m,
         "radius_m": mission.readable_radius_m,
         "positions": np.round(np.asarray(t["positions_m"], float), 3).tolist(),
+        "end": np.round(np.asarray(t.get("end_xy_m", t["positions_m"][-1]), float), 3).tolist(),
+        "bd_radii": mission.bd_radii_m,
         "bds": np.round(np.asarray(t["bd_xy_m"], float), 3).tolist(),
         "read_step": read_at.astype(int).tolist(),
         "hover_steps": hover,
@@ -199,6 +205,18 @@ def _svg_method(index: int, data: dict[str, Any], side: float) -> str:
     ]
     d = " ".join(f"{'M' if i == 0 else 'L'}{x:.2f},{y(yy):.2f}" for i, (x, yy) in enumerate(pos))
     parts.append(f'<path class="path" data-method="{esc}" d="{d}"/>')
+    end = data["end"]
+    if math.dist(end, pos[-1]) > 1e-6:  # the flight home after the last read (return to base)
+        parts.append(
+            f'<path class="path-home" d="M{pos[-1][0]:.2f},{y(pos[-1][1]):.2f} L{end[0]:.2f},{y(end[1]):.2f}">'
+            "<title>flight home after the last read</title></path>"
+        )
+    for (bx, by), radius in zip(data["bds"], data["bd_radii"] or [], strict=False):
+        if radius is not None and radius != data["radius_m"]:  # a BD with its own xi: its own reach
+            parts.append(
+                f'<circle class="bd-reach" cx="{bx:.2f}" cy="{y(by):.2f}" r="{radius:.2f}">'
+                f"<title>this BD is readable within {radius:.1f} m (its own xi)</title></circle>"
+            )
     parts.append(f'<path class="path-done" d="M{pos[0][0]:.2f},{y(pos[0][1]):.2f}"/>')
     # turn arrows: initial pointing (dashed) and the BDs in the order the antenna turned to them
     if data["steerable"]:
@@ -363,6 +381,8 @@ h1 { font-size: 18px; margin: 0 0 8px; } h2 { font-size: 16px; margin: 8px 0; } 
 .axis { font-size: calc(7px * UNIT); fill: #666; }
 .path { fill: none; stroke: #bbb; stroke-width: calc(0.9px * UNIT); }
 .path-done { fill: none; stroke: #333; stroke-width: calc(1.3px * UNIT); }
+.path-home { fill: none; stroke: #888; stroke-width: calc(0.9px * UNIT); stroke-dasharray: calc(3px * UNIT); }
+.bd-reach { fill: none; stroke: #9467bd; stroke-width: calc(0.4px * UNIT); stroke-dasharray: calc(1.5px * UNIT); }
 .bd { stroke: #222; stroke-width: calc(0.3px * UNIT); }
 .bd.pending { fill-opacity: 0.18; stroke-opacity: 0.5; }
 .bd.unread { fill: none; stroke: #d62728; stroke-width: calc(1px * UNIT); }
