@@ -40,8 +40,12 @@ def best_known() -> list[dict]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--instances", required=True, help="folder holding the instance files (searched recursively)")
-    ap.add_argument("--time-limit", type=float, default=None, help="search seconds per instance (default: solver's)")
+    ap.add_argument(
+        "--instances", required=True, help="folder holding the instance files (searched recursively)"
+    )
+    ap.add_argument(
+        "--time-limit", type=float, default=None, help="search seconds per instance (default: solver's)"
+    )
     ap.add_argument("--only", default="", help="comma-separated instance names")
     ap.add_argument("--max-size", type=int, default=None, help="skip instances with more targets")
     ap.add_argument("--bound-size", type=int, default=100, help="lower bound up to this many discs searched")
@@ -51,7 +55,9 @@ def main() -> None:
     files = {p.stem: p for p in Path(args.instances).rglob("*.txt")}
     only = {n for n in args.only.split(",") if n}
     rows = []
-    print(f"{'instance':22s} {'N':>5s} {'kept':>5s} {'ours':>10s} {'best':>10s} {'gap':>7s} {'time':>6s} {'bound':>10s} {'best/LB':>8s}")
+    print(
+        f"{'instance':22s} {'N':>5s} {'kept':>5s} {'ours':>10s} {'best':>10s} {'gap':>7s} {'time':>6s} {'bound':>10s} {'best/LB':>8s}"
+    )
     for ref in best_known():
         name, n = ref["instance"], int(ref["targets"])
         if (only and name not in only) or (args.max_size and n > args.max_size) or name not in files:

@@ -132,7 +132,13 @@ def test_every_option_value_is_documented_where_users_read_it():
     from mauav.config import OPTION_VALUES
 
     physics = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "physics.md").read_text()
-    classes = {"radio": "RadioParams", "ma": "MAParams", "rotor": "RotorParams", "mdp": "MDPParams"}
+    classes = {
+        "scenario": "ScenarioParams",
+        "radio": "RadioParams",
+        "ma": "MAParams",
+        "rotor": "RotorParams",
+        "mdp": "MDPParams",
+    }
     for section, fields in OPTION_VALUES.items():
         docs = {name: doc for name, _, doc in source_fields(f"mauav.config:{classes[section]}")}
         for name, allowed in fields.items():

@@ -275,3 +275,52 @@ def test_a_weak_bd_is_read_from_closer_and_the_plan_reads_everyone():
     assert near <= radius_weak + 1e-3  # it went close enough for the weak BD
     bound = lower_bound(config, weak, "ma", time_limit_s=1.0)
     assert bound.mission_time_s <= summary.mission_time_s + 1e-6
+
+
+def test_both_mission_options_run_through_plan_simulate_and_view(tmp_path):
+    """A return-to-base mission over BDs with their own xi, end to end through the commands."""
+    layout = {
+        "bds": [
+            {"x_m": 30.0, "y_m": 40.0, "data_mbit": 0.3, "xi_db": -8.0},
+            {"x_m": 150.0, "y_m": 60.0, "data_mbit": 1.0},
+            {"x_m": 90.0, "y_m": 170.0, "data_mbit": 0.2},
+        ]
+    }
+    (tmp_path / "layout.json").write_text(json.dumps(layout))
+    common = ["--layout", str(tmp_path / "layout.json"), "--set", "scenario.num_bds=3"]
+    common += ["--set", "scenario.return_to_start=true"]
+    runner = CliRunner()
+    plan = runner.invoke(
+        main,
+        [
+            "plan",
+            *common,
+            "--time-limit",
+            "1",
+            "--bound-time",
+            "1",
+            "--save-plan",
+            str(tmp_path / "plan.json"),
+        ]
+        + ["--save-trajectory", str(tmp_path / "traj.json"), "--json"],
+    )
+    assert plan.exit_code == 0, plan.output
+    traj = json.loads((tmp_path / "traj.json").read_text())
+    trajectory = traj.get("trajectory", traj)
+    assert trajectory["end_xy_m"] == [0.0, 0.0]
+    assert trajectory["xi_db"] == [-8.0, None, None]
+    sim = runner.invoke(main, ["simulate", "--plan", str(tmp_path / "plan.json"), *common, "--json"])
+    assert sim.exit_code == 0, sim.output
+    flown = json.loads(sim.output)
+    hover = np.array(
+        [[s["x_m"], s["y_m"]] for s in json.loads((tmp_path / "plan.json").read_text())["steps"]]
+    )
+    loop = np.vstack([np.zeros(2), hover, np.zeros(2)])
+    summary = flown.get("summary", flown)
+    assert summary["distance_m"] == pytest.approx(
+        np.linalg.norm(np.diff(loop, axis=0), axis=1).sum(), rel=1e-5
+    )
+    view = runner.invoke(main, ["view", str(tmp_path / "traj.json"), "--out", str(tmp_path / "view.html")])
+    assert view.exit_code == 0, view.output
+    page = (tmp_path / "view.html").read_text()
+    assert 'class="path-home"' in page and 'class="bd-reach"' in page

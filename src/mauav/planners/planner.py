@@ -173,12 +173,15 @@ def plan_mission(
     antenna = get_antenna(antenna)
     xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
     radii, contiguous = bd_radii_m(config, antenna, xi_db, sc.num_bds)
+    if np.isnan(radii).all():
+        raise ValueError(
+            f"the {antenna.label} can read no BD at all under this configuration (see mauav link-budget)"
+        )
     if np.isnan(radii).any():
         i = int(np.flatnonzero(np.isnan(radii))[0])
-        which = "no BD" if np.isnan(radii).all() else f"BD {i} (its xi_db = {xi_db[i]:g} dB)"
         raise ValueError(
-            f"the {antenna.label} cannot read {which} from anywhere under this configuration "
-            "(see mauav link-budget)"
+            f"the {antenna.label} cannot read BD {i} (its xi_db = {xi_db[i]:g} dB) from anywhere under "
+            "this configuration (see mauav link-budget --layout)"
         )
     radius = float(radii.min())
     limit = options.resolved_time_limit(sc.num_bds)
