@@ -70,6 +70,9 @@ def _nearest_in_disc(points: np.ndarray, centre: np.ndarray, radius: float) -> n
     return centre + off * np.minimum(1.0, radius / np.maximum(np.linalg.norm(off, axis=1), 1e-24))[:, None]
 
 
+START_SHARE = 0.25
+"""Each start's local search gets at most this share of the search time."""
+
 ACCEPT_WORSE = 0.002
 """The iterated local search moves on to a tour at most this much longer (relative) than its current one."""
 
@@ -502,7 +505,7 @@ class TourSearch:
         deadline = t0 + time_limit_s
         first_time = float(np.clip(0.02 * self.k, 0.05, 2.0))
         tsp_time = float(np.clip(0.002 * self.k, 0.02, 0.5))  # a re-sequencing round starts near a good order
-        # several starts, each improved for at most a quarter of the time; the best walks on
+        # several starts, each improved for at most START_SHARE of the time; the best walks on
         starts = [
             self.insertion_start,
             lambda: self.place(self._tour_over(self.bd, first_time, first=True)),
@@ -511,7 +514,7 @@ class TourSearch:
         pool: dict[tuple[int, ...], Tour] = {}
         for make in starts:
             if time.perf_counter() < deadline or not pool:
-                tour = self.improve(make(), min(deadline, time.perf_counter() + 0.25 * time_limit_s))
+                tour = self.improve(make(), min(deadline, time.perf_counter() + START_SHARE * time_limit_s))
                 pool.setdefault(tuple(tour.order), tour)
         best = current = min(pool.values(), key=lambda t: t.length_m)
         rounds = 0
