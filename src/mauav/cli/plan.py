@@ -29,7 +29,7 @@ from mauav.fileio import write_json_atomic
     "--time-limit",
     type=Seconds(0, 86400, low_open=True),
     default=None,
-    help="Planner search time [s] (default 1 + 0.1 K, at most 40; compiling comes before it). More time, better plans.",
+    help="Planner search time [s] (default 1 + 0.1 K, at most 30; compiling comes before it). More time, better plans.",
 )
 @click.option(
     "--bound-time",

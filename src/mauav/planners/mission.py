@@ -58,6 +58,10 @@ def _turning(
     return jax.vmap(one)(points, masks)
 
 
+TURN_BATCH = 32
+"""Hover points per turning-time call (a power of two: a few compiled shapes)."""
+
+
 class MissionModel:
     """Mission time of visit sequences on one layout, with one antenna (see the module docstring)."""
 
@@ -101,8 +105,10 @@ class MissionModel:
                 out[i] = self._turn_cache[key]
             else:
                 todo.append((i, key))
-        if todo:
-            idx = [i for i, _ in todo]
+        # at most TURN_BATCH points per call: each costs K x K turning states (memory bounded in K)
+        for lo in range(0, len(todo), TURN_BATCH):
+            part = todo[lo : lo + TURN_BATCH]
+            idx = [i for i, _ in part]
             size = max(8, 1 << (len(idx) - 1).bit_length())
             pts = np.zeros((size, 2), np.float32)
             msk = np.zeros((size, self.k), bool)
@@ -111,7 +117,7 @@ class MissionModel:
             t = np.asarray(
                 _turning(jnp.asarray(pts), jnp.asarray(msk), self._bd32, self.config, self.antenna)
             )[: len(idx)]
-            for (i, key), v in zip(todo, t, strict=True):
+            for (i, key), v in zip(part, t, strict=True):
                 self._turn_cache[key] = float(v)
                 out[i] = float(v)
         return out

@@ -62,7 +62,7 @@ class PlannerOptions:
     """Planner settings."""
 
     time_limit_s: float | None = None
-    """Search time [s]; None: 1 + 0.1 K, at most 40 s (3 s at K = 20, 21 s at K = 200). More time, better tours."""
+    """Search time [s]; None: 1 + 0.1 K, at most 30 s (3 s at K = 20, 21 s at K = 200). More time, better tours."""
     method: str = "cetsp"
     """'cetsp' (close-enough tour, the default) or 'cover' (the first planner: fewest hover points)."""
     solver: str = "auto"
@@ -78,7 +78,7 @@ class PlannerOptions:
     """Visit points stay this far [m] inside the readable radius (at least the float32 guard, 2 mm)."""
 
     def resolved_time_limit(self, num_bds: int) -> float:
-        return float(self.time_limit_s) if self.time_limit_s is not None else min(1.0 + 0.1 * num_bds, 40.0)
+        return float(self.time_limit_s) if self.time_limit_s is not None else min(1.0 + 0.1 * num_bds, 30.0)
 
 
 @dataclasses.dataclass(frozen=True)
