@@ -1,26 +1,32 @@
 """Order search for the close-enough tour: iterated local search around exact disc placement.
 
-A solution is an order of the K BDs; its cost is the length of the shortest
-open path from the start through their discs in that order
-(:func:`mauav.planners.cetsp.place_visits`, exact for the order). The search:
+A solution is an order of the K discs (centres, one radius each); its cost is
+the length of the shortest path from the start through the discs in that
+order, open or (``closed``) back to the start
+(:func:`mauav.planners.cetsp.place_visits`, exact for the order). The search
+(docs/planner.md "Method"):
 
-1. **Start**: an open tour over the BD positions (PyVRP, see ``tour.py``).
-2. **Windowed local search**: every window of ``window`` consecutive visits
-   is re-ordered by every Or-opt move (a run of 1-3 visits, reversed or not,
-   moved elsewhere in the window) and every 2-opt reversal inside it; each
-   candidate is placed exactly between the fixed neighbours of the window,
-   all candidates of all windows in one batch. The best improving moves of
-   non-overlapping windows are applied and the whole path is placed again;
-   repeated until no window improves.
-3. **Re-sequencing**: in turn, a tour over the current visit points
-   (jittered by up to the disc radius), a tour over the discs by the gaps
-   between them (radii shrunk at random), and a double-bridge kick of the
-   best order give a new order, placed and improved by (2); kept when
-   shorter (iterated local search).
-   With at most ``EXHAUSTIVE_MAX`` BDs every order is placed instead.
-4. Repeated until the time limit; the best distinct orders are returned
-   so that the caller can choose by mission time (turning and reading
-   included), not by length alone.
+1. **Starts**, each improved by (2) for at most ``START_SHARE`` of the time:
+   farthest insertion over the discs the path does not yet touch (dense
+   layouts), a tour over the centres (PyVRP, ``tour.py``), and a tour over
+   the discs by the gaps between them.
+2. **Local search**, alternating two moves until neither helps:
+   *relocation* (every visit may move anywhere; a segment that passes
+   through its disc takes it for free; all pairs at once, the best
+   non-overlapping moves applied together) and *windows* (every window of
+   ``window`` consecutive visits re-ordered by every Or-opt move and 2-opt
+   reversal inside it, each candidate placed exactly between the window's
+   fixed neighbours, all in one batch; after the first pass only windows
+   around a change are searched again).
+3. **Iterated local search**: in turn ruin and recreate (the discs nearest a
+   random one leave and are inserted again), a tour over the jittered visit
+   points, ruin and recreate, and a double-bridge kick, each improved by (2);
+   the walk accepts a tour up to ``ACCEPT_WORSE`` longer and returns to the
+   best every ``RESTART_EVERY`` rounds. With at most ``EXHAUSTIVE_MAX`` discs
+   every order is placed instead.
+4. Until the time limit; the best distinct orders are returned so that the
+   caller can choose by mission time (turning and reading included), not by
+   length alone.
 """
 
 import dataclasses
