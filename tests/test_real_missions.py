@@ -290,20 +290,14 @@ def test_both_mission_options_run_through_plan_simulate_and_view(tmp_path):
     common = ["--layout", str(tmp_path / "layout.json"), "--set", "scenario.num_bds=3"]
     common += ["--set", "scenario.return_to_start=true"]
     runner = CliRunner()
-    plan = runner.invoke(
-        main,
-        [
-            "plan",
-            *common,
-            "--time-limit",
-            "1",
-            "--bound-time",
-            "1",
-            "--save-plan",
-            str(tmp_path / "plan.json"),
-        ]
-        + ["--save-trajectory", str(tmp_path / "traj.json"), "--json"],
-    )
+    plan_args = ["plan", *common, "--time-limit", "1", "--bound-time", "1"]
+    plan_args += [
+        "--save-plan",
+        str(tmp_path / "plan.json"),
+        "--save-trajectory",
+        str(tmp_path / "traj.json"),
+    ]
+    plan = runner.invoke(main, [*plan_args, "--json"])
     assert plan.exit_code == 0, plan.output
     traj = json.loads((tmp_path / "traj.json").read_text())
     trajectory = traj.get("trajectory", traj)
