@@ -180,6 +180,13 @@ def segment_projections(start: np.ndarray, q: np.ndarray, points: np.ndarray):
     return t, closest, np.linalg.norm(points[:, None] - closest, axis=-1)
 
 
+def nearest_in_discs(points: np.ndarray, centres: np.ndarray, radii) -> np.ndarray:
+    """The point of each disc (``centres`` [..., 2], ``radii`` [...]) nearest ``points`` [..., 2] (broadcast)."""
+    off = np.asarray(points, np.float64) - centres
+    dist = np.linalg.norm(off, axis=-1, keepdims=True)
+    return centres + off * np.minimum(1.0, np.asarray(radii, np.float64)[..., None] / np.maximum(dist, 1e-24))
+
+
 def segment_distances(start: np.ndarray, q: np.ndarray, points: np.ndarray) -> np.ndarray:
     """[P] distance [m] from each point to the open polyline start -> q[0] -> ... (q: [m, 2])."""
     if len(q) == 0:

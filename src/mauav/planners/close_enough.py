@@ -33,7 +33,7 @@ import numpy as np
 
 from mauav.config import ConfigError
 from mauav.fileio import read_text
-from mauav.planners.cetsp import place_batches
+from mauav.planners.cetsp import nearest_in_discs, place_batches
 from mauav.planners.search import TourSearch
 
 _SCALE_M = 200.0
@@ -182,11 +182,7 @@ def solve_close_enough_tour(
     best = search.run(limit, keep=1, exact_share=exact_share)[0]
     visits = _polish(search, best.order, best.visits_xy_m) / scale + lo
     # float64 projection into each disc: the reported tour is feasible to rounding
-    own = centres[kept[best.order]]
-    off = visits - own
-    dist = np.linalg.norm(off, axis=1)
-    r = radii[kept[best.order]]
-    visits = own + off * np.minimum(1.0, r / np.maximum(dist, 1e-300))[:, None]
+    visits = nearest_in_discs(visits, centres[kept[best.order]], radii[kept[best.order]])
     order, points = _with_dominated(kept[best.order], visits, inner)
     path = np.vstack([depot[None], points, depot[None] if closed else np.zeros((0, 2))])
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))

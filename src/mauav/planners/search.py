@@ -36,6 +36,7 @@ import time
 import numpy as np
 
 from mauav.planners.cetsp import (
+    nearest_in_discs,
     path_lengths,
     place_batches,
     segment_distances,
@@ -68,12 +69,6 @@ def window_moves(width: int) -> np.ndarray:
         moves.add(tuple(base[:i] + base[i : j + 1][::-1] + base[j + 1 :]))
     ordered = [tuple(base), *sorted(m for m in moves if m != tuple(base))]
     return np.asarray(ordered, dtype=np.int64)
-
-
-def _nearest_in_disc(points: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
-    """[P, 2] the point of the disc (``centre``, ``radius``) nearest each of ``points`` [P, 2]."""
-    off = points - centre
-    return centre + off * np.minimum(1.0, radius / np.maximum(np.linalg.norm(off, axis=1), 1e-24))[:, None]
 
 
 START_SHARE = 0.25
@@ -247,13 +242,12 @@ class TourSearch:
                 break
             poly = np.vstack([self.start[None], flown])
             a, b = poly[:-1], poly[1:]
-            ab = b - a
-            t = np.clip(np.sum(ab * (self.bd[far] - a), 1) / np.maximum(np.sum(ab * ab, 1), 1e-24), 0.0, 1.0)
-            point = _nearest_in_disc(a + t[:, None] * ab, self.bd[far], self.radii[far])
+            _, closest, _ = segment_projections(self.start, flown, self.bd[far][None])
+            point = nearest_in_discs(closest[0], self.bd[far], self.radii[far])
             cost = np.linalg.norm(point - a, axis=1) + np.linalg.norm(b - point, axis=1)
-            cands = [(float(c), s) for s, c in enumerate(cost - np.linalg.norm(ab, axis=1))]
+            cands = [(float(c), s) for s, c in enumerate(cost - np.linalg.norm(b - a, axis=1))]
             if not self.closed:  # or at the end of an open path
-                tail = _nearest_in_disc(visits[-1:], self.bd[far], self.radii[far])
+                tail = nearest_in_discs(visits[-1:], self.bd[far], self.radii[far])
                 cands.append((float(np.linalg.norm(tail[0] - visits[-1])), len(sequence)))
                 point = np.vstack([point, tail])
             _, s = min(cands)
@@ -347,12 +341,8 @@ class TourSearch:
         shortcut[:n_after] = np.linalg.norm(poly[2 : n_after + 2] - poly[:n_after], axis=1)
         saving = before + after - shortcut
         # insertion cost of each position's disc into each segment [K, S]
-        ab = b - a
-        t = np.einsum("sd,ksd->ks", ab, p[:, None] - a[None]) / np.maximum(np.sum(ab * ab, 1), 1e-24)
-        closest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
-        off = closest - p[:, None]
-        dist = np.linalg.norm(off, axis=-1)
-        point = p[:, None] + off * np.minimum(1.0, r[:, None] / np.maximum(dist, 1e-24))[..., None]
+        _, closest, dist = segment_projections(self.start, poly[1:], p)
+        point = nearest_in_discs(closest, p[:, None], r[:, None])
         cost = (
             np.linalg.norm(point - a[None], axis=-1)
             + np.linalg.norm(b[None] - point, axis=-1)
@@ -363,11 +353,9 @@ class TourSearch:
         own = (cols[None] == np.arange(k)[:, None]) | (cols[None] == np.arange(k)[:, None] + 1)
         cost = np.where(own, np.inf, cost)
         if not self.closed:  # an open tour may also end at the disc
-            tail_off = q[-1][None] - p
-            tail_d = np.linalg.norm(tail_off, axis=1)
-            tail_cost = np.maximum(tail_d - r, 0.0)
+            tail_cost = np.maximum(np.linalg.norm(q[-1][None] - p, axis=1) - r, 0.0)
             tail_cost[k - 1] = np.inf
-            tail_pt = p + tail_off * np.minimum(1.0, r / np.maximum(tail_d, 1e-24))[:, None]
+            tail_pt = nearest_in_discs(q[-1][None], p, r)
             cost = np.concatenate([cost, tail_cost[:, None]], axis=1)
             point = np.concatenate([point, tail_pt[:, None]], axis=1)
         best_seg = np.argmin(cost, axis=1)
