@@ -139,6 +139,13 @@ def read_document(path: str | os.PathLike[str], what: str, error: type[Exception
         raise error(f"{source} is nested too deeply to be a {what}") from None
 
 
+def nan_to_none(values: Any) -> list[float | None]:
+    """A 1-D array as a JSON list: NaN (JSON has none) becomes null."""
+    import numpy as np
+
+    return [None if np.isnan(v) else float(v) for v in np.asarray(values, np.float64).reshape(-1)]
+
+
 def write_json_atomic(path: str | os.PathLike[str], data: Any) -> None:
     """Write ``data`` as indented JSON to ``path`` atomically."""
     write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False) + "\n")

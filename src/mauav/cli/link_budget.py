@@ -101,19 +101,16 @@ def link_budget_command(
     per_bd = None
     if layout_file is not None:
         from mauav.env.layout import load_layout
+        from mauav.fileio import nan_to_none
         from mauav.units import BITS_PER_MBIT
 
         layout = load_layout(layout_file, config.scenario)
-        xi = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
         k = config.scenario.num_bds
-        radii = {a: bd_radii_m(config, a, xi, k)[0] for a in antennas}
+        xi = np.full(k, np.nan) if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
         per_bd = {
-            "xi_db": [
-                None if xi is None or np.isnan(v) else float(v)
-                for v in (xi if xi is not None else [np.nan] * k)
-            ],
+            "xi_db": nan_to_none(xi),
             "data_mbit": (np.asarray(layout.data_bits, np.float64) / BITS_PER_MBIT).tolist(),
-            "radius_m": {a: [None if np.isnan(r) else float(r) for r in radii[a]] for a in antennas},
+            "radius_m": {a: nan_to_none(bd_radii_m(config, a, xi, k)[0]) for a in antennas},
         }
     if as_json:
         doc = {"config": config.to_dict(), "antennas": {b.antenna: b.to_dict() for b in budgets}}

@@ -264,11 +264,15 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
             theta, pointing_azimuth_rad(d_h, phi), served, act.theta_init, act.phi_init, cfg
         )
 
+        read = state.read | served
+        n_served = jnp.sum(served)
+        all_read = jnp.all(read)
+
         # -- the flight home after the last read (docs/physics.md reading 15)
         hover_xy = new_xy
         if sc.return_to_start:
             home = jnp.array([sc.start_x_m, sc.start_y_m], jnp.float32)
-            finishing = jnp.all(state.read | served) & ~jnp.all(state.read)
+            finishing = all_read & ~jnp.all(state.read)
             return_m = jnp.where(finishing, horizontal_distance_m(new_xy, home), 0.0)
             new_xy = jnp.where(finishing, home, new_xy)
             flown_m = flown_m + return_m
@@ -279,9 +283,6 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         # -- accounting (docs/physics.md reading 13)
         energy = mission_energy(fly_time_s, read_time, ma_time, ma_energy, cfg)
         step_energy = jnp.stack([energy.flight_j, energy.hover_j, energy.comm_j, energy.ma_j])
-        read = state.read | served
-        n_served = jnp.sum(served)
-        all_read = jnp.all(read)
         step_time = fly_time_s + ma_time + read_time
         energy_so_far = state.energy_j + step_energy
         battery_empty = state.battery_empty

@@ -16,6 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction
+from mauav.fileio import nan_to_none
 from mauav.physics.parts import ENERGY_PARTS
 
 
@@ -71,7 +72,7 @@ class Trajectory:
         for f in dataclasses.fields(self):
             out[f.name] = np.asarray(getattr(self, f.name)).tolist()
         out["read_at_step"] = self.read_at().tolist()
-        out["xi_db"] = [None if np.isnan(v) else float(v) for v in np.asarray(self.xi_db, np.float64)]
+        out["xi_db"] = nan_to_none(self.xi_db)
         return out
 
 

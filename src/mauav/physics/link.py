@@ -102,6 +102,16 @@ def coverage_radius_m(
     return float(fine[idx]), binding, contiguous
 
 
+def xi_groups(xi_db: np.ndarray | None, num_bds: int) -> list[tuple[float | None, np.ndarray]]:
+    """The BDs grouped by their own xi [dB]: (xi, or None for the radio's; [K] bool mask) per group.
+
+    NaN in ``xi_db`` (or ``xi_db`` None) means the radio's xi (docs/physics.md reading 16).
+    """
+    xi = np.full(num_bds, np.nan) if xi_db is None else np.asarray(xi_db, np.float64)
+    keys = np.where(np.isnan(xi), np.inf, xi)  # NaN: the radio's xi, one group
+    return [(None if np.isinf(v) else float(v), keys == v) for v in np.unique(keys)]
+
+
 def bd_radii_m(
     config: Config, antenna: str | AntennaModel, xi_db: np.ndarray | None, num_bds: int
 ) -> tuple[np.ndarray, bool]:
@@ -110,14 +120,12 @@ def bd_radii_m(
     BDs with the same xi share one radius (one search per distinct value);
     ``xi_db`` None: every BD has the radio's radius.
     """
-    xi = np.full(num_bds, np.nan) if xi_db is None else np.asarray(xi_db, np.float64)
     radii = np.full(num_bds, np.nan)
     contiguous = True
-    keys = np.where(np.isnan(xi), np.inf, xi)  # NaN: the radio's xi, one group
-    for value in np.unique(keys):
-        radius, _, cont = coverage_radius_m(config, antenna, None if np.isinf(value) else float(value))
+    for xi, group in xi_groups(xi_db, num_bds):
+        radius, _, cont = coverage_radius_m(config, antenna, xi)
         contiguous &= cont
-        radii[keys == value] = np.nan if radius is None else radius
+        radii[group] = np.nan if radius is None else radius
     return radii, contiguous
 
 

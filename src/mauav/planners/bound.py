@@ -52,7 +52,7 @@ from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.geometry import distance_3d_m, elevation_rad
-from mauav.physics.link import coverage_radius_m
+from mauav.physics.link import coverage_radius_m, xi_groups
 from mauav.planners.cetsp import dual_lower_bound, path_lengths, place_batches, segment_distances
 
 
@@ -122,13 +122,9 @@ def _per_bd_rate_and_radius(
 ) -> tuple[np.ndarray, np.ndarray]:
     """[K] largest rate and [K] r_max of each BD (its own xi, docs/physics.md reading 16)."""
     k = config.scenario.num_bds
-    xi = np.full(k, np.nan) if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
     rates, radii = np.zeros(k), np.zeros(k)
-    for value in np.unique(np.where(np.isnan(xi), np.inf, xi)):
-        group = np.isinf(value) & np.isnan(xi) if np.isinf(value) else xi == value
-        rates[group], radii[group] = _max_rate_and_radius(
-            config, antenna, None if np.isinf(value) else float(value)
-        )
+    for xi, group in xi_groups(layout.xi_db, k):
+        rates[group], radii[group] = _max_rate_and_radius(config, antenna, xi)
     return rates, radii
 
 

@@ -152,7 +152,7 @@ def cover_hover_points(
     """
     sc = config.scenario
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
-    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db)
+    xi_db = layout.xi_db
     closed = bool(sc.return_to_start)
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
     points = candidate_points(bd_xy, radius, float(sc.side_m))

@@ -112,8 +112,7 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
     cfg = params.config
     bd = params.layout.bd_xy_m
     read = np.zeros(env.num_bds, bool)
-    xi = None if params.layout.xi_db is None else np.asarray(params.layout.xi_db)
-    readable = readable_matrix(hover, np.asarray(bd), cfg, env.antenna, xi)
+    readable = readable_matrix(hover, np.asarray(bd), cfg, env.antenna, params.layout.xi_db)
     thetas, phis = [], []
     for h, xy in enumerate(hover):
         mask = readable[h] & ~read
@@ -257,14 +256,13 @@ def nearest_neighbour_plan(
     pos = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
     start = pos.copy()
     read = np.zeros(len(bd_xy), bool)
-    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db)
     hover = []
     while not read.all():
         left = np.flatnonzero(~read)
         k = left[np.argmin(np.linalg.norm(bd_xy[left] - pos, axis=1))]
         pos = bd_xy[k]
         hover.append(pos)
-        read |= readable_matrix(pos[None], bd_xy, config, antenna, xi_db)[0]
+        read |= readable_matrix(pos[None], bd_xy, config, antenna, layout.xi_db)[0]
         read[k] = True
     hover = np.asarray(hover)
     env, params = make_env(config, antenna, layout)

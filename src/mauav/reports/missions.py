@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from mauav.config import Config, ConfigError, preset
-from mauav.fileio import path_problem, read_document
+from mauav.fileio import nan_to_none, path_problem, read_document
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
 
 
@@ -93,7 +93,7 @@ def _bd_radii(config: Config, antenna: str, trajectory: dict[str, Any]) -> list[
     from mauav.physics.link import bd_radii_m
 
     radii, _ = bd_radii_m(config, antenna, xi, len(xi))
-    return [None if np.isnan(r) else float(r) for r in radii]
+    return nan_to_none(radii)
 
 
 def _from_main_job(root: Path) -> list[Mission]:
