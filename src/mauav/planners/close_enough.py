@@ -33,7 +33,7 @@ import numpy as np
 
 from mauav.config import ConfigError
 from mauav.fileio import read_text
-from mauav.planners.cetsp import nearest_in_discs, place_batches
+from mauav.planners.cetsp import nearest_in_discs
 from mauav.planners.search import TourSearch
 
 _SCALE_M = 200.0
@@ -180,20 +180,14 @@ def solve_close_enough_tour(
     search.warm_up()
     exact_share = 0.25 if len(kept) <= 24 else 0.0  # the branch-and-bound only helps small instances
     best = search.run(limit, keep=1, exact_share=exact_share)[0]
-    visits = _polish(search, best.order, best.visits_xy_m) / scale + lo
+    # the best order's placement, run longer from where the search left it
+    visits = search.place(best.order, best.visits_xy_m, _POLISH_ITERS).visits_xy_m / scale + lo
     # float64 projection into each disc: the reported tour is feasible to rounding
     visits = nearest_in_discs(visits, centres[kept[best.order]], radii[kept[best.order]])
     order, points = _with_dominated(kept[best.order], visits, inner)
     path = np.vstack([depot[None], points, depot[None] if closed else np.zeros((0, 2))])
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     return CloseEnoughTour(order, points, length, closed, len(kept), time.perf_counter() - t0)
-
-
-def _polish(search: TourSearch, order: np.ndarray, visits: np.ndarray) -> np.ndarray:
-    """The exact placement of ``order``, run longer from ``visits`` (the search's own is 300 iterations)."""
-    centres, starts, radii, lengths, q0 = search._orders_batch(order[None], visits[None])
-    q, _ = place_batches(centres, starts, radii, search.side, lengths, q0, _POLISH_ITERS)
-    return q[0, : search.k]
 
 
 def _with_dominated(order: np.ndarray, visits: np.ndarray, inner: np.ndarray):

@@ -140,10 +140,12 @@ class TourSearch:
                 q0 = np.concatenate([q0, home], axis=1)
         return centres, np.repeat(self.start[None], b, 0), radii, np.full(b, self.k + self.closed), q0
 
-    def place(self, order: np.ndarray, q0: np.ndarray | None = None) -> Tour:
-        """The exact visit points of ``order`` (warm-started from ``q0`` [K, 2] in order, if given)."""
+    def place(self, order: np.ndarray, q0: np.ndarray | None = None, iters: int | None = None) -> Tour:
+        """The exact visit points of ``order`` (warm-started from ``q0`` [K, 2] in order, if given;
+        ``iters``: placement iterations, default the search's)."""
         order = np.asarray(order, int)
-        q, length = self._place_batch(*self._orders_batch(order[None], None if q0 is None else q0[None]))
+        batch = self._orders_batch(order[None], None if q0 is None else q0[None])
+        q, length = self._place_batch(*batch, iters=iters)
         return Tour(order, q[0, : self.k], float(length[0]))
 
     def polyline(self, visits_xy: np.ndarray) -> np.ndarray:
