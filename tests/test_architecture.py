@@ -31,7 +31,18 @@ def test_the_package_keeps_its_layers():
 def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
     """The same contracts on a toy package that breaks both: the linter must say so."""
     pkg = tmp_path / "toy"
-    for sub in ("", "cli", "experiments", "reports", "runs", "agents", "planners", "env", "physics"):
+    for sub in (
+        "",
+        "cli",
+        "experiments",
+        "reports",
+        "runs",
+        "agents",
+        "planners",
+        "generalist",
+        "env",
+        "physics",
+    ):
         (pkg / sub).mkdir(parents=True, exist_ok=True)
         (pkg / sub / "__init__.py").write_text("")
     for name in (

@@ -19,6 +19,7 @@ COMMANDS = {
     "plan": ("mauav.cli.plan:plan_command", "Plan hover points and a tour; report the mission, the lower bound and the gap."),
     "cetsp": ("mauav.cli.cetsp:cetsp_command", "Solve a close-enough TSP instance file with the planner's tour search."),
     "train": ("mauav.cli.train:train_command", "Train a learning algorithm (SAC or AC) with one antenna model (MA or FPA)."),
+    "train-generalist": ("mauav.cli.generalist:train_generalist_command", "Train the one policy for every layout (random layouts, no planner data)."),
     "evaluate": ("mauav.cli.train:evaluate_command", "Deterministic evaluation of a trained run (each seed)."),
     "reproduce": ("mauav.cli.reproduce:reproduce_command", "Run the paper's experiments as independent jobs and write REPORT.md."),
     "figures": ("mauav.cli.reproduce:figures_command", "Redraw every figure and REPORT.md from saved data (never trains)."),

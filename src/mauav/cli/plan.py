@@ -40,10 +40,30 @@ from mauav.fileio import write_json_atomic
 )
 @click.option(
     "--method",
-    type=click.Choice(["cetsp", "cover"]),
+    type=click.Choice(["cetsp", "cover", "policy"]),
     default="cetsp",
     show_default=True,
-    help="cetsp: close-enough tour for the mission time; cover: the first planner (fewest hover points).",
+    help="cetsp: close-enough tour for the mission time; cover: the first planner (fewest hover points); "
+    "policy: the pretrained generalist network (no search, docs/agents.md).",
+)
+@click.option(
+    "--samples",
+    type=click.IntRange(0, 4096),
+    default=16,
+    show_default=True,
+    help="policy: candidates per symmetry of the square in best of N (0: greedy only).",
+)
+@click.option(
+    "--place/--no-place",
+    default=True,
+    show_default=True,
+    help="policy: move the hover points to the shortest path through the BDs' discs in the policy's order.",
+)
+@click.option(
+    "--weights",
+    type=NonEmptyPath(dir_okay=False),
+    default=None,
+    help="policy: a weights file of mauav train-generalist (default: the shipped weights).",
 )
 @click.option(
     "--solver",
@@ -67,6 +87,9 @@ def plan_command(
     bound_time: float,
     method: str,
     solver: str,
+    samples: int,
+    place: bool,
+    weights: str | None,
     save_plan: str | None,
     save_trajectory_file: str | None,
     as_json: bool,
@@ -81,10 +104,17 @@ def plan_command(
     check_output_file(save_plan, [layout_file])
     check_output_file(save_trajectory_file, [layout_file, save_plan])
     layout = resolve_layout(config, layout_file, layout_seed)
-    options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
-    plan = plan_mission(config, layout, antenna, options)
     env, params = make_env(config, antenna, layout)
-    label = f"planner + {env.antenna.label}"
+    if method == "policy":
+        from mauav.runs.generalist_plan import plan_with_policy
+
+        plan = plan_with_policy(config, layout, antenna, samples, place, weights)
+        how = "greedy" if samples == 0 else f"best of {8 * samples}"
+        label = f"policy + {env.antenna.label} ({how}{', placed' if place else ''})"
+    else:
+        options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
+        plan = plan_mission(config, layout, antenna, options)
+        label = f"planner + {env.antenna.label}"
     policy = PlanPolicy(label, plan_actions(config, layout, antenna, plan))
     traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
     bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=summary.distance_m)

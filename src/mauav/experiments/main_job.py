@@ -52,6 +52,7 @@ def main_jobs(
     scenario = config.to_dict()
     jobs += [Job("plan", antenna, scenario, layout_seed) for antenna in ANTENNAS]
     jobs.append(Job("plan", DEFAULT_ANTENNA, scenario, layout_seed, planner="nearest"))
+    jobs += [Job("plan", antenna, scenario, layout_seed, planner="policy") for antenna in ANTENNAS]
     return jobs
 
 
@@ -164,7 +165,9 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             "**SAC (planner-guided)** names its hover points and learns from a robust copy of the "
             "planner's mission on this layout (prior data and behaviour cloning toward it): its quality "
             "is largely the teacher's, not a tour SAC found. **SAC (paper setup)** is the paper's MDP and "
-            "SAC with no help from the planner. "
+            "SAC with no help from the planner. **policy** is the pretrained generalist network shipped "
+            "with the package (trained once on random layouts, never on a planner's mission, never on "
+            "this layout): best of 128 rollouts and the placement post-step, no training here. "
             f"Steps per seed: planner-guided {results['sac']['total_steps']}, paper setup "
             f"{results['sac_paper']['total_steps']}; learned policies evaluated deterministically.",
             "",

@@ -28,8 +28,10 @@ from mauav.fileio import DirectoryLocked, directory_lock, write_json_atomic, wri
 SINGLE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 """XLA on one thread: each job of a pool owns one core."""
 
-PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour"}
-"""Plan jobs' methods: the close-enough planner and the nearest-neighbour baseline, with their labels."""
+PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour", "policy": "policy"}
+"""Plan jobs' methods and their labels: the close-enough planner, the nearest-neighbour baseline, and the
+pretrained generalist policy (shipped weights, best of N with the placement post-step; it never saw a
+planner's mission)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -184,8 +186,13 @@ def _plan(job: Job) -> dict[str, Any]:
     config = Config.from_dict(job.scenario)
     env, params = make_env(config, job.antenna, layout_seed=job.layout_seed)
     layout = params.layout
-    make = nearest_neighbour_plan if job.planner == "nearest" else plan_mission
-    plan = make(config, layout, job.antenna)
+    if job.planner == "policy":
+        from mauav.runs.generalist_plan import plan_with_policy
+
+        plan = plan_with_policy(config, layout, job.antenna, place=True)
+    else:
+        make = nearest_neighbour_plan if job.planner == "nearest" else plan_mission
+        plan = make(config, layout, job.antenna)
     policy = PlanPolicy(job.method.label, plan_actions(config, layout, job.antenna, plan))
     traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
     bound = lower_bound(config, layout, job.antenna, upper_m=summary.distance_m)

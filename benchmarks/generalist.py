@@ -1,0 +1,252 @@
+"""The generalist policy against the planner on layouts it never saw, cell by cell.
+
+Usage:
+    python benchmarks/generalist.py [--layouts 100] [--cells default|main|SPEC] [--antennas ma,fpa]
+        [--samples 16] [--weights-dir DIR] [--out runs/bench-generalist] [--workers 2]
+        [--planner-only] [--json FILE]
+
+A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
+drawn with that K and L (training draws its layouts from other keys; the
+validation layouts use seeds from 900,000). On each layout:
+
+- the planner (``plan_mission`` with its default time limit, the default of
+  ``mauav plan``), flown in the env; its results are cached in
+  ``OUT/planner.csv`` (one row per antenna, K, L and seed), so a rerun adds
+  layouts and cells without planning again; planner jobs run in a process
+  pool, one single-threaded process per core (``--workers``), so each gets
+  the core its time limit assumes;
+- the policy (shipped weights unless ``--weights-dir``), all layouts of a cell
+  in one batch: greedy; best of N (greedy and N - 1 samples under each of
+  the 8 symmetries of the square); best of N with the placement post-step.
+  Each plan is flown again by the package's evaluation (``PlanPolicy``), so its
+  mission time is the env's.
+
+The table gives, per cell and row, the mean mission time / the planner's
+(ratio of means) with the worst layout's ratio, the share of layouts with
+every BD read, and the wall time per mission (policy: the batch's time / its
+layouts, compiling excluded; planner: its planning time).
+"""
+
+import argparse
+import csv
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+BENCH_SEED = 2_000_000
+DEFAULT_CELLS = [
+    (20, 200.0), (10, 100.0), (10, 300.0), (30, 100.0), (30, 300.0), (50, 100.0), (50, 300.0),
+    (100, 200.0), (200, 200.0),
+]  # fmt: skip
+FIELDS = ("antenna", "k", "side_m", "seed", "mission_time_s", "all_read", "planning_time_s", "distance_m")
+
+
+def _config(k: int, side: float):
+    from mauav.config import preset
+
+    return preset("paper").with_overrides(
+        {"scenario.num_bds": k, "scenario.side_m": side, "mdp.max_steps": max(50, k)}
+    )
+
+
+def _pin(counter, cores) -> None:
+    with counter.get_lock():
+        index = counter.value
+        counter.value += 1
+    os.sched_setaffinity(0, {cores[index % len(cores)]})
+
+
+def plan_one(task: tuple[str, int, float, int]) -> dict:
+    """The planner on one layout, flown in the env (runs in a pool worker)."""
+    import jax
+
+    from mauav.env import layout_from_seed, make_env
+    from mauav.planners import plan_actions, plan_mission
+    from mauav.policy import PlanPolicy
+
+    antenna, k, side, seed = task
+    config = _config(k, side)
+    layout = layout_from_seed(seed, config.scenario)
+    plan = plan_mission(config, layout, antenna)
+    env, params = make_env(config, antenna, layout)
+    _, summary = PlanPolicy("planner", plan_actions(config, layout, antenna, plan)).rollout(
+        env, params, jax.random.PRNGKey(0)
+    )
+    return {
+        "antenna": antenna, "k": k, "side_m": side, "seed": seed, "mission_time_s": summary.mission_time_s,
+        "all_read": summary.all_read, "planning_time_s": plan.planning_time_s, "distance_m": summary.distance_m,
+    }  # fmt: skip
+
+
+def read_cache(path: Path) -> dict[tuple, dict]:
+    if not path.is_file():
+        return {}
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    out = {}
+    for r in rows:
+        row = {
+            "antenna": r["antenna"], "k": int(r["k"]), "side_m": float(r["side_m"]), "seed": int(r["seed"]),
+            "mission_time_s": float(r["mission_time_s"]), "all_read": r["all_read"] == "True",
+            "planning_time_s": float(r["planning_time_s"]), "distance_m": float(r["distance_m"]),
+        }  # fmt: skip
+        out[(row["antenna"], row["k"], row["side_m"], row["seed"])] = row
+    return out
+
+
+def write_cache(path: Path, cache: dict[tuple, dict]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=FIELDS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(sorted(cache.values(), key=lambda r: (r["antenna"], r["k"], r["side_m"], r["seed"])))
+    os.replace(tmp, path)
+
+
+def plan_missing(tasks: list[tuple], cache_path: Path, workers: int) -> dict[tuple, dict]:
+    import multiprocessing
+
+    cache = read_cache(cache_path)
+    todo = [t for t in tasks if t not in cache]
+    if not todo:
+        return cache
+    print(
+        f"planner: {len(todo)} layouts to plan ({len(tasks) - len(todo)} cached), {workers} workers",
+        flush=True,
+    )
+    os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
+    cores = sorted(os.sched_getaffinity(0))
+    ctx = multiprocessing.get_context("spawn")
+    counter = ctx.Value("i", 0)
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_pin, initargs=(counter, cores)) as pool:
+        for n, row in enumerate(pool.map(plan_one, todo), 1):
+            cache[(row["antenna"], row["k"], row["side_m"], row["seed"])] = row
+            if n % 10 == 0 or n == len(todo):
+                write_cache(cache_path, cache)
+                print(f"  {n}/{len(todo)} planned ({time.perf_counter() - t0:.0f} s)", flush=True)
+    return cache
+
+
+def policy_cell(
+    antenna: str, k: int, side: float, seeds: list[int], samples: int, weights: Path | None
+) -> dict:
+    """The policy's rows of one cell: mission times [layouts] per row and the time per mission."""
+    import jax
+
+    from mauav.env import layout_from_seed, make_env
+    from mauav.planners import plan_actions
+    from mauav.policy import PlanPolicy
+    from mauav.runs.generalist_plan import plan_layouts
+
+    config = _config(k, side)
+    layouts = [layout_from_seed(s, config.scenario) for s in seeds]
+    greedy_only = plan_layouts(config, layouts, antenna, 0, False, weights, warm_up=True)
+    best = plan_layouts(config, layouts, antenna, samples, True, weights, warm_up=True)
+    rows = {
+        "greedy": greedy_only.best,
+        f"best of {8 * samples}": best.best,
+        f"best of {8 * samples} + placement": best.placed,
+    }
+    times = {
+        "greedy": greedy_only.policy_s / len(layouts),
+        f"best of {8 * samples}": best.policy_s / len(layouts),
+        f"best of {8 * samples} + placement": (best.policy_s + best.place_s) / len(layouts),
+    }
+    out = {}
+    for name, plans in rows.items():
+        missions, full = [], []
+        for layout, plan in zip(layouts, plans, strict=True):
+            env, params = make_env(config, antenna, layout)
+            _, s = PlanPolicy(name, plan_actions(config, layout, antenna, plan)).rollout(
+                env, params, jax.random.PRNGKey(0)
+            )
+            missions.append(s.mission_time_s)
+            full.append(s.all_read)
+        out[name] = {"missions": missions, "all_read": full, "time_per_mission_s": times[name]}
+    return out
+
+
+def parse_cells(text: str) -> list[tuple[int, float]]:
+    if text == "default":
+        return DEFAULT_CELLS
+    if text == "main":
+        return DEFAULT_CELLS[:1]
+    cells = []
+    for part in text.split(";"):
+        k, side = part.split(",")
+        cells.append((int(k), float(side)))
+    return cells
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--layouts", type=int, default=100, help="layouts per cell (default 100)")
+    parser.add_argument("--cells", default="default", help="'default', 'main' (K=20, L=200) or 'K,L;K,L;...'")
+    parser.add_argument("--antennas", default="ma,fpa")
+    parser.add_argument("--samples", type=int, default=16, help="best of 8 x SAMPLES")
+    parser.add_argument(
+        "--weights-dir", type=Path, default=None, help="generalist-<antenna>.msgpack files (default: shipped)"
+    )
+    parser.add_argument("--out", type=Path, default=Path("runs/bench-generalist"))
+    parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    parser.add_argument("--planner-only", action="store_true", help="fill the planner cache and stop")
+    parser.add_argument("--layouts-for-large", type=int, default=None, help="layouts per cell for K >= 100")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    antennas = args.antennas.split(",")
+    cells = parse_cells(args.cells)
+
+    def seeds_of(k):
+        n = args.layouts_for_large if (args.layouts_for_large and k >= 100) else args.layouts
+        return [BENCH_SEED + i for i in range(n)]
+
+    tasks = [(a, k, side, s) for a in antennas for k, side in cells for s in seeds_of(k)]
+    cache = plan_missing(tasks, args.out / "planner.csv", args.workers)
+    if args.planner_only:
+        return
+    import mauav.env  # noqa: F401  (synchronous CPU dispatch before JAX starts)
+
+    report = []
+    print("| cell | antenna | row | mean / planner | worst layout / planner | all read | time per mission |")
+    print("|---|---|---|---|---|---|---|")
+    for antenna in antennas:
+        for k, side in cells:
+            seeds = seeds_of(k)
+            planner = [cache[(antenna, k, side, s)] for s in seeds]
+            p_missions = np.array([r["mission_time_s"] for r in planner])
+            weights = None if args.weights_dir is None else args.weights_dir / f"generalist-{antenna}.msgpack"
+            rows = policy_cell(antenna, k, side, seeds, args.samples, weights)
+            cell = f"K={k}, L={side:g}, {len(seeds)} layouts"
+            p_full = np.mean([r["all_read"] for r in planner])
+            p_time = np.mean([r["planning_time_s"] for r in planner])
+            print(
+                f"| {cell} | {antenna} | planner | 1 ({p_missions.mean():.2f} s) | 1 | {p_full:.0%} | {p_time:.2f} s |"
+            )
+            entry = {"antenna": antenna, "k": k, "side_m": side, "layouts": len(seeds),
+                     "planner": {"mean_s": p_missions.mean(), "all_read": p_full, "time_per_mission_s": p_time}}  # fmt: skip
+            for name, r in rows.items():
+                m = np.array(r["missions"])
+                ratio = m.mean() / p_missions.mean()
+                worst = np.max(m / p_missions)
+                full = np.mean(r["all_read"])
+                t = r["time_per_mission_s"]
+                print(
+                    f"| {cell} | {antenna} | {name} | {ratio:.3f} ({m.mean():.2f} s) | {worst:.3f} | {full:.0%} | {1e3 * t:.1f} ms |",
+                    flush=True,
+                )
+                entry[name] = {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst, "all_read": full,
+                               "time_per_mission_s": t}  # fmt: skip
+            report.append(entry)
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=1, default=float))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

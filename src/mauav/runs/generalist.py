@@ -1,0 +1,343 @@
+"""Generalist training runs on disk, and the weights files they export.
+
+A run directory holds ``run.json`` (antenna, hyperparameters, scenario, seed,
+version), ``checkpoint.msgpack`` (the whole train state, written atomically
+every ``checkpoint_every_s`` and at the end), ``metrics.csv`` (one row per
+evaluation: the training batch's mean and best-of-N mission time and the
+greedy mission time on the fixed validation layouts) and ``weights.msgpack``
+(the network alone, what ``mauav plan --method policy`` loads).
+
+Every gradient step draws its layouts from ``fold_in(seed, step)``, so a
+resumed run continues exactly as an uninterrupted one would.
+"""
+
+import csv
+import dataclasses
+import io
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav import __version__
+from mauav.config import Config, ConfigError
+from mauav.env import layout_from_seed, make_env
+from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
+from mauav.generalist.network import NetConfig
+from mauav.generalist.policy import (
+    Generalist,
+    GeneralistConfig,
+    TrainState,
+    instance_from_layout,
+    make_optimizer,
+    plan_batch,
+    random_instances,
+    train_step,
+)
+from mauav.interrupts import stop_requested
+from mauav.physics.antennas import get_antenna
+from mauav.physics.link import bd_radii_m
+from mauav.runs.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
+from mauav.runs.progress import Progress
+
+CHECKPOINT = "checkpoint.msgpack"
+WEIGHTS = "weights.msgpack"
+METRICS = "metrics.csv"
+WEIGHTS_KIND = "mauav-generalist-weights"
+VALIDATION_SEED = 900_000
+"""Validation layouts are ``layout_from_seed(VALIDATION_SEED + i)`` at K = 20, L = 200 m (no test or benchmark uses them)."""
+METRIC_FIELDS = (
+    "iteration",
+    "wall_s",
+    "train_mission_s",
+    "train_best_of_samples_s",
+    "val_greedy_mission_s",
+    "val_all_read",
+)
+
+
+RESUMABLE = ("iterations", "checkpoint_every_s")
+"""Hyperparameters a resumed run may change: they do not change the steps already taken."""
+
+
+class WeightsError(ValueError):
+    """A weights file is missing, corrupt, or of another antenna or network (one-line message)."""
+
+
+def generalist_fields() -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(GeneralistConfig))
+
+
+def _radius(config: Config, antenna: str) -> float:
+    radii, contiguous = bd_radii_m(config, antenna, None, 1)
+    if not contiguous or np.isnan(radii[0]):
+        raise ConfigError(
+            f"the generalist needs a readable disc around each BD; the {get_antenna(antenna).label} has none "
+            "under this configuration (see mauav link-budget)"
+        )
+    return float(radii[0])
+
+
+class GeneralistRun:
+    """One seed's training run in ``out`` (see the module docstring)."""
+
+    def __init__(self, out: Path, antenna: str, gcfg: GeneralistConfig, seed: int, config: Config) -> None:
+        self.out = Path(out)
+        self.antenna = get_antenna(antenna).name
+        self.gcfg = gcfg.validate()
+        self.seed = int(seed)
+        self.config = config
+        self.radius_m = _radius(config, antenna)
+        self.optimizer = make_optimizer(gcfg)
+        self._models: dict[int, tuple[Generalist, Any]] = {}
+
+    # -------------------------------------------------------------- spec
+    def spec(self) -> dict[str, Any]:
+        """What defines the run; a resume may change only ``RESUMABLE`` fields (train longer, save more often)."""
+        fields = dataclasses.asdict(self.gcfg)
+        return {
+            "kind": "generalist",
+            "antenna": self.antenna,
+            "generalist": {k: v for k, v in fields.items() if k not in RESUMABLE},
+            "scenario": self.config.to_dict(),
+            "seed": self.seed,
+        }
+
+    def model(self, k_pad: int) -> tuple[Generalist, Any]:
+        """The model and env params of one padded size (the env's K fixes its shapes)."""
+        if k_pad not in self._models:
+            side = max(self.gcfg.side_max_m, self.config.scenario.side_m)
+            config = self.config.with_overrides({"scenario.num_bds": k_pad, "scenario.side_m": side})
+            env, params = make_env(config, self.antenna)
+            self._models[k_pad] = (Generalist(self.gcfg.net(), env, self.gcfg.radius_share), params)
+        return self._models[k_pad]
+
+    def buckets(self, iteration: int) -> tuple[int, int, int]:
+        """(padded K, fewest K, most K) of the layouts of gradient step ``iteration``."""
+        g = self.gcfg
+        rng = np.random.default_rng([self.seed, iteration])
+        k = int(rng.integers(g.k_min, g.k_max + 1))
+        pad = -(-k // g.k_bucket) * g.k_bucket
+        return pad, max(g.k_min, pad - g.k_bucket + 1), min(g.k_max, pad)
+
+    def initial_state(self) -> TrainState:
+        model, _ = self.model(self.buckets(0)[0])
+        variables = model.init(jax.random.PRNGKey(self.seed))
+        return TrainState(variables, self.optimizer.init(variables), jnp.zeros((), jnp.int32))
+
+    # -------------------------------------------------------------- validation
+    def validation(self):
+        if not hasattr(self, "_validation"):
+            config = self.config.with_overrides({"scenario.num_bds": 20, "scenario.side_m": 200.0})
+            env, params = make_env(config, self.antenna)
+            model = Generalist(self.gcfg.net(), env, self.gcfg.radius_share)
+            insts = [
+                instance_from_layout(
+                    layout_from_seed(VALIDATION_SEED + i, config.scenario), np.full(20, self.radius_m), config
+                )
+                for i in range(self.gcfg.eval_layouts)
+            ]
+            batch = jax.tree.map(lambda *x: jnp.stack(x), *insts)
+            self._validation = (model, batch, params)
+        return self._validation
+
+    def evaluate(self, variables: Any) -> tuple[float, float]:
+        """(mean greedy mission time [s], share of layouts all read) on the validation layouts."""
+        model, batch, params = self.validation()
+        greedy, _ = plan_batch(model, variables, batch, jax.random.PRNGKey(0), params, 0)
+        return float(jnp.mean(greedy.mission_time_s)), float(jnp.mean(greedy.all_read))
+
+    # -------------------------------------------------------------- the loop
+    def train(self, resume: bool = False, progress: bool = True) -> TrainState:
+        with directory_lock(self.out, "generalist run"):
+            return self._train(resume, progress)
+
+    def _train(self, resume: bool, progress: bool) -> TrainState:
+        out = self.out
+        spec_file = out / "run.json"
+        if resume:
+            state, rows = self._load_for_resume()
+        else:
+            if (out / CHECKPOINT).exists():
+                raise ConfigError(
+                    f"{str(out)!r} already holds a generalist run; use --resume or another --out"
+                )
+            write_json_atomic(
+                spec_file, {**self.spec(), "iterations": self.gcfg.iterations, "version": __version__}
+            )
+            state, rows = self.initial_state(), []
+        start = int(state.iteration)
+        total = self.gcfg.iterations
+        bar = Progress(
+            total, start, progress, f"generalist {get_antenna(self.antenna).label} seed {self.seed}"
+        )
+        wall0 = time.perf_counter() - (rows[-1]["wall_s"] if rows else 0.0)
+        last_save = time.perf_counter()
+        window: list[dict[str, float]] = []
+        try:
+            for it in range(start, total):
+                pad, lo, hi = self.buckets(it)
+                model, params = self.model(pad)
+                key = jax.random.fold_in(jax.random.PRNGKey(self.seed), it)
+                k_inst, k_step = jax.random.split(key)
+                insts = random_instances(
+                    k_inst, self.gcfg.layouts_per_batch, pad, lo, hi, self.radius_m, self.gcfg, params.config
+                )
+                state, metrics = train_step(
+                    model, self.optimizer, state, insts, k_step, params, self.gcfg.samples
+                )
+                window.append({k: float(v) for k, v in metrics.items()})
+                if not np.isfinite(window[-1]["loss"]):
+                    raise FloatingPointError(
+                        f"generalist training diverged at step {it} (loss {window[-1]['loss']}); "
+                        "lower --set generalist.learning_rate=..."
+                    )
+                done = it + 1
+                if done % self.gcfg.eval_every == 0 or done == total:
+                    val, full = self.evaluate(state.variables)
+                    rows.append(
+                        {
+                            "iteration": done,
+                            "wall_s": round(time.perf_counter() - wall0, 2),
+                            "train_mission_s": float(np.mean([w["mission_time_s"] for w in window])),
+                            "train_best_of_samples_s": float(
+                                np.mean([w["best_of_samples_s"] for w in window])
+                            ),
+                            "val_greedy_mission_s": val,
+                            "val_all_read": full,
+                        }
+                    )
+                    window = []
+                    if bar.bar is not None:
+                        bar.bar.set_postfix_str(f"validation greedy {val:.2f} s")
+                if bar.bar is not None:
+                    bar.bar.update(1)
+                if time.perf_counter() - last_save > self.gcfg.checkpoint_every_s or stop_requested():
+                    self._save(state, rows)
+                    last_save = time.perf_counter()
+                if stop_requested():
+                    break
+        finally:
+            bar.close()
+        self._save(state, rows)
+        return state
+
+    # -------------------------------------------------------------- files
+    def _meta(self, state: TrainState) -> dict[str, Any]:
+        return {"version": __version__, "spec": self.spec(), "iteration": int(state.iteration)}
+
+    def _save(self, state: TrainState, rows: list[dict]) -> None:
+        write_metrics_csv(self.out / METRICS, rows)
+        save_checkpoint(self.out / CHECKPOINT, state, self._meta(state))
+        export_weights(
+            self.out / WEIGHTS,
+            state.variables,
+            self.antenna,
+            self.gcfg,
+            int(state.iteration),
+            read_metrics_csv(self.out / METRICS),
+        )
+
+    def _load_for_resume(self) -> tuple[TrainState, list[dict]]:
+        path = self.out / CHECKPOINT
+        if not path.exists():
+            raise CheckpointError(
+                f"no checkpoint in {str(self.out)!r} to resume (run without --resume first)"
+            )
+        want = self.spec()
+
+        def check(meta: dict[str, Any]) -> None:
+            got = meta.get("spec")
+            if got != json.loads(json.dumps(want)):
+                differ = sorted(
+                    k
+                    for k in want
+                    if not isinstance(got, dict) or got.get(k) != json.loads(json.dumps(want[k]))
+                )
+                raise CheckpointError(
+                    f"checkpoint {str(path)!r} belongs to another run (it differs in: {', '.join(differ) or 'kind'})"
+                )
+
+        state, _ = load_checkpoint(path, self.initial_state(), check_meta=check)
+        rows = read_metrics_csv(self.out / METRICS)
+        it = int(state.iteration)
+        return state, [r for r in rows if r["iteration"] <= it]
+
+
+def write_metrics_csv(path: Path, rows: list[dict]) -> None:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=METRIC_FIELDS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text_atomic(path, buffer.getvalue())
+
+
+def read_metrics_csv(path: Path) -> list[dict]:
+    if not Path(path).exists():
+        return []
+    with open(path, newline="") as handle:
+        return [
+            {k: (int(v) if k == "iteration" else float(v)) for k, v in row.items()}
+            for row in csv.DictReader(handle)
+        ]
+
+
+# ------------------------------------------------------------------ weights files
+def export_weights(
+    path: Path, variables: Any, antenna: str, gcfg: GeneralistConfig, iteration: int, curve: list[dict]
+) -> None:
+    """Write the network alone (with what made it) to ``path``, atomically."""
+    meta = {
+        "kind": WEIGHTS_KIND,
+        "version": __version__,
+        "antenna": get_antenna(antenna).name,
+        "net": gcfg.net().to_dict(),
+        "radius_share": gcfg.radius_share,
+        "generalist": dataclasses.asdict(gcfg),
+        "iteration": iteration,
+        "curve": curve[-1:] if curve else [],
+    }
+    save_checkpoint(path, variables, meta)
+
+
+@dataclasses.dataclass(frozen=True)
+class Weights:
+    """A loaded generalist: its network sizes, hover-point share, antenna and parameters."""
+
+    net: NetConfig
+    radius_share: float
+    antenna: str
+    variables: Any
+    meta: dict[str, Any]
+
+
+def load_weights(path: str | Path, antenna: str) -> Weights:
+    """Load a weights file for ``antenna``; any problem is one :class:`WeightsError` line."""
+    name = get_antenna(antenna).name
+    try:
+        meta = read_meta(path)
+    except CheckpointError as err:
+        raise WeightsError(str(err).replace("checkpoint", "weights file", 1)) from None
+    if meta.get("kind") != WEIGHTS_KIND:
+        raise WeightsError(f"{str(path)!r} is not a generalist weights file")
+    if meta.get("antenna") != name:
+        raise WeightsError(
+            f"weights file {str(path)!r} is for the {meta.get('antenna')!r} antenna, not {name!r}"
+        )
+    try:
+        net = NetConfig(**meta["net"])
+        share = float(meta["radius_share"])
+    except (KeyError, TypeError, ValueError):
+        raise WeightsError(f"weights file {str(path)!r} has no valid network description") from None
+    from mauav.env import DataCollectionEnv
+
+    template = Generalist(net, DataCollectionEnv(4, name), share).init(jax.random.PRNGKey(0))
+    try:
+        variables, _ = load_checkpoint(path, template)
+    except CheckpointError as err:
+        raise WeightsError(str(err).replace("checkpoint", "weights file", 1)) from None
+    return Weights(net, share, name, variables, meta)

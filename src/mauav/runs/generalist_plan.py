@@ -1,0 +1,298 @@
+"""Planning with the generalist policy: shipped weights, one layout or a batch, and the placement post-step.
+
+``plan_with_policy`` plans one layout (any K, any L) with the weights shipped
+in the package (or a file): greedy, or best of N (the greedy rollout and
+``samples - 1`` sampled ones under each of the 8 symmetries of the square,
+every candidate flown in the env and the quickest kept). With ``place`` the
+chosen BDs' order is kept and its hover points are moved to the shortest
+path through those BDs' discs (the convex placement of
+``planners/cetsp.py``, a cheap exact post-step, no order search); the result
+is the quicker of the two in the env. The order search of the planner never
+runs.
+"""
+
+import dataclasses
+import time
+from functools import partial
+from importlib import resources
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav.config import Config
+from mauav.env import DataCollectionEnv, EnvParams, Layout, make_env
+from mauav.env.core import EnvState, move_to
+from mauav.generalist.policy import (
+    Generalist,
+    Instance,
+    Rollout,
+    instance_from_layout,
+    plan_batch,
+    pointing_at,
+)
+from mauav.physics.antennas import get_antenna
+from mauav.physics.link import bd_radii_m
+from mauav.planners.cetsp import place_visits
+from mauav.planners.mission import start_turn_times
+from mauav.planners.planner import PlanResult
+from mauav.planners.tour import path_length
+from mauav.runs.generalist import Weights, WeightsError, load_weights
+
+DEFAULT_SAMPLES = 16
+"""Candidates per symmetry in best of N (8 x 16 = 128 rollouts per layout)."""
+PLACE_ITERATIONS = 600
+"""Iterations of the convex placement in the post-step."""
+PAD = 10
+"""Layouts are padded to a multiple of this many BDs (a few compiled shapes)."""
+
+
+def shipped_weights_path(antenna: str) -> Path:
+    """Where the package's trained weights of ``antenna`` are."""
+    return Path(str(resources.files("mauav") / "weights" / f"generalist-{get_antenna(antenna).name}.msgpack"))
+
+
+_LOADED: dict[tuple[str, str], Weights] = {}
+
+
+def get_weights(antenna: str, path: str | Path | None = None) -> Weights:
+    """The weights in ``path`` (default: the shipped ones of ``antenna``), loaded once per process."""
+    file = Path(path) if path is not None else shipped_weights_path(antenna)
+    if path is None and not file.is_file():
+        raise WeightsError(
+            f"no shipped generalist weights for the {get_antenna(antenna).label} ({file} is missing)"
+        )
+    key = (str(file.resolve()), get_antenna(antenna).name)
+    if key not in _LOADED:
+        _LOADED[key] = load_weights(file, antenna)
+    return _LOADED[key]
+
+
+@dataclasses.dataclass(frozen=True)
+class Planned:
+    """Policy plans of a batch of layouts (one row each), before and after the placement post-step."""
+
+    greedy: list[PlanResult]
+    best: list[PlanResult]
+    placed: list[PlanResult] | None
+    policy_s: float  # wall time of the policy's rollouts (greedy and best of N) for the whole batch [s]
+    place_s: float | None  # wall time of the post-step for the whole batch [s]
+
+
+def padded_size(k: int) -> int:
+    return -(-k // PAD) * PAD
+
+
+def _model(weights: Weights, config: Config, k_pad: int) -> tuple[Generalist, EnvParams]:
+    padded = config.with_overrides({"scenario.num_bds": k_pad})
+    env, params = make_env(padded, weights.antenna)
+    return Generalist(weights.net, env, weights.radius_share), params
+
+
+def _radii(config: Config, antenna: str, layout: Layout) -> np.ndarray:
+    xi = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
+    radii, contiguous = bd_radii_m(config, antenna, xi, layout.num_bds)
+    label = get_antenna(antenna).label
+    if not contiguous:
+        raise ValueError(f"the policy needs a readable disc around each BD; the {label} has none here")
+    if np.isnan(radii).any():
+        i = int(np.flatnonzero(np.isnan(radii))[0])
+        raise ValueError(
+            f"the {label} cannot read BD {i} from anywhere under this configuration (see mauav link-budget)"
+        )
+    return radii
+
+
+def _plan_result(rollout: Rollout, b: int, start: np.ndarray, config: Config, seconds: float) -> PlanResult:
+    chosen = np.asarray(rollout.choice[b]) >= 0
+    hover = np.asarray(rollout.hover_xy_m[b], np.float64)[chosen]
+    pointing = np.asarray(rollout.pointing_rad[b], np.float64)[chosen]
+    length = path_length(start, hover, np.arange(len(hover)), bool(config.scenario.return_to_start))
+    return PlanResult(hover, pointing[:, 0], pointing[:, 1], length, seconds, "policy")
+
+
+def plan_layouts(
+    config: Config,
+    layouts: list[Layout],
+    antenna: str,
+    samples: int = DEFAULT_SAMPLES,
+    place: bool = False,
+    weights: str | Path | None = None,
+    seed: int = 0,
+    warm_up: bool = False,
+) -> Planned:
+    """Plan every layout of ``layouts`` (all of one K) in one batch; see the module docstring.
+
+    ``samples`` = 0 plans greedily only (best is greedy). With ``warm_up`` each part runs once
+    before it is timed, so the times exclude compiling (a benchmark's setting).
+    """
+    w = get_weights(antenna, weights)
+    k = layouts[0].num_bds
+    if any(layout.num_bds != k for layout in layouts):
+        raise ValueError("plan_layouts: every layout of one batch must have the same K")
+    k_pad = padded_size(k)
+    model, params = _model(w, config, k_pad)
+    insts = [
+        instance_from_layout(layout, _radii(config, antenna, layout), config, k_pad) for layout in layouts
+    ]
+    batch = jax.tree.map(lambda *x: jnp.stack(x), *insts)
+    key = jax.random.PRNGKey(seed)
+
+    def policy():
+        greedy, best = plan_batch(model, w.variables, batch, key, params, samples)
+        if model.env.antenna.steerable:
+            greedy, best = _repointed(model, batch, greedy, params), _repointed(model, batch, best, params)
+        return jax.block_until_ready((greedy, best))
+
+    def post(best):
+        after = _placed_rollouts(model, batch, best, params)
+        return jax.block_until_ready(
+            _repointed(model, batch, after, params) if model.env.antenna.steerable else after
+        )
+
+    if warm_up:
+        policy()
+    t0 = time.perf_counter()
+    greedy, best = policy()
+    policy_s = time.perf_counter() - t0
+    start = np.array([config.scenario.start_x_m, config.scenario.start_y_m])
+    share = policy_s / len(layouts)
+    greedy_plans = [_plan_result(greedy, b, start, config, share) for b in range(len(layouts))]
+    best_plans = [_plan_result(best, b, start, config, share) for b in range(len(layouts))]
+    placed, place_s = None, None
+    if place:
+        if warm_up:
+            post(best)
+        t0 = time.perf_counter()
+        after = post(best)
+        place_s = time.perf_counter() - t0
+        better = np.asarray(after.all_read) & (
+            np.asarray(after.mission_time_s) < np.asarray(best.mission_time_s)
+        )
+        pick = jax.tree.map(
+            lambda a, b: jnp.where(jnp.reshape(better, (-1,) + (1,) * (a.ndim - 1)), a, b), after, best
+        )
+        placed = [
+            _plan_result(pick, b, start, config, share + place_s / len(layouts)) for b in range(len(layouts))
+        ]
+    return Planned(greedy_plans, best_plans, placed, policy_s, place_s)
+
+
+def plan_with_policy(
+    config: Config,
+    layout: Layout,
+    antenna: str,
+    samples: int = DEFAULT_SAMPLES,
+    place: bool = False,
+    weights: str | Path | None = None,
+    seed: int = 0,
+) -> PlanResult:
+    """The policy's plan of one layout (best of N, or greedy with ``samples`` = 0; ``place``: post-step)."""
+    planned = plan_layouts(config, [layout], antenna, samples, place, weights, seed)
+    plan = (planned.placed or planned.best)[0]
+    if len(plan.hover_xy_m) > config.mdp.max_steps:
+        raise ValueError(
+            f"the policy's plan has {len(plan.hover_xy_m)} hover points, more than mdp.max_steps = "
+            f"{config.mdp.max_steps} (raise mdp.max_steps)"
+        )
+    return plan
+
+
+# ---------------------------------------------------------------- the MA's pointing
+@partial(jax.jit, static_argnames=("model",))
+def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: EnvParams) -> Rollout:
+    """``rollout``'s hover points flown again with the MA starting, at each, pointed at the BD read there
+    that gives the least turning time (the planner's rule, ``planners/planner.py``), not at the chosen BD."""
+    env: DataCollectionEnv = model.env
+    cfg = params.config
+
+    def one(inst: Instance, ro: Rollout) -> Rollout:
+        state = _start_state(inst)
+
+        def step(state, visit):
+            point, used = visit
+            served = env.link_state(state, point, params)[0]
+            theta, phi, t = start_turn_times(point, served, inst.bd_xy_m, cfg, env.antenna)
+            best = jnp.argmin(t)
+            below = jnp.isnan(phi[best])
+            theta0 = jnp.where(below, 0.5 * jnp.pi, theta[best])
+            phi0 = jnp.where(below, 0.0, phi[best])
+            _, new_state, _, _, _ = env.step_physical(
+                state, move_to(state.uav_xy_m, point, theta0, phi0, cfg), params
+            )
+            new_state = jax.tree.map(lambda a, b: jnp.where(used, b, a), state, new_state)
+            return new_state, jnp.where(used, jnp.stack([theta0, phi0]), jnp.nan)
+
+        used = ro.choice >= 0
+        final, pointing = jax.lax.scan(step, state, (jnp.where(used[:, None], ro.hover_xy_m, 0.0), used))
+        return ro._replace(
+            mission_time_s=final.mission_time_s, all_read=jnp.all(final.read), pointing_rad=pointing
+        )
+
+    return jax.vmap(one)(insts, rollout)
+
+
+def _start_state(inst: Instance) -> EnvState:
+    zero = jnp.zeros((), jnp.float32)
+    return EnvState(
+        uav_xy_m=inst.start_xy_m,
+        read=~inst.real,
+        layout=Layout(bd_xy_m=inst.bd_xy_m, data_bits=inst.data_bits, xi_db=inst.xi_db),
+        time=jnp.zeros((), jnp.int32),
+        mission_time_s=zero,
+        distance_m=zero,
+        energy_j=jnp.zeros(4, jnp.float32),
+        hover_points=jnp.zeros((), jnp.int32),
+        battery_empty=jnp.zeros((), bool),
+        idle_steps=jnp.zeros((), jnp.int32),
+    )
+
+
+# ---------------------------------------------------------------- the placement post-step
+@partial(jax.jit, static_argnames=("model",))
+def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: EnvParams) -> Rollout:
+    """Every BD of ``best`` in its order of reading, the visit points placed on the shortest path through
+    their discs, flown in the env (a visit whose BD is already read is skipped: consecutive visits the
+    placement puts together are one hover point)."""
+    env: DataCollectionEnv = model.env
+    share = model.radius_share
+
+    def one(inst: Instance, order: jax.Array) -> Rollout:
+        used = inst.real[order]  # padding ranks last
+        j = order
+        centres = inst.bd_xy_m[j]
+        radius = jnp.where(used, share * inst.radius_m[j], 0.0)
+        q, _ = place_visits(
+            centres[None],
+            inst.start_xy_m,
+            radius[None],
+            inst.side_m,
+            jnp.sum(used)[None],
+            iters=PLACE_ITERATIONS,
+        )
+        q = q[0]
+        state = _start_state(inst)
+        altitude = params.config.scenario.altitude_m
+
+        def step(state, visit):
+            j, point, use = visit
+            go = use & ~state.read[j]
+            theta, phi = pointing_at(point, inst.bd_xy_m[j], altitude)
+            _, new_state, _, _, _ = env.step_physical(
+                state, move_to(state.uav_xy_m, point, theta, phi, params.config), params
+            )
+            new_state = jax.tree.map(lambda a, b: jnp.where(go, b, a), state, new_state)
+            record = (
+                jnp.where(go, j, -1),
+                jnp.where(go, point, jnp.nan),
+                jnp.where(go, jnp.stack([theta, phi]), jnp.nan),
+            )
+            return new_state, record
+
+        final, (chosen, hover, pointing) = jax.lax.scan(step, state, (j, q, used))
+        return Rollout(
+            final.mission_time_s, jnp.all(final.read), jnp.zeros(()), chosen, hover, pointing, order
+        )
+
+    return jax.vmap(one)(insts, best.read_order)

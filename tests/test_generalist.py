@@ -1,0 +1,259 @@
+"""The generalist policy: equivariance, padding, the env's missions, resumable training, weights files."""
+
+import dataclasses
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from mauav.cli.main import main
+from mauav.config import preset
+from mauav.env import Layout, layout_from_seed, make_env, save_layout
+from mauav.generalist.policy import (
+    SYMMETRIES,
+    Generalist,
+    GeneralistConfig,
+    hover_point,
+    instance_from_layout,
+    plan_batch,
+    symmetric,
+    unsymmetric,
+)
+from mauav.physics.link import bd_radii_m
+from mauav.planners.planner import plan_actions
+from mauav.policy import PlanPolicy
+from mauav.runs.checkpoint import save_checkpoint
+from mauav.runs.generalist import GeneralistRun, WeightsError, load_weights
+from mauav.runs.generalist_plan import get_weights, plan_layouts, plan_with_policy, shipped_weights_path
+
+TINY = GeneralistConfig(
+    iterations=2,
+    layouts_per_batch=2,
+    samples=2,
+    k_min=8,
+    k_max=12,
+    k_bucket=4,
+    eval_every=2,
+    eval_layouts=2,
+    embed_dim=16,
+    heads=2,
+    layers=1,
+    ff_dim=32,
+)
+
+
+@pytest.fixture(scope="module")
+def tiny_weights(tmp_path_factory):
+    """A tiny network after two training steps, for each antenna (the files a run exports)."""
+    root = tmp_path_factory.mktemp("generalist")
+    paths = {}
+    for antenna in ("ma", "fpa"):
+        run = GeneralistRun(root / antenna, antenna, TINY, 0, preset("paper"))
+        run.train(progress=False)
+        paths[antenna] = root / antenna / "weights.msgpack"
+    return paths
+
+
+def _model(weights, config, k):
+    env, params = make_env(config.with_overrides({"scenario.num_bds": k}), weights.antenna)
+    return Generalist(weights.net, env, weights.radius_share), params
+
+
+def _instance(layout, config, antenna, pad=None):
+    radii = bd_radii_m(config, antenna, None, layout.num_bds)[0]
+    return instance_from_layout(layout, radii, config, pad)
+
+
+def _batch(*insts):
+    return jax.tree.map(lambda *x: jnp.stack(x), *insts)
+
+
+def test_the_symmetries_of_the_square_are_inverted_and_distinct():
+    xy = jnp.array([[10.0, 30.0], [0.0, 200.0]])
+    images = []
+    for s in range(SYMMETRIES):
+        moved = symmetric(jnp.int32(s), xy, 200.0)
+        assert np.allclose(unsymmetric(jnp.int32(s), moved, 200.0), xy)
+        assert np.all((moved >= 0) & (moved <= 200.0))
+        images.append(tuple(np.asarray(moved[0]).round(3)))
+    assert len(set(images)) == SYMMETRIES
+
+
+@pytest.mark.parametrize("z", [(0.0, 0.0), (5.0, 0.0), (-40.0, 30.0), (0.3, -0.2)])
+def test_a_hover_point_lies_inside_its_disc(z):
+    centre, uav = jnp.array([50.0, 60.0]), jnp.array([0.0, 0.0])
+    q = hover_point(centre, uav, jnp.float32(36.0), jnp.array(z), 0.99)
+    assert float(jnp.linalg.norm(q - centre)) <= 0.99 * 36.0 + 1e-4
+
+
+def test_permuting_the_bds_leaves_the_greedy_mission_unchanged(tiny_weights):
+    config = preset("paper").with_overrides({"scenario.num_bds": 12})
+    w = load_weights(tiny_weights["ma"], "ma")
+    layout = layout_from_seed(5, config.scenario)
+    perm = np.random.default_rng(0).permutation(12)
+    permuted = Layout(bd_xy_m=layout.bd_xy_m[perm], data_bits=layout.data_bits[perm])
+    model, params = _model(w, config, 12)
+    batch = _batch(_instance(layout, config, "ma"), _instance(permuted, config, "ma"))
+    greedy, _ = plan_batch(model, w.variables, batch, jax.random.PRNGKey(0), params, 0)
+    t = np.asarray(greedy.mission_time_s)
+    assert bool(np.all(greedy.all_read))
+    assert t[0] == pytest.approx(t[1], rel=1e-5)
+    # the same BDs in the same order: choice in the permuted layout is perm's index of the original's
+    first = np.asarray(greedy.choice[0])
+    second = np.asarray(greedy.choice[1])
+    assert np.array_equal(perm[second[second >= 0]], first[first >= 0])
+
+
+def test_padded_bds_are_never_chosen_and_change_nothing(tiny_weights):
+    config = preset("paper").with_overrides({"scenario.num_bds": 7})
+    w = load_weights(tiny_weights["fpa"], "fpa")
+    layout = layout_from_seed(3, config.scenario)
+    big, params_big = _model(w, config, 16)
+    small, params_small = _model(w, config, 7)
+    key = jax.random.PRNGKey(1)
+    g16, b16 = plan_batch(big, w.variables, _batch(_instance(layout, config, "fpa", 16)), key, params_big, 3)
+    g7, _ = plan_batch(small, w.variables, _batch(_instance(layout, config, "fpa", 7)), key, params_small, 0)
+    for rollout in (g16, b16):
+        chosen = np.asarray(rollout.choice[0])
+        assert np.all(chosen[chosen >= 0] < 7) and (chosen >= 0).any()
+        assert bool(rollout.all_read[0])
+    assert float(g16.mission_time_s[0]) == pytest.approx(float(g7.mission_time_s[0]), rel=1e-5)
+
+
+@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna):
+    """The policy's own rollout (padded env) and the plan replayed by the package's evaluation agree."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 9})
+    layouts = [layout_from_seed(s, config.scenario) for s in (1, 2)]
+    planned = plan_layouts(config, layouts, antenna, samples=2, place=True, weights=tiny_weights[antenna])
+    for layout, plans in zip(
+        layouts, zip(planned.greedy, planned.best, planned.placed, strict=True), strict=True
+    ):
+        env, params = make_env(config, antenna, layout)
+        missions = []
+        for plan in plans:
+            _, summary = PlanPolicy("p", plan_actions(config, layout, antenna, plan)).rollout(
+                env, params, jax.random.PRNGKey(0)
+            )
+            assert summary.all_read
+            missions.append(summary.mission_time_s)
+        greedy, best, placed = missions
+        assert best <= greedy + 1e-3 and placed <= best + 1e-3
+
+
+def test_a_resumed_training_continues_exactly(tmp_path):
+    config = preset("paper")
+    four = dataclasses.replace(TINY, iterations=4)
+    GeneralistRun(tmp_path / "straight", "ma", four, 0, config).train(progress=False)
+    GeneralistRun(tmp_path / "halves", "ma", TINY, 0, config).train(progress=False)
+    GeneralistRun(tmp_path / "halves", "ma", four, 0, config).train(resume=True, progress=False)
+    a = load_weights(tmp_path / "straight" / "weights.msgpack", "ma").variables
+    b = load_weights(tmp_path / "halves" / "weights.msgpack", "ma").variables
+    assert all(np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True))
+    rows = (tmp_path / "halves" / "metrics.csv").read_text().splitlines()
+    assert [r.split(",")[0] for r in rows[1:]] == ["2", "4"]
+    # another seed is another run: refused
+    with pytest.raises(ValueError, match="another run"):
+        GeneralistRun(tmp_path / "halves", "ma", four, 1, config).train(resume=True, progress=False)
+
+
+def test_bad_weights_files_are_one_line_errors(tiny_weights, tmp_path):
+    with pytest.raises(WeightsError, match="is for the 'ma' antenna, not 'fpa'"):
+        load_weights(tiny_weights["ma"], "fpa")
+    corrupt = tmp_path / "corrupt.msgpack"
+    corrupt.write_bytes(tiny_weights["ma"].read_bytes()[:-50])
+    with pytest.raises(WeightsError, match="corrupt"):
+        load_weights(corrupt, "ma")
+    with pytest.raises(WeightsError, match="does not exist"):
+        load_weights(tmp_path / "missing.msgpack", "ma")
+    # a file that says one network shape and holds another
+    w = load_weights(tiny_weights["ma"], "ma")
+    meta = dict(w.meta, net={**w.meta["net"], "embed_dim": 32})
+    wrong = tmp_path / "wrong.msgpack"
+    save_checkpoint(wrong, w.variables, meta)
+    with pytest.raises(WeightsError, match="does not match"):
+        load_weights(wrong, "ma")
+    not_weights = tmp_path / "run-checkpoint.msgpack"
+    save_checkpoint(not_weights, w.variables, {"spec": {}})
+    with pytest.raises(WeightsError, match="not a generalist weights file"):
+        load_weights(not_weights, "ma")
+    result = CliRunner().invoke(
+        main,
+        ["plan", "--layout-seed", "0", "--method", "policy", "--antenna", "fpa", "--weights", str(corrupt)],
+    )
+    assert result.exit_code != 0
+    assert result.output.count("\n") == 1 and "corrupt" in result.output
+
+
+@pytest.mark.parametrize("k", [5, 200])
+def test_plan_method_policy_on_small_and_large_layouts(tiny_weights, tmp_path, k):
+    config = preset("paper").with_overrides({"scenario.num_bds": k, "mdp.max_steps": max(50, k)})
+    layout_file = tmp_path / "layout.json"
+    save_layout(layout_from_seed(11, config.scenario), layout_file, 200.0)
+    args = ["plan", "--method", "policy", "--layout", str(layout_file), "--set", f"scenario.num_bds={k}",
+            "--set", f"mdp.max_steps={max(50, k)}", "--weights", str(tiny_weights["ma"]), "--samples", "0",
+            "--bound-time", "0.2", "--save-plan", str(tmp_path / "plan.json"), "--json"]  # fmt: skip
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.output)
+    assert report["finished"] and report["method"] == "policy"
+    assert report["summary"]["bds_read"] == k
+    steps = json.loads((tmp_path / "plan.json").read_text())["steps"]
+    assert len(steps) == report["summary"]["hover_points"]
+
+
+def test_too_many_hover_points_for_the_episode_is_a_clear_error(tiny_weights):
+    config = preset("paper").with_overrides({"scenario.num_bds": 30, "mdp.max_steps": 2})
+    with pytest.raises(ValueError, match=r"raise mdp\.max_steps"):
+        plan_with_policy(config, layout_from_seed(0, config.scenario), "fpa", 0, weights=tiny_weights["fpa"])
+
+
+@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+def test_the_shipped_weights_plan_the_paper_layout(antenna):
+    if not shipped_weights_path(antenna).is_file():
+        pytest.fail(f"the package ships no generalist weights for {antenna}")
+    config = preset("paper")
+    layout = layout_from_seed(0, config.scenario)
+    w = get_weights(antenna)
+    assert w.meta["iteration"] > 0
+    plan = plan_with_policy(config, layout, antenna, samples=2)
+    env, params = make_env(config, antenna, layout)
+    _, summary = PlanPolicy("p", plan_actions(config, layout, antenna, plan)).rollout(
+        env, params, jax.random.PRNGKey(0)
+    )
+    assert summary.all_read
+
+
+@pytest.mark.parametrize(
+    ("item", "message"),
+    [
+        ("generalist.samples=1", "shared baseline needs >= 2"),
+        ("generalist.k_min=60", "k_min = 60 is invalid"),
+        ("generalist.radius_share=1.5", "radius_share = 1.5 is invalid"),
+        ("generalist.learning_rate=nan", "learning_rate = nan is invalid"),
+        ("generalist.nope=3", "unknown key 'generalist.nope'"),
+    ],
+)
+def test_train_generalist_refuses_bad_hyperparameters(tmp_path, item, message):
+    result = CliRunner().invoke(main, ["train-generalist", "--out", str(tmp_path / "r"), "--set", item])
+    assert result.exit_code != 0
+    assert message in result.output and result.output.count("\n") == 1
+
+
+def test_train_generalist_trains_and_resumes_from_the_command_line(tmp_path):
+    sets = [f"--set=generalist.{f.name}={getattr(TINY, f.name)}" for f in dataclasses.fields(TINY)
+            if getattr(TINY, f.name) != getattr(GeneralistConfig(), f.name)]  # fmt: skip
+    out = tmp_path / "run"
+    first = CliRunner().invoke(main, ["train-generalist", "--out", str(out), "--quiet", *sets])
+    assert first.exit_code == 0, first.output
+    assert "2 of 2 steps" in first.output
+    again = CliRunner().invoke(main, ["train-generalist", "--out", str(out), "--quiet", *sets])
+    assert again.exit_code != 0 and "--resume" in again.output
+    more = [s if "iterations" not in s else "--set=generalist.iterations=4" for s in sets]
+    resumed = CliRunner().invoke(main, ["train-generalist", "--out", str(out), "--quiet", "--resume", *more])
+    assert resumed.exit_code == 0, resumed.output
+    assert "4 of 4 steps" in resumed.output
+    assert load_weights(out / "seed-0" / "weights.msgpack", "ma").meta["iteration"] == 4
