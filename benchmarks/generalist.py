@@ -3,7 +3,7 @@
 Usage:
     python benchmarks/generalist.py [--layouts 100] [--cells default|main|SPEC] [--antennas ma,fpa]
         [--samples 16] [--weights-dir DIR] [--out runs/bench-generalist] [--workers 2]
-        [--planner-only] [--json FILE]
+        [--planner-only] [--speed] [--json FILE]
 
 A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
 drawn with that K and L (training draws its layouts from other keys; the
@@ -173,6 +173,24 @@ def policy_cell(
     return out
 
 
+def speed(antennas: list[str], samples: int, weights_dir: Path | None) -> None:
+    """Wall time per mission, compiling excluded: greedy in a batch of 1,000 layouts (K = 20), best of N in
+    a batch of 100 (K = 20), and both at K = 200 (batches of 100 and 10)."""
+    from mauav.env import layout_from_seed
+    from mauav.runs.generalist_plan import plan_layouts
+
+    print("| antenna | K | mode | layouts in the batch | wall per mission |")
+    print("|---|---|---|---|---|")
+    for antenna in antennas:
+        weights = None if weights_dir is None else weights_dir / f"generalist-{antenna}.msgpack"
+        for k, greedy_batch, best_batch in ((20, 1000, 100), (200, 100, 10)):
+            config = _config(k, 200.0)
+            for mode, n, s in (("greedy", greedy_batch, 0), (f"best of {8 * samples}", best_batch, samples)):
+                layouts = [layout_from_seed(BENCH_SEED + i, config.scenario) for i in range(n)]
+                planned = plan_layouts(config, layouts, antenna, s, False, weights, warm_up=True)
+                print(f"| {antenna} | {k} | {mode} | {n} | {1e3 * planned.policy_s / n:.2f} ms |", flush=True)
+
+
 def parse_cells(text: str) -> list[tuple[int, float]]:
     if text == "default":
         return DEFAULT_CELLS
@@ -198,9 +216,17 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
     parser.add_argument("--planner-only", action="store_true", help="fill the planner cache and stop")
     parser.add_argument("--layouts-for-large", type=int, default=None, help="layouts per cell for K >= 100")
+    parser.add_argument(
+        "--speed", action="store_true", help="only the wall time per mission (batches of 1,000 and 100)"
+    )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     antennas = args.antennas.split(",")
+    if args.speed:
+        import mauav.env
+
+        speed(antennas, args.samples, args.weights_dir)
+        return
     cells = parse_cells(args.cells)
 
     def seeds_of(k):

@@ -23,17 +23,19 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
         "planner + MA",
         "planner + FPA",
         "nearest neighbour + MA",
+        "generalist policy + MA",
+        "generalist policy + FPA",
     }
     assert results["methods"]["planner + MA"]["all_read"]
     for name in ("REPORT.md", "trajectories.png", "trajectories.pdf", "mission.html"):
         assert (out / name).is_file()
     page = (out / "mission.html").read_text()
     assert (
-        page.count('<path class="path" data-method=') == 7
+        page.count('<path class="path" data-method=') == 9
         and "(mission.html)" in (out / "REPORT.md").read_text()
     )
     viewed = CliRunner().invoke(main, ["view", str(out), "--out", str(tmp_path / "again.html")])
-    assert viewed.exit_code == 0 and "7 mission(s)" in viewed.output
+    assert viewed.exit_code == 0 and "9 mission(s)" in viewed.output
     checkpoints = sorted(out.glob("jobs/*/run/checkpoint.msgpack"))
     assert len(checkpoints) == 4  # SAC + MA and SAC + FPA in both setups, run as the reproduction's jobs
     assert len(sorted(out.glob("jobs/*/run/prior.json"))) == 2  # the guided runs' planner missions
@@ -42,6 +44,8 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
     planner = {a: results["methods"][f"planner + {a.upper()}"]["mission_time_s"] for a in ("ma", "fpa")}
     finished = [m for n, m in results["methods"].items() if m["all_read"] and not n.startswith("planner")]
     assert finished  # the nearest-neighbour baseline reads every BD, whatever SAC did
+    for antenna in ("MA", "FPA"):  # the shipped policy reads every BD by construction (a BD per step)
+        assert results["methods"][f"generalist policy + {antenna}"]["all_read"]
     for m in finished:  # each ratio is its mission time over the same antenna's planner
         assert m["vs_planner"] == pytest.approx(m["mission_time_s"] / planner[m["antenna"]])
     assert "SAC + FPA (planner-guided)" in result.output

@@ -13,7 +13,7 @@ from mauav import __version__
 from mauav.interrupts import ignore_interrupts
 
 COMMANDS = {
-    "run": ("mauav.cli.run:run_command", "Train SAC (MA and FPA), run the planner and baselines on one layout, and report them side by side."),
+    "run": ("mauav.cli.run:run_command", "Train SAC (MA and FPA), run the planner, the generalist policy and baselines on one layout, and report them side by side."),
     "link-budget": ("mauav.cli.link_budget:link_budget_command", "Coverage radius, powers, SNR and rates of each antenna model."),
     "simulate": ("mauav.cli.simulate:simulate_command", "Evaluate a plan (actions or hover points) under the package's physics."),
     "plan": ("mauav.cli.plan:plan_command", "Plan hover points and a tour; report the mission, the lower bound and the gap."),

@@ -38,7 +38,7 @@ from mauav.cli.common import (
 def run_command(
     config: Config, layout_seed: int, sac_steps: int | None, seeds: int, out: str, quiet: bool
 ) -> None:
-    """Train SAC (MA and FPA; guided and paper setups), run the planner and baselines on one layout,
+    """Train SAC (MA and FPA; guided and paper setups), run the planner, the generalist policy and baselines on one layout,
     and report them side by side.
 
     Rerunning with the same --out resumes an interrupted run.

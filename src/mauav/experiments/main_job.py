@@ -3,7 +3,8 @@
 On one fixed layout it trains SAC with the MA and with the FPA, in the
 default (guided) setup and in the paper's (``setups.py``), evaluates them
 deterministically, runs the planner (MA and FPA), the nearest-neighbour
-baseline and the lower bound, and writes ``results.json``, ``REPORT.md`` and a
+baseline, the lower bound and the shipped generalist policy (MA and FPA;
+``runs/generalist_plan.py``), and writes ``results.json``, ``REPORT.md`` and a
 trajectory figure into the run directory. It is a small experiment: the same
 :class:`~mauav.runs.jobs.Job` s as ``mauav reproduce`` run one after
 another in this process, under ``jobs/<key>/``; running the same command
@@ -30,8 +31,8 @@ from mauav.runs.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 def main_jobs(
     config: Config, layout_seed: int = 0, sac_steps: int | None = None, seeds: int = 1
 ) -> list[Job]:
-    """SAC in the default (guided) and the paper setup and the planner with every registered antenna,
-    and the nearest-neighbour baseline (MA).
+    """SAC in the default (guided) and the paper setup, the planner and the generalist policy with every
+    registered antenna, and the nearest-neighbour baseline (MA).
 
     The guided jobs come first, labelled "SAC + MA (planner-guided)"; the paper's "SAC + MA (paper setup)".
     ``sac_steps`` sets both setups' steps (default: each setup's own).
@@ -165,7 +166,7 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             "**SAC (planner-guided)** names its hover points and learns from a robust copy of the "
             "planner's mission on this layout (prior data and behaviour cloning toward it): its quality "
             "is largely the teacher's, not a tour SAC found. **SAC (paper setup)** is the paper's MDP and "
-            "SAC with no help from the planner. **policy** is the pretrained generalist network shipped "
+            "SAC with no help from the planner. **generalist policy** is the pretrained network shipped "
             "with the package (trained once on random layouts, never on a planner's mission, never on "
             "this layout): best of 128 rollouts and the placement post-step, no training here. "
             f"Steps per seed: planner-guided {results['sac']['total_steps']}, paper setup "

@@ -241,6 +241,16 @@ class Generalist:
         self.env = env
         self.radius_share = float(radius_share)
 
+    def _identity(self) -> tuple:
+        env = self.env
+        return (self.net_config, env.num_bds, env.antenna, env.observe_idle, self.radius_share)
+
+    def __eq__(self, other: object) -> bool:  # equal models share compiled functions (a static jit argument)
+        return isinstance(other, Generalist) and self._identity() == other._identity()
+
+    def __hash__(self) -> int:
+        return hash(self._identity())
+
     def init(self, key: jax.Array) -> Any:
         k = 4
         return self.net.init(
@@ -412,14 +422,16 @@ class TrainState(NamedTuple):
     iteration: jax.Array  # [] int32
 
 
-def make_optimizer(gcfg: GeneralistConfig) -> optax.GradientTransformation:
-    return optax.chain(optax.clip_by_global_norm(gcfg.max_grad_norm), optax.adam(gcfg.learning_rate))
+def make_optimizer(learning_rate: float, max_grad_norm: float) -> optax.GradientTransformation:
+    """Adam on gradients clipped to a global norm."""
+    return optax.chain(optax.clip_by_global_norm(max_grad_norm), optax.adam(learning_rate))
 
 
-@partial(jax.jit, static_argnames=("model", "samples", "optimizer"))
+@partial(jax.jit, static_argnames=("model", "samples", "learning_rate", "max_grad_norm"))
 def train_step(
     model: Generalist,
-    optimizer: optax.GradientTransformation,
+    learning_rate: float,
+    max_grad_norm: float,
     state: TrainState,
     insts: Instance,
     key: jax.Array,
@@ -443,7 +455,7 @@ def train_step(
         return jnp.mean(advantage * out.log_prob), out
 
     (value, out), grads = jax.value_and_grad(loss, has_aux=True)(state.variables)
-    updates, opt_state = optimizer.update(grads, state.opt_state, state.variables)
+    updates, opt_state = make_optimizer(learning_rate, max_grad_norm).update(grads, state.opt_state, state.variables)
     variables = optax.apply_updates(state.variables, updates)
     metrics = {
         "loss": value,

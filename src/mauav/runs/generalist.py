@@ -92,7 +92,7 @@ class GeneralistRun:
         self.seed = int(seed)
         self.config = config
         self.radius_m = _radius(config, antenna)
-        self.optimizer = make_optimizer(gcfg)
+        self.optimizer = make_optimizer(gcfg.learning_rate, gcfg.max_grad_norm)
         self._models: dict[int, tuple[Generalist, Any]] = {}
 
     # -------------------------------------------------------------- spec
@@ -187,8 +187,9 @@ class GeneralistRun:
                 insts = random_instances(
                     k_inst, self.gcfg.layouts_per_batch, pad, lo, hi, self.radius_m, self.gcfg, params.config
                 )
+                g = self.gcfg
                 state, metrics = train_step(
-                    model, self.optimizer, state, insts, k_step, params, self.gcfg.samples
+                    model, g.learning_rate, g.max_grad_norm, state, insts, k_step, params, g.samples
                 )
                 window.append({k: float(v) for k, v in metrics.items()})
                 if not np.isfinite(window[-1]["loss"]):

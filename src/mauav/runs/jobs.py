@@ -28,7 +28,7 @@ from mauav.fileio import DirectoryLocked, directory_lock, write_json_atomic, wri
 SINGLE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 """XLA on one thread: each job of a pool owns one core."""
 
-PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour", "policy": "policy"}
+PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour", "policy": "generalist policy"}
 """Plan jobs' methods and their labels: the close-enough planner, the nearest-neighbour baseline, and the
 pretrained generalist policy (shipped weights, best of N with the placement post-step; it never saw a
 planner's mission)."""
