@@ -257,3 +257,24 @@ def test_train_generalist_trains_and_resumes_from_the_command_line(tmp_path):
     assert resumed.exit_code == 0, resumed.output
     assert "4 of 4 steps" in resumed.output
     assert load_weights(out / "seed-0" / "weights.msgpack", "ma").meta["iteration"] == 4
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["train-generalist", "--set", "scenario.num_bds=30"], "draws K and L per layout"),
+        (["train-generalist", "--set", "scenario.return_to_start=true"], "return_to_start is not supported"),
+        (
+            ["plan", "--layout-seed", "0", "--method", "policy", "--time-limit", "3"],
+            "the policy has no search",
+        ),
+        (["plan", "--layout-seed", "0", "--weights", "w.msgpack"], "--weights is for --method policy"),
+    ],
+)
+def test_options_that_do_not_apply_are_refused(tmp_path, args, message):
+    result = CliRunner().invoke(
+        main, [*args, *(["--out", str(tmp_path / "r")] if args[0] == "train-generalist" else [])]
+    )
+    assert result.exit_code != 0
+    assert message in result.output and result.output.count("\n") == 1
+    assert not (tmp_path / "r").exists()

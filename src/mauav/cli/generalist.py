@@ -95,6 +95,11 @@ def train_generalist_command(
             raise UserError(f"--set {item!r} is invalid: allowed is SECTION.FIELD=VALUE")
         if section == SECTION:
             values[name.strip()] = value
+        elif key.strip() in ("scenario.num_bds", "scenario.side_m"):
+            raise UserError(
+                f"--set {item!r}: the generalist draws K and L per layout; set generalist.k_min, k_max, "
+                "side_min_m or side_max_m instead"
+            )
         else:
             scenario.append(item)
     try:

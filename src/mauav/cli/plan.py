@@ -6,6 +6,7 @@ from mauav.cli.common import (
     Config,
     NonEmptyPath,
     Seconds,
+    UserError,
     antenna_option,
     check_output_file,
     config_options,
@@ -101,6 +102,10 @@ def plan_command(
     from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_mission
     from mauav.policy import PlanPolicy
 
+    if method == "policy" and (time_limit is not None or solver != "auto"):
+        raise UserError("--time-limit and --solver are the planner's: the policy has no search")
+    if method != "policy" and weights is not None:
+        raise UserError("--weights is for --method policy")
     check_output_file(save_plan, [layout_file])
     check_output_file(save_trajectory_file, [layout_file, save_plan])
     layout = resolve_layout(config, layout_file, layout_seed)

@@ -89,6 +89,11 @@ class GeneralistRun:
         self.out = Path(out)
         self.antenna = get_antenna(antenna).name
         self.gcfg = gcfg.validate()
+        if config.scenario.return_to_start:
+            raise ConfigError(
+                "scenario.return_to_start is not supported in generalist training (its layouts start at "
+                "random corners); train without it: planning a return-to-base mission still works"
+            )
         self.seed = int(seed)
         self.config = config
         self.radius_m = _radius(config, antenna)
