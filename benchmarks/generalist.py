@@ -24,7 +24,7 @@ validation layouts use seeds from 900,000). On each layout:
 The table gives, per cell and row, the mean mission time / the planner's
 (ratio of means) with the worst layout's ratio, the share of layouts with
 every BD read, and the wall time per mission (policy: the batch's time / its
-layouts, compiling excluded; planner: its planning time).
+layouts, compiling excluded; planner: the median planning time, the first plan of each worker compiling).
 """
 
 import argparse
@@ -251,7 +251,7 @@ def main() -> None:
             rows = policy_cell(antenna, k, side, seeds, args.samples, weights)
             cell = f"K={k}, L={side:g}, {len(seeds)} layouts"
             p_full = np.mean([r["all_read"] for r in planner])
-            p_time = np.mean([r["planning_time_s"] for r in planner])
+            p_time = np.median([r["planning_time_s"] for r in planner])  # the first of a worker compiles
             print(
                 f"| {cell} | {antenna} | planner | 1 ({p_missions.mean():.2f} s) | 1 | {p_full:.0%} | {p_time:.2f} s |"
             )

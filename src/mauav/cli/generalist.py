@@ -1,4 +1,4 @@
-"""``mauav train-generalist``: train the one policy for every layout (docs/agents.md "Generalist policy")."""
+"""``mauav train-generalist``: train the one policy for every layout (docs/generalist.md)."""
 
 from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""The generalist: one attention policy that plans any layout (docs/agents.md "Generalist policy").
+"""The generalist: one attention policy that plans any layout (docs/generalist.md).
 
 ``network.py`` is the encoder and pointer decoder; ``policy.py`` flies it in the
 env, trains it by REINFORCE on random layouts and plans batches of layouts. It

@@ -4,12 +4,13 @@ The shape follows the attention model of Kool et al. (ICLR 2019): a
 transformer encoder without positional encodings (so permuting the BDs
 permutes the embeddings, nothing else) and a decoder whose context attends
 over the BDs not yet read (a glimpse) before a single-head pointer scores
-them, logits clipped by C tanh(.). Two changes make it a closed-loop policy
-of this env (docs/agents.md "Generalist policy"):
+them, the scores centred and clipped by C tanh(. / C). Two changes make it a
+closed-loop policy of this env (docs/generalist.md):
 
-- each step adds a per-BD embedding of where the BD is from the UAV *now*
-  (the UAV hovers anywhere in a disc, not on a node, so the static
-  embeddings alone do not say how far each BD is);
+- each step, where each BD is from the UAV *now* enters as learned additive
+  biases of the glimpse's and the pointer's scores (the UAV hovers anywhere
+  in a disc, not on a node, so the static embeddings alone do not say how
+  far each BD is);
 - besides the pointer, a Gaussian head gives the hover point's offset in the
   chosen BD's readable disc, in the frame of the UAV -> BD direction.
 
@@ -36,13 +37,13 @@ CONTEXT_FEATURES = 3
 class NetConfig:
     """Network sizes (the weights file records them; a file of other sizes does not load)."""
 
-    embed_dim: int = 128
-    heads: int = 8
-    layers: int = 3
-    ff_dim: int = 512
-    dynamic_hidden: int = 32
-    logit_clip: float = 10.0
-    init_log_std: float = -1.0
+    embed_dim: int = 128  # d: width of the BD embeddings
+    heads: int = 8  # attention heads (encoder and glimpse)
+    layers: int = 3  # encoder layers
+    ff_dim: int = 512  # hidden width of each encoder feed-forward part
+    dynamic_hidden: int = 32  # hidden width of the per-step BD features' score biases
+    logit_clip: float = 10.0  # C of the pointer's C tanh(score / C)
+    init_log_std: float = -1.0  # initial log standard deviation of the hover offset's Gaussian
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

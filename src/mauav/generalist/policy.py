@@ -1,6 +1,6 @@
 """The generalist policy: one network that plans any layout, trained by REINFORCE on random layouts.
 
-Action (each step, closed loop, docs/agents.md "Generalist policy"):
+Action (each step, closed loop, docs/generalist.md):
 
 1. a pointer chooses which unread BD j to serve next (padded and read BDs are
    masked out);
@@ -90,9 +90,13 @@ class GeneralistConfig:
     checkpoint_every_s: float = 120.0
     """Wall time [s] between checkpoints."""
     embed_dim: int = 128
+    """d: width of the BD embeddings."""
     heads: int = 8
+    """Attention heads of the encoder and the glimpse."""
     layers: int = 3
+    """Encoder layers."""
     ff_dim: int = 512
+    """Hidden width of each encoder layer's feed-forward part."""
 
     def net(self) -> NetConfig:
         return NetConfig(embed_dim=self.embed_dim, heads=self.heads, layers=self.layers, ff_dim=self.ff_dim)
@@ -455,7 +459,9 @@ def train_step(
         return jnp.mean(advantage * out.log_prob), out
 
     (value, out), grads = jax.value_and_grad(loss, has_aux=True)(state.variables)
-    updates, opt_state = make_optimizer(learning_rate, max_grad_norm).update(grads, state.opt_state, state.variables)
+    updates, opt_state = make_optimizer(learning_rate, max_grad_norm).update(
+        grads, state.opt_state, state.variables
+    )
     variables = optax.apply_updates(state.variables, updates)
     metrics = {
         "loss": value,
