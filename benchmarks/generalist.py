@@ -125,12 +125,18 @@ def plan_missing(tasks: list[tuple], cache_path: Path, workers: int) -> dict[tup
     ctx = multiprocessing.get_context("spawn")
     counter = ctx.Value("i", 0)
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_pin, initargs=(counter, cores)) as pool:
-        for n, row in enumerate(pool.map(plan_one, todo), 1):
-            cache[(row["antenna"], row["k"], row["side_m"], row["seed"])] = row
-            if n % 10 == 0 or n == len(todo):
-                write_cache(cache_path, cache)
-                print(f"  {n}/{len(todo)} planned ({time.perf_counter() - t0:.0f} s)", flush=True)
+    # fresh workers every 20 plans each: a long-lived process that plans hundreds of layouts ran out of
+    # memory maps for compiled code (LLVM "Cannot allocate memory" after 90 plans at K = 20)
+    done = 0
+    for lo in range(0, len(todo), 20 * workers):
+        chunk = todo[lo : lo + 20 * workers]
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_pin, initargs=(counter, cores)) as pool:
+            for row in pool.map(plan_one, chunk):
+                cache[(row["antenna"], row["k"], row["side_m"], row["seed"])] = row
+                done += 1
+                if done % 10 == 0 or done == len(todo):
+                    write_cache(cache_path, cache)
+                    print(f"  {done}/{len(todo)} planned ({time.perf_counter() - t0:.0f} s)", flush=True)
     return cache
 
 
