@@ -129,6 +129,18 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         self.antenna: AntennaModel = get_antenna(antenna)
         self.observe_idle = bool(observe_idle)
 
+    def __eq__(self, other: object) -> bool:
+        """Environments built alike are equal, so jitted functions that take one as a static argument
+        reuse their compiled code: keyed by identity, a long process that builds an env per layout
+        compiled anew for each and ran out of memory maps (LLVM "Cannot allocate memory")."""
+        return type(other) is type(self) and self._identity() == other._identity()
+
+    def __hash__(self) -> int:
+        return hash((type(self), self._identity()))
+
+    def _identity(self) -> tuple:
+        return (self.num_bds, self.antenna, self.observe_idle)
+
     # ------------------------------------------------------------------ params
     @property
     def default_params(self) -> EnvParams:
