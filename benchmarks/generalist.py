@@ -130,7 +130,9 @@ def plan_missing(tasks: list[tuple], cache_path: Path, workers: int) -> dict[tup
     done = 0
     for lo in range(0, len(todo), 20 * workers):
         chunk = todo[lo : lo + 20 * workers]
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_pin, initargs=(counter, cores)) as pool:
+        with ProcessPoolExecutor(
+            workers, mp_context=ctx, initializer=_pin, initargs=(counter, cores)
+        ) as pool:
             for row in pool.map(plan_one, chunk):
                 cache[(row["antenna"], row["k"], row["side_m"], row["seed"])] = row
                 done += 1
