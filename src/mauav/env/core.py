@@ -84,6 +84,24 @@ class EnvState:
     idle_steps: jax.Array  # consecutive steps (up to now) that read no BD
 
 
+def initial_state(uav_xy_m: jax.Array, read: jax.Array, layout: Layout) -> EnvState:
+    """The state before the first step: the UAV at ``uav_xy_m`` [m], the BDs ``read`` [K] (bool) already
+    read (none in the paper's episode; padding in a padded layout), every mission total zero."""
+    zero = jnp.zeros((), jnp.float32)
+    return EnvState(
+        uav_xy_m=jnp.asarray(uav_xy_m, jnp.float32),
+        read=read,
+        layout=layout,
+        time=jnp.zeros((), jnp.int32),
+        mission_time_s=zero,
+        distance_m=zero,
+        energy_j=jnp.zeros(4, jnp.float32),
+        hover_points=jnp.zeros((), jnp.int32),
+        battery_empty=jnp.zeros((), bool),
+        idle_steps=jnp.zeros((), jnp.int32),
+    )
+
+
 class PhysicalAction(struct.PyTreeNode):
     """An action in physical units: a_f [-], a_r [rad], theta_init [rad], phi_init [rad].
 
@@ -194,19 +212,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
     def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[jax.Array, EnvState]:
         scenario = params.config.scenario
         layout = generate_layout(key, scenario) if params.random_layouts else params.layout
-        zero = jnp.zeros((), jnp.float32)
-        state = EnvState(
-            uav_xy_m=jnp.array([scenario.start_x_m, scenario.start_y_m], jnp.float32),
-            read=jnp.zeros(self.num_bds, bool),
-            layout=layout,
-            time=jnp.zeros((), jnp.int32),
-            mission_time_s=zero,
-            distance_m=zero,
-            energy_j=jnp.zeros(4, jnp.float32),
-            hover_points=jnp.zeros((), jnp.int32),
-            battery_empty=jnp.zeros((), bool),
-            idle_steps=jnp.zeros((), jnp.int32),
-        )
+        start = jnp.array([scenario.start_x_m, scenario.start_y_m], jnp.float32)
+        state = initial_state(start, jnp.zeros(self.num_bds, bool), layout)
         return self.get_obs(state, params), state
 
     # ------------------------------------------------------------------ step

@@ -40,7 +40,7 @@ import numpy as np
 import optax
 
 from mauav.config import Config, ConfigError
-from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, move_to
+from mauav.env.core import DataCollectionEnv, EnvParams, initial_state, move_to
 from mauav.env.layout import Layout, generate_layout
 from mauav.generalist.network import (
     CONTEXT_FEATURES,
@@ -177,6 +177,16 @@ class Rollout(NamedTuple):
     # padding and BDs never read rank last
 
 
+def inst_layout(inst: "Instance") -> Layout:
+    """The env's layout of an instance (its padding included)."""
+    return Layout(bd_xy_m=inst.bd_xy_m, data_bits=inst.data_bits, xi_db=inst.xi_db)
+
+
+def start_state(inst: "Instance"):
+    """The env's state before the first step of an instance: at its start, its padding already read."""
+    return initial_state(inst.start_xy_m, ~inst.real, inst_layout(inst))
+
+
 # ---------------------------------------------------------------- symmetries of the square
 def symmetric(sym: jax.Array, xy: jax.Array, side: jax.Array) -> jax.Array:
     """Point(s) ``xy`` [..., 2] under symmetry ``sym`` in 0..7 of [0, L]^2 (bit 2: swap x, y; bits 0, 1: flip)."""
@@ -283,20 +293,7 @@ class Generalist:
         """One episode of at most K steps in the env (see the module docstring)."""
         bd_frame, enc = encoded
         k = inst.real.shape[0]
-        layout = Layout(bd_xy_m=inst.bd_xy_m, data_bits=inst.data_bits, xi_db=inst.xi_db)
-        zero = jnp.zeros((), jnp.float32)
-        state = EnvState(
-            uav_xy_m=inst.start_xy_m.astype(jnp.float32),
-            read=~inst.real,
-            layout=layout,
-            time=jnp.zeros((), jnp.int32),
-            mission_time_s=zero,
-            distance_m=zero,
-            energy_j=jnp.zeros(4, jnp.float32),
-            hover_points=jnp.zeros((), jnp.int32),
-            battery_empty=jnp.zeros((), bool),
-            idle_steps=jnp.zeros((), jnp.int32),
-        )
+        state = start_state(inst)
         start_token = self.net.apply(variables, method=PointerNet.start)
         n_real = jnp.maximum(jnp.sum(inst.real), 1)
         altitude = params.config.scenario.altitude_m

@@ -23,7 +23,7 @@ import numpy as np
 
 from mauav.config import Config
 from mauav.env import DataCollectionEnv, EnvParams, Layout, make_env
-from mauav.env.core import EnvState, move_to
+from mauav.env.core import move_to
 from mauav.generalist.policy import (
     Generalist,
     Instance,
@@ -31,6 +31,7 @@ from mauav.generalist.policy import (
     instance_from_layout,
     plan_batch,
     pointing_at,
+    start_state,
 )
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import bd_radii_m
@@ -208,7 +209,7 @@ def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: Env
     cfg = params.config
 
     def one(inst: Instance, ro: Rollout) -> Rollout:
-        state = _start_state(inst)
+        state = start_state(inst)
 
         def step(state, visit):
             point, used = visit
@@ -231,22 +232,6 @@ def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: Env
         )
 
     return jax.vmap(one)(insts, rollout)
-
-
-def _start_state(inst: Instance) -> EnvState:
-    zero = jnp.zeros((), jnp.float32)
-    return EnvState(
-        uav_xy_m=inst.start_xy_m,
-        read=~inst.real,
-        layout=Layout(bd_xy_m=inst.bd_xy_m, data_bits=inst.data_bits, xi_db=inst.xi_db),
-        time=jnp.zeros((), jnp.int32),
-        mission_time_s=zero,
-        distance_m=zero,
-        energy_j=jnp.zeros(4, jnp.float32),
-        hover_points=jnp.zeros((), jnp.int32),
-        battery_empty=jnp.zeros((), bool),
-        idle_steps=jnp.zeros((), jnp.int32),
-    )
 
 
 # ---------------------------------------------------------------- the placement post-step
@@ -272,7 +257,7 @@ def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: 
             iters=PLACE_ITERATIONS,
         )
         q = q[0]
-        state = _start_state(inst)
+        state = start_state(inst)
         altitude = params.config.scenario.altitude_m
 
         def step(state, visit):
