@@ -115,7 +115,7 @@ def plan_command(
 
         plan = plan_with_policy(config, layout, antenna, samples, place, weights)
         how = "greedy" if samples == 0 else f"best of {8 * samples}"
-        label = f"policy + {env.antenna.label} ({how}{', placed' if place else ''})"
+        label = f"generalist policy + {env.antenna.label} ({how}{', placed' if place else ''})"
     else:
         options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
         plan = plan_mission(config, layout, antenna, options)
