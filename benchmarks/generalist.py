@@ -3,7 +3,7 @@
 Usage:
     python benchmarks/generalist.py [--layouts 100] [--cells default|main|SPEC] [--antennas ma,fpa]
         [--samples 16] [--weights-dir DIR] [--out runs/bench-generalist] [--workers 2]
-        [--planner-only] [--speed] [--json FILE]
+        [--planner-only] [--speed] [--curves STEM] [--json FILE]
 
 A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
 drawn with that K and L (training draws its layouts from other keys; the
@@ -199,6 +199,22 @@ def speed(antennas: list[str], samples: int, weights_dir: Path | None) -> None:
                 print(f"| {antenna} | {k} | {mode} | {n} | {1e3 * planned.policy_s / n:.2f} ms |", flush=True)
 
 
+def curves(stem: Path) -> None:
+    """The shipped weights' training curves (their metrics files in the package) as ``stem``.png and .pdf."""
+    from importlib import resources
+
+    from mauav.reports.plots import plot_generalist_curves
+    from mauav.runs.generalist import read_metrics_csv
+
+    folder = Path(str(resources.files("mauav") / "weights"))
+    rows = {
+        label: read_metrics_csv(folder / f"generalist-{name}-metrics.csv")
+        for name, label in (("ma", "MA"), ("fpa", "FPA"))
+    }
+    for path in plot_generalist_curves(rows, stem):
+        print(path)
+
+
 def parse_cells(text: str) -> list[tuple[int, float]]:
     if text == "default":
         return DEFAULT_CELLS
@@ -227,8 +243,18 @@ def main() -> None:
     parser.add_argument(
         "--speed", action="store_true", help="only the wall time per mission (batches of 1,000 and 100)"
     )
+    parser.add_argument(
+        "--curves",
+        type=Path,
+        default=None,
+        metavar="STEM",
+        help="only draw the shipped weights' training curves as STEM.png and STEM.pdf",
+    )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
+    if args.curves:
+        curves(args.curves)
+        return
     antennas = args.antennas.split(",")
     if args.speed:
         import mauav.env

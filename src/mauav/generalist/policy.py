@@ -59,7 +59,7 @@ SYMMETRIES = 8
 
 @dataclasses.dataclass(frozen=True)
 class GeneralistConfig:
-    """Hyperparameters of the generalist (``mauav train --setup generalist --set generalist.NAME=V``)."""
+    """Hyperparameters of the generalist (``mauav train-generalist --set generalist.NAME=V``)."""
 
     iterations: int = 20_000
     """Gradient steps."""
@@ -233,12 +233,17 @@ def hover_point(
     return centre + share * radius * (w[0] * e1 + w[1] * e2)
 
 
+def start_pointing(theta: jax.Array, phi: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """The MA's initial (theta, phi) [rad] towards a BD at elevation ``theta`` and pointing azimuth ``phi``
+    (NaN for a BD directly below: then straight down, theta = pi / 2, phi = 0)."""
+    below = jnp.isnan(phi)
+    return jnp.where(below, 0.5 * jnp.pi, theta), jnp.where(below, 0.0, phi)
+
+
 def pointing_at(hover: jax.Array, bd: jax.Array, altitude: jax.Array) -> tuple[jax.Array, jax.Array]:
     """The MA's initial (theta, phi) [rad] pointed at ``bd`` from ``hover`` (straight down if it is below)."""
     d = horizontal_distance_m(hover, bd)
-    phi = pointing_azimuth_rad(d, azimuth_rad(hover, bd))
-    below = jnp.isnan(phi)
-    return jnp.where(below, 0.5 * jnp.pi, elevation_rad(d, altitude)), jnp.where(below, 0.0, phi)
+    return start_pointing(elevation_rad(d, altitude), pointing_azimuth_rad(d, azimuth_rad(hover, bd)))
 
 
 def _gaussian_log_prob(z: jax.Array, mean: jax.Array, log_std: jax.Array) -> jax.Array:
@@ -256,8 +261,7 @@ class Generalist:
         self.radius_share = float(radius_share)
 
     def _identity(self) -> tuple:
-        env = self.env
-        return (self.net_config, env.num_bds, env.antenna, env.observe_idle, self.radius_share)
+        return (self.net_config, self.env, self.radius_share)
 
     def __eq__(self, other: object) -> bool:  # equal models share compiled functions (a static jit argument)
         return isinstance(other, Generalist) and self._identity() == other._identity()

@@ -129,6 +129,25 @@ def bd_radii_m(
     return radii, contiguous
 
 
+def readable_radii_m(
+    config: Config, antenna: str | AntennaModel, xi_db: np.ndarray | None, num_bds: int
+) -> tuple[np.ndarray, bool]:
+    """:func:`bd_radii_m`, refusing (one-line ValueError) a configuration where some BD is never readable."""
+    radii, contiguous = bd_radii_m(config, antenna, xi_db, num_bds)
+    label = get_antenna(antenna).label
+    if np.isnan(radii).all():
+        raise ValueError(
+            f"the {label} can read no BD at all under this configuration (see mauav link-budget)"
+        )
+    if np.isnan(radii).any():
+        i = int(np.flatnonzero(np.isnan(radii))[0])
+        raise ValueError(
+            f"the {label} cannot read BD {i} (its xi_db = {xi_db[i]:g} dB) from anywhere under "
+            "this configuration (see mauav link-budget --layout)"
+        )
+    return radii, contiguous
+
+
 def link_budget(config: Config, antenna: str | AntennaModel) -> LinkBudget:
     """The link budget of ``antenna`` (a registered name or a model) under ``config``."""
     model = get_antenna(antenna)

@@ -44,7 +44,7 @@ from mauav.env import DataCollectionEnv, Layout, make_env
 from mauav.env.plan import plan_to_actions
 from mauav.env.rollout import rollout_actions
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
-from mauav.physics.link import bd_radii_m
+from mauav.physics.link import readable_radii_m
 from mauav.planners.cover import cover_hover_points
 from mauav.planners.mission import MissionModel, start_turn_times
 from mauav.planners.readability import readable_matrix
@@ -171,17 +171,7 @@ def plan_mission(
     start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
     antenna = get_antenna(antenna)
     xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
-    radii, contiguous = bd_radii_m(config, antenna, xi_db, sc.num_bds)
-    if np.isnan(radii).all():
-        raise ValueError(
-            f"the {antenna.label} can read no BD at all under this configuration (see mauav link-budget)"
-        )
-    if np.isnan(radii).any():
-        i = int(np.flatnonzero(np.isnan(radii))[0])
-        raise ValueError(
-            f"the {antenna.label} cannot read BD {i} (its xi_db = {xi_db[i]:g} dB) from anywhere under "
-            "this configuration (see mauav link-budget --layout)"
-        )
+    radii, contiguous = readable_radii_m(config, antenna, xi_db, sc.num_bds)
     radius = float(radii.min())
     limit = options.resolved_time_limit(sc.num_bds)
     env, params = make_env(config, antenna, layout)

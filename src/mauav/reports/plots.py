@@ -100,12 +100,10 @@ def plot_trajectories(
     return save_figure(fig, path_stem, note)
 
 
-def plot_generalist_curves(
-    curves: dict[str, list[dict]], path_stem: Path, planner_s: dict[str, float] | None = None
-) -> list[Path]:
+def plot_generalist_curves(curves: dict[str, list[dict]], path_stem: Path) -> list[Path]:
     """Generalist training curves (``metrics.csv`` rows of ``mauav train-generalist``), one panel per antenna:
     the greedy mission time on the validation layouts and the training batches' mean, against hours of
-    training; ``planner_s`` draws the planner's mean on the same validation layouts, where known."""
+    training."""
     fig, axes = plt.subplots(1, len(curves), figsize=(5.2 * len(curves), 3.6), squeeze=False)
     for ax, (name, rows) in zip(axes[0], curves.items(), strict=True):
         hours = np.array([r["wall_s"] for r in rows]) / 3600.0
@@ -118,8 +116,6 @@ def plot_generalist_curves(
             alpha=0.6,
             label="training batches, sampled (K 10-50, L 100-300 m)",
         )
-        if planner_s and name in planner_s:
-            ax.axhline(planner_s[name], color="k", ls="--", lw=1, label="planner on the validation layouts")
         steps = rows[-1]["iteration"] if rows else 0
         ax.set_title(f"{name}: {steps} gradient steps")
         ax.set_xlabel("training time [h] (one core)")

@@ -68,10 +68,6 @@ class WeightsError(ValueError):
     """A weights file is missing, corrupt, or of another antenna or network (one-line message)."""
 
 
-def generalist_fields() -> tuple[str, ...]:
-    return tuple(f.name for f in dataclasses.fields(GeneralistConfig))
-
-
 def _radius(config: Config, antenna: str) -> float:
     radii, contiguous = bd_radii_m(config, antenna, None, 1)
     if not contiguous or np.isnan(radii[0]):
@@ -222,11 +218,11 @@ class GeneralistRun:
                         bar.bar.set_postfix_str(f"validation greedy {val:.2f} s")
                 if bar.bar is not None:
                     bar.bar.update(1)
-                if time.perf_counter() - last_save > self.gcfg.checkpoint_every_s or stop_requested():
+                if stop_requested():
+                    break  # saved below
+                if time.perf_counter() - last_save > self.gcfg.checkpoint_every_s:
                     self._save(state, rows)
                     last_save = time.perf_counter()
-                if stop_requested():
-                    break
         finally:
             bar.close()
         self._save(state, rows)
@@ -240,12 +236,7 @@ class GeneralistRun:
         write_metrics_csv(self.out / METRICS, rows)
         save_checkpoint(self.out / CHECKPOINT, state, self._meta(state))
         export_weights(
-            self.out / WEIGHTS,
-            state.variables,
-            self.antenna,
-            self.gcfg,
-            int(state.iteration),
-            read_metrics_csv(self.out / METRICS),
+            self.out / WEIGHTS, state.variables, self.antenna, self.gcfg, int(state.iteration), rows
         )
 
     def _load_for_resume(self) -> tuple[TrainState, list[dict]]:
@@ -254,16 +245,12 @@ class GeneralistRun:
             raise CheckpointError(
                 f"no checkpoint in {str(self.out)!r} to resume (run without --resume first)"
             )
-        want = self.spec()
+        want = json.loads(json.dumps(self.spec()))  # as saved: tuples become lists
 
         def check(meta: dict[str, Any]) -> None:
             got = meta.get("spec")
-            if got != json.loads(json.dumps(want)):
-                differ = sorted(
-                    k
-                    for k in want
-                    if not isinstance(got, dict) or got.get(k) != json.loads(json.dumps(want[k]))
-                )
+            if got != want:
+                differ = sorted(k for k in want if not isinstance(got, dict) or got.get(k) != want[k])
                 raise CheckpointError(
                     f"checkpoint {str(path)!r} belongs to another run (it differs in: {', '.join(differ) or 'kind'})"
                 )
@@ -305,7 +292,7 @@ def export_weights(
         "radius_share": gcfg.radius_share,
         "generalist": dataclasses.asdict(gcfg),
         "iteration": iteration,
-        "curve": curve[-1:] if curve else [],
+        "curve": curve[-1:],  # the last evaluation row
     }
     save_checkpoint(path, variables, meta)
 

@@ -31,10 +31,11 @@ from mauav.generalist.policy import (
     instance_from_layout,
     plan_batch,
     pointing_at,
+    start_pointing,
     start_state,
 )
 from mauav.physics.antennas import get_antenna
-from mauav.physics.link import bd_radii_m
+from mauav.physics.link import readable_radii_m
 from mauav.planners.cetsp import place_visits
 from mauav.planners.mission import start_turn_times
 from mauav.planners.planner import PlanResult
@@ -93,14 +94,10 @@ def _model(weights: Weights, config: Config, k_pad: int) -> tuple[Generalist, En
 
 def _radii(config: Config, antenna: str, layout: Layout) -> np.ndarray:
     xi = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
-    radii, contiguous = bd_radii_m(config, antenna, xi, layout.num_bds)
-    label = get_antenna(antenna).label
+    radii, contiguous = readable_radii_m(config, antenna, xi, layout.num_bds)
     if not contiguous:
-        raise ValueError(f"the policy needs a readable disc around each BD; the {label} has none here")
-    if np.isnan(radii).any():
-        i = int(np.flatnonzero(np.isnan(radii))[0])
         raise ValueError(
-            f"the {label} cannot read BD {i} from anywhere under this configuration (see mauav link-budget)"
+            f"the policy needs a readable disc around each BD; the {get_antenna(antenna).label} has none here"
         )
     return radii
 
@@ -143,7 +140,8 @@ def plan_layouts(
     def policy():
         greedy, best = plan_batch(model, w.variables, batch, key, params, samples)
         if model.env.antenna.steerable:
-            greedy, best = _repointed(model, batch, greedy, params), _repointed(model, batch, best, params)
+            greedy = _repointed(model, batch, greedy, params)
+            best = greedy if samples == 0 else _repointed(model, batch, best, params)  # greedy only: the same
         return jax.block_until_ready((greedy, best))
 
     def post(best):
@@ -216,9 +214,7 @@ def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: Env
             served = env.link_state(state, point, params)[0]
             theta, phi, t = start_turn_times(point, served, inst.bd_xy_m, cfg, env.antenna)
             best = jnp.argmin(t)
-            below = jnp.isnan(phi[best])
-            theta0 = jnp.where(below, 0.5 * jnp.pi, theta[best])
-            phi0 = jnp.where(below, 0.0, phi[best])
+            theta0, phi0 = start_pointing(theta[best], phi[best])
             _, new_state, _, _, _ = env.step_physical(
                 state, move_to(state.uav_xy_m, point, theta0, phi0, cfg), params
             )
@@ -245,9 +241,8 @@ def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: 
 
     def one(inst: Instance, order: jax.Array) -> Rollout:
         used = inst.real[order]  # padding ranks last
-        j = order
-        centres = inst.bd_xy_m[j]
-        radius = jnp.where(used, share * inst.radius_m[j], 0.0)
+        centres = inst.bd_xy_m[order]
+        radius = jnp.where(used, share * inst.radius_m[order], 0.0)
         q, _ = place_visits(
             centres[None],
             inst.start_xy_m,
@@ -275,7 +270,7 @@ def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: 
             )
             return new_state, record
 
-        final, (chosen, hover, pointing) = jax.lax.scan(step, state, (j, q, used))
+        final, (chosen, hover, pointing) = jax.lax.scan(step, state, (order, q, used))
         return Rollout(
             final.mission_time_s, jnp.all(final.read), jnp.zeros(()), chosen, hover, pointing, order
         )
