@@ -75,6 +75,21 @@ def test_guided_sac_imitates_the_plan_and_reads_every_bd():
         assert summary.all_read and summary.steps == 2, seed
 
 
+def test_cloning_alone_without_rl_loss_or_prior_transitions_still_copies_the_plan():
+    env, params, prior = hand_prior("ma")
+    config = SACConfig(
+        total_steps=3000, num_envs=2, learning_starts=200, batch_size=64, buffer_size=3000,
+        hidden=(32, 32), prior_data="planner", bc_weight=100.0, prior_fraction=0.0, actor_rl_weight=0.0,
+    )  # fmt: skip
+    trainer = make_train(config, env, params, log_interval_steps=1000, prior=prior)
+    state, _ = jax.jit(trainer.train)(jax.random.PRNGKey(0))
+    action = trainer.act(state.actor_params, prior.transitions.obs, None)
+    # within 3 m of the planned hover points (less precise than with the prior transitions in the batch)
+    assert float(jnp.max(jnp.abs(action[:, :2] - prior.transitions.action[:, :2]))) < 3e-2
+    summary = LearnedPolicy("bc", trainer.act, state.actor_params).rollout(env, params, jax.random.PRNGKey(0))[1]
+    assert summary.all_read and summary.steps == 2
+
+
 def test_prior_data_options_are_checked():
     env, params, prior = hand_prior("ma")
     with pytest.raises(ConfigError, match="needs the prior transitions"):
@@ -89,6 +104,10 @@ def test_prior_data_options_are_checked():
         SACConfig(prior_data="expert")
     with pytest.raises(ConfigError, match=r"sac\.critic_layer_norm = 1 is invalid"):
         SACConfig(critic_layer_norm=1)
+    with pytest.raises(ConfigError, match=r"sac\.actor_rl_weight = 0 leaves the actor nothing to learn"):
+        SACConfig(actor_rl_weight=0.0)
+    with pytest.raises(ConfigError, match=r"sac\.actor_rl_weight = 0 leaves"):
+        SACConfig(actor_rl_weight=0.0, prior_data="planner")  # and no cloning
 
 
 GUIDED = [
@@ -106,6 +125,10 @@ def test_a_run_keeps_its_prior_data_and_refuses_a_corrupt_one(tmp_path):
     assert result.exit_code == 0, result.output
     prior = json.loads((out / "prior.json").read_text())
     assert prior["source"] == "planner" and prior["all_read"] and len(prior["reward"]) >= 1
+    # the teacher itself, flown: its mission is what the learner's return copies
+    assert prior["teacher"]["all_read"] and prior["teacher"]["episode_return"] == pytest.approx(
+        prior["episode_return"], rel=1e-5
+    )
     before = (out / "prior.json").read_bytes()
     result = train("--steps", "800", "--resume")
     assert result.exit_code == 0, result.output

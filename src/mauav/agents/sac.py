@@ -89,7 +89,8 @@ class SACConfig:
     prior_data: str = "none"
     """'none', or 'planner': the planner's mission on the training layout as fixed prior transitions."""
     prior_fraction: float = 0.5
-    """Share of each batch drawn from the prior data (RLPD's symmetric sampling: 0.5)."""
+    """Share of each batch drawn from the prior data (RLPD's symmetric sampling: 0.5); 0: none, so the
+    prior data serve only as the guide of ``bc_weight`` (cloning without the transitions)."""
     prior_margin_m: float = 0.5
     """The prior mission's visit points stay this far [m] inside the readable discs, so that a policy
     within this of them still reads every BD."""
@@ -102,6 +103,9 @@ class SACConfig:
     bc_weight: float = 0.0
     """Weight of the behaviour-cloning term E_s[|tanh(mu(s)) - a_guide(s)|^2] in the actor loss, a_guide the
     prior data's guide (the planner's plan continued from s), over every sampled state s."""
+    actor_rl_weight: float = 1.0
+    """Weight of SAC's own actor loss E[alpha log pi - min Q] (eq. (22)); 0 with ``bc_weight`` > 0: the actor
+    only clones the guide (behaviour cloning alone, an ablation; the critics still learn, unused)."""
 
     _OPTIONAL: ClassVar[tuple[str, ...]] = ("target_entropy",)
 
@@ -128,13 +132,19 @@ class SACConfig:
                 "reward_scale": number(0, 1e3, low_open=True),
                 "critic_layer_norm": choice(False, True),
                 "prior_data": choice("none", "planner"),
-                "prior_fraction": number(0, 1, low_open=True),
+                "prior_fraction": number(0, 1),
                 "prior_margin_m": number(0, 100),
                 "bc_weight": number(0, 1e6),
                 "final_lr_fraction": number(0, 1),
                 "prior_robust_m": number(0, 10),
+                "actor_rl_weight": number(0, 1e3),
             },
         )
+        if self.actor_rl_weight == 0 and not (self.prior_data != "none" and self.bc_weight > 0):
+            raise ConfigError(
+                "sac.actor_rl_weight = 0 leaves the actor nothing to learn: allowed only with "
+                "sac.prior_data = 'planner' and sac.bc_weight > 0 (behaviour cloning alone)"
+            )
         if self.total_steps % self.num_envs:
             raise ConfigError(
                 f"sac.total_steps = {self.total_steps} is invalid: allowed is a multiple of num_envs = {self.num_envs}"
@@ -210,7 +220,11 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
     guide = prior.guide if use_prior else None
     if use_prior:
         scaled_prior = prior.transitions.replace(reward=prior.transitions.reward * config.reward_scale)
-        prior_batch = min(config.batch_size - 1, max(1, round(config.prior_fraction * config.batch_size)))
+        prior_batch = (
+            0
+            if config.prior_fraction == 0  # the guide alone, no prior transitions in the batch
+            else min(config.batch_size - 1, max(1, round(config.prior_fraction * config.batch_size)))
+        )
     actor = GaussianActor(config.hidden, act_dim)
     critic = TwinCritic(config.hidden, config.critic_layer_norm)
     actor_tx = optax.adam(config.learning_rate(config.actor_lr))
@@ -247,7 +261,7 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
 
     def sample(ts: SACState, replay: Replay, size: jax.Array, key: jax.Array):
         """A batch: all online, or ``prior_batch`` prior transitions first, then online ones."""
-        if not use_prior:
+        if not use_prior or prior_batch == 0:
             return replay_sample(replay, size, key, config.batch_size)
         k_prior, k_online = jax.random.split(key)
         prior = replay_sample(ts.prior, ts.prior.capacity, k_prior, prior_batch)
@@ -279,7 +293,7 @@ def make_sac(config: SACConfig, env, env_params, prior: PriorData | None = None)
             mean, log_std = actor.apply(params, obs)
             a, logp = squashed_sample(mean, log_std, k_pi)
             q = jnp.min(critic.apply(critic_params, obs, a), axis=0)
-            loss = jnp.mean(alpha * logp - q)
+            loss = config.actor_rl_weight * jnp.mean(alpha * logp - q)
             if guide is not None and config.bc_weight > 0:  # behaviour cloning toward the guide
                 target, defined = guide(obs)
                 error = jnp.sum((jnp.tanh(mean) - jax.lax.stop_gradient(target)) ** 2, axis=-1)

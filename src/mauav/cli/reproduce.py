@@ -14,12 +14,12 @@ from mauav.cli.common import (
     quiet_option,
     setup_option,
 )
-from mauav.experiments.paper import EXPERIMENTS
+from mauav.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS
 
 
 @click.command("reproduce")
 @config_options()
-@click.argument("experiments", nargs=-1, type=click.Choice(EXPERIMENTS))
+@click.argument("experiments", nargs=-1, type=click.Choice(EXPERIMENTS + EXTRA_EXPERIMENTS))
 @click.option(
     "--quick", "budget", flag_value="quick", help="Small budgets, 2 seeds (under 15 minutes on 2 cores)."
 )
@@ -52,7 +52,9 @@ def reproduce_command(
     out: str,
     quiet: bool,
 ) -> None:
-    """Run the paper's experiments (all by default) as independent jobs and write REPORT.md.
+    """Run the paper's experiments (all but the ablation by default) as independent jobs and write REPORT.md.
+
+    ``ablation`` (only when named) trains SAC in each part of the guided setup; --setup does not apply to it.
 
     Finished jobs are skipped on rerun; a failed job is reported and does not stop the others.
     """

@@ -6,9 +6,10 @@ deterministically, runs the planner (MA and FPA), the nearest-neighbour
 baseline, the lower bound and the shipped generalist policy (MA and FPA;
 ``runs/generalist_plan.py``), and writes ``results.json``, ``REPORT.md`` and a
 trajectory figure into the run directory. It is a small experiment: the same
-:class:`~mauav.runs.jobs.Job` s as ``mauav reproduce`` run one after
-another in this process, under ``jobs/<key>/``; running the same command
-again resumes whatever was interrupted and skips what is done.
+:class:`~mauav.runs.jobs.Job` s as ``mauav reproduce``, under ``jobs/<key>/``,
+on the local engine (one single-threaded process pinned to each core, in the
+table's order); running the same command again resumes whatever was
+interrupted and skips what is done.
 """
 
 import dataclasses
@@ -24,7 +25,7 @@ from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
 from mauav.reports.figures import PAPER_FIG5
 from mauav.reports.missions import load_missions
 from mauav.reports.plots import plot_trajectories
-from mauav.runs.jobs import Job, best_evaluation, job_dir, load_result, run_job
+from mauav.runs.jobs import Job, best_evaluation, job_dir, load_result, run_local
 from mauav.runs.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 
 
@@ -71,19 +72,44 @@ def run_main_job(
         return _run_main_job(Path(out_dir), config, layout_seed, sac_steps, seeds, progress, echo)
 
 
+def _run_jobs(out: Path, jobs: list[Job], progress: bool, echo) -> None:
+    """Run the jobs without a result, one per core; the first failure stops the main job."""
+    todo = [job for job in jobs if load_result(out, job) is None]
+    for job in jobs:
+        echo(f"{'reusing' if job not in todo else 'queued'} {job.method.label} -> {job_dir(out, job)}")
+    if not todo:
+        return
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(todo), unit="job", desc="main job")
+    failed = []
+
+    def done(job: Job, outcome: dict[str, Any]) -> None:
+        if not outcome["ok"]:
+            failed.append(f"{job.method.label} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})")
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(f"done: {job.method.label}")
+
+    try:
+        run_local(todo, out, on_done=done)
+    finally:
+        if bar is not None:
+            bar.close()
+    if failed:
+        raise RuntimeError("; ".join(failed))
+
+
 def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) -> dict[str, Any]:
     jobs = main_jobs(config, layout_seed, sac_steps, seeds)
+    _run_jobs(out, jobs, progress, echo)
     methods: dict[str, dict[str, Any]] = {}
     trajectories: dict[str, dict] = {}
     bounds: dict[str, dict[str, Any]] = {}
     for job in jobs:
         name = job.method.label
-        done = load_result(out, job) is not None
-        verb = "reusing" if done else ("training" if job.kind == "learn" else "planning")
-        echo(f"{verb} {name} -> {job_dir(out, job)}")
-        outcome = run_job(dataclasses.asdict(job), str(out), progress=progress)
-        if not outcome["ok"]:
-            raise RuntimeError(f"{name} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})")
         result = load_result(out, job)
         evaluations = result["evaluations"]
         best = best_evaluation(evaluations)

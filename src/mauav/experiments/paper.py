@@ -7,6 +7,7 @@
 | vs-l | Fig. 4 | K = 20, L in {100, 150, 200, 250, 300}: every method |
 | trajectories | Fig. 5 | K = 20, L = 200: every method (shares the curves' runs) |
 | headline | text | every method on the Fig. 5 layout and on held-out layouts |
+| ablation | (ours) | SAC in ``guided`` taken apart, MA and FPA, on 3 layouts (never in the default list) |
 
 Methods: SAC and AC with the MA and the FPA (learned, several seeds vmapped
 per job), and the planner with the MA and the FPA.
@@ -21,6 +22,14 @@ from mauav.runs.jobs import Job
 from mauav.runs.setups import SETUP_PAPER, apply_setup, get_setup
 
 EXPERIMENTS = ("curves", "vs-k", "vs-l", "trajectories", "headline")
+"""What ``mauav reproduce`` runs when no experiment is named."""
+EXTRA_EXPERIMENTS = ("ablation",)
+"""Run only when named: they span several learning setups."""
+ABLATION_SETUPS = ("paper", "guided-rl", "guided-bc", "guided-prior", "guided")
+"""The ablation's learners, from no help to the whole ``guided`` setup (``runs/setups.py``)."""
+ABLATION_LAYOUTS = (0, 100, 101)
+"""The Fig. 5 layout (used to choose ``guided``'s settings) and two held-out layouts never used for a choice
+(the headline's first three, so the two share jobs)."""
 K_VALUES = (10, 15, 20, 25, 30)
 L_VALUES = (100.0, 150.0, 200.0, 250.0, 300.0)
 LEARNED = (("sac", "ma"), ("sac", "fpa"), ("ac", "ma"), ("ac", "fpa"))
@@ -62,34 +71,46 @@ def _agent(algo: str, budget: Budget, setup_values: dict[str, Any] | None = None
     return algorithm.config_dict(algorithm.make_config(values))
 
 
+def learn_job(algo: str, antenna: str, scenario: dict[str, Any], layout_seed: int, budget: Budget, setup: str) -> Job:
+    """One learner (``algo`` with ``antenna``) in the learning ``setup`` on one scenario and layout."""
+    sections = tuple(dict.fromkeys(a for a, _ in LEARNED))  # every algorithm's --set section
+    learn_config, setup_agents = apply_setup(get_setup(setup), Config.from_dict(scenario), sections)
+    agent = _agent(algo, budget, setup_agents[algo])
+    # about 20 log windows, each a whole number of the algorithm's iterations (the run refuses others)
+    per_iter = get_algorithm(algo).make_config(agent).steps_per_iteration
+    log = max(1_000, budget.steps[algo] // 20) // per_iter * per_iter or per_iter
+    return Job(
+        kind="learn",
+        antenna=antenna,
+        scenario=learn_config.to_dict(),
+        layout_seed=layout_seed,
+        algo=algo,
+        agent=agent,
+        seeds=budget.seeds,
+        log_interval_steps=log,
+        setup=setup,
+    )
+
+
 def method_jobs(
     scenario: dict[str, Any], layout_seed: int, budget: Budget, setup: str = SETUP_PAPER
 ) -> list[Job]:
     """Every method on one scenario and layout; the learners in the learning ``setup``."""
-    learn_config, setup_agents = apply_setup(
-        get_setup(setup), Config.from_dict(scenario), tuple(a for a, _ in LEARNED)
-    )
-    jobs = []
-    for algo, antenna in LEARNED:
-        agent = _agent(algo, budget, setup_agents[algo])
-        # about 20 log windows, each a whole number of the algorithm's iterations (the run refuses others)
-        per_iter = get_algorithm(algo).make_config(agent).steps_per_iteration
-        log = max(1_000, budget.steps[algo] // 20) // per_iter * per_iter or per_iter
-        jobs.append(
-            Job(
-                kind="learn",
-                antenna=antenna,
-                scenario=learn_config.to_dict(),
-                layout_seed=layout_seed,
-                algo=algo,
-                agent=agent,
-                seeds=budget.seeds,
-                log_interval_steps=log,
-                setup=setup,
-            )
-        )
+    jobs = [learn_job(algo, antenna, scenario, layout_seed, budget, setup) for algo, antenna in LEARNED]
     jobs += [Job(kind="plan", antenna=a, scenario=scenario, layout_seed=layout_seed) for a in PLANNED]
     return jobs
+
+
+def ablation_jobs(budget: Budget, base: Config | None = None) -> dict[str, list[Job]]:
+    """SAC in each of :data:`ABLATION_SETUPS` with the MA and the FPA, and the planner, by layout."""
+    scenario = _scenario(base=base)
+    return {
+        f"layout={seed}": [
+            *(learn_job("sac", a, scenario, seed, budget, setup) for setup in ABLATION_SETUPS for a in PLANNED),
+            *(Job(kind="plan", antenna=a, scenario=scenario, layout_seed=seed) for a in PLANNED),
+        ]
+        for seed in ABLATION_LAYOUTS
+    }
 
 
 def experiment_jobs(
@@ -106,7 +127,9 @@ def experiment_jobs(
     if name == "headline":
         seeds = [FIG5_LAYOUT, *range(100, 100 + budget.held_out_layouts)]
         return {f"layout={s}": point(_scenario(base=base), s) for s in seeds}
-    raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS)}")
+    if name == "ablation":
+        return ablation_jobs(budget, base)
+    raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS + EXTRA_EXPERIMENTS)}")
 
 
 def budget_for(name: str, seeds: int | None = None) -> Budget:

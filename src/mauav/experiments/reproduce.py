@@ -8,7 +8,7 @@ from typing import Any
 
 from mauav import __version__
 from mauav.config import Config, ConfigError
-from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
+from mauav.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
 from mauav.fileio import directory_lock, write_json_atomic
 from mauav.reports.figures import draw_all
 from mauav.runs.jobs import pending_jobs, run_local, run_ray
@@ -42,8 +42,9 @@ def _reproduce(
 ) -> dict[str, Any]:
     names = list(experiments) or list(EXPERIMENTS)
     for name in names:
-        if name not in EXPERIMENTS:
-            raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS)}")
+        if name not in EXPERIMENTS + EXTRA_EXPERIMENTS:
+            allowed = ", ".join(EXPERIMENTS + EXTRA_EXPERIMENTS)
+            raise ConfigError(f"unknown experiment {name!r}; allowed: {allowed}")
     if engine not in ("local", "ray"):
         raise ConfigError(f"--engine {engine!r} is invalid: allowed is local or ray")
     budget = budget_for(budget_name, seeds)

@@ -17,6 +17,7 @@ import numpy as np
 from mauav.agents.registry import get_algorithm
 from mauav.config import ConfigError
 from mauav.fileio import read_document, write_json_atomic, write_text_atomic
+from mauav.reports.ablation import ablation_table
 from mauav.reports.plots import plot_trajectories, save_figure
 from mauav.reports.stats import summarize
 from mauav.runs.jobs import PLANNERS, Job, best_evaluation, load_result, missing_jobs, partial_note
@@ -326,8 +327,14 @@ def draw_all(root: str | Path) -> Path:
             raise ConfigError(f"{str(manifest_path)!r} is corrupt: no {key!r} (rerun mauav reproduce)")
     figdir = root / "figures"
     figdir.mkdir(exist_ok=True)
+    paper_experiments = [e for e in manifest["experiments"] if e != "ablation"]
+    statement = (
+        setup_statement(manifest.get("setup"))
+        if paper_experiments
+        else "**The ablation only**: each learner's label names the learning setup it trained in."
+    )
     sections = [
-        f"# Reproduction report\n\n{setup_statement(manifest.get('setup'))}\n\n"
+        f"# Reproduction report\n\n{statement}\n\n"
         f"mauav {manifest['mauav_version']}, budget `{manifest['budget']['name']}` "
         f"({', '.join(f'{a.upper()} {n} steps' for a, n in manifest['budget']['steps'].items())}, "
         f"{manifest['budget']['seeds']} seeds per point, {manifest['budget']['held_out_layouts']} held-out "
@@ -362,6 +369,18 @@ def draw_all(root: str | Path) -> Path:
     if table:
         summary["headline"] = data
         sections.append(f"## Headline table\n\n{table}\n")
+    table, data = ablation_table(manifest, root)
+    if table:
+        summary["ablation"] = data
+        sections.append(
+            "## Ablation: what each part of the guided setup contributes\n\n"
+            "SAC with the same budget in each setup, on the Fig. 5 layout and two held-out layouts. "
+            "*paper setup*: the paper's MDP, no help. *guided MDP, no teacher*: guided's MDP (target "
+            "actions, idle count) and SAC settings, no planner. *cloning the planner, no RL loss*: the actor "
+            "learns only to copy the planner's robust plan from the states it visits. *planner's mission "
+            "as prior data, no cloning*: that mission is half of every batch (RLPD). *planner-guided*: "
+            "both, the default. *the teacher alone*: the robust mission itself, flown.\n\n" + table + "\n"
+        )
     failures = manifest.get("failures", [])
     if failures:
         sections.append(

@@ -151,6 +151,7 @@ def run_job(job_dict: dict[str, Any], root: str, progress: bool = False) -> dict
 
 def _learn(job: Job, out: Path, progress: bool = False) -> dict[str, Any]:
     from mauav.runs.metrics import read_metrics
+    from mauav.runs.prior_data import teacher_summary
     from mauav.runs.spec import RunSpec
     from mauav.runs.training import evaluate_run, train_or_resume
 
@@ -167,9 +168,11 @@ def _learn(job: Job, out: Path, progress: bool = False) -> dict[str, Any]:
     run = out / "run"
     summary = train_or_resume(spec, run, progress=progress)
     evaluations = evaluate_run(run)
+    teacher = teacher_summary(run)
     return {
         "metrics": read_metrics(run),
         "wall_s": summary["wall_s"],
+        **({"teacher": teacher} if teacher is not None else {}),
         "evaluations": [s.to_dict() for _, s in evaluations],
         "trajectories": [t.to_dict() for t, _ in evaluations],
     }

@@ -18,6 +18,7 @@ import numpy as np
 from mauav.config import ConfigError
 from mauav.env import DataCollectionEnv, EnvParams
 from mauav.env.plan import plan_to_actions, plan_transitions
+from mauav.env.rollout import rollout_actions
 from mauav.fileio import read_document, write_json_atomic
 from mauav.physics.link import coverage_radius_m
 from mauav.planners.guide import make_plan_guide, plan_guide_data
@@ -58,8 +59,10 @@ def planner_transitions(
     plan = plan_mission(config, params.layout, env.antenna, PlannerOptions(limit, margin_m=margin))
     actions = robust_actions(env, params, plan_to_actions(env, params, plan.steps()), robust_m)
     data = plan_transitions(env, params, actions)
+    _, teacher = rollout_actions(env, params, actions)
     return {
         "guide": plan_guide_data(env, params, actions),
+        "teacher": teacher.to_dict(),  # the robust mission itself, flown: what the learner copies
         "source": "planner",
         "margin_m": margin,
         "robust_m": robust_m,
@@ -67,6 +70,16 @@ def planner_transitions(
         "episode_return": float(np.sum(data["reward"])),
         **{name: data[name].tolist() for name in FIELDS},
     }
+
+
+def teacher_summary(out: Path) -> dict[str, Any] | None:
+    """The mission of the teacher (the robust plan) a run in ``out`` learned from, or None (no prior data,
+    or a prior file written before mauav 0.5.0)."""
+    path = Path(out) / PRIOR_FILE
+    if not path.is_file():
+        return None
+    doc = read_document(path, "prior data file", PriorDataError)
+    return doc.get("teacher") if isinstance(doc, dict) else None
 
 
 def load_or_make_prior(

@@ -15,6 +15,8 @@
   the learning rates fall to a tenth by the end (``sac.final_lr_fraction``), so
   that the copy is precise and a small slip costs nothing. AC stays a plain
   advantage actor-critic.
+- ``guided-rl``, ``guided-prior``, ``guided-bc``: ``guided`` taken apart for the
+  ablation (no teacher; prior data without cloning; cloning alone, no RL loss).
 
 docs/study.md has the measurements that chose them.
 """
@@ -43,24 +45,47 @@ class Setup:
         return (*self.overrides, *overrides)
 
 
+GUIDED_MDP = (
+    "mdp.action=target",
+    "mdp.observe_idle=true",
+    "sac.critic_layer_norm=true",
+    "sac.target_entropy_scale=3",
+    "sac.final_lr_fraction=0.1",
+    "sac.total_steps=100000",
+)
+"""``guided``'s MDP and SAC settings without the teacher (what ``guided-rl`` is)."""
+TEACHER = ("sac.prior_data=planner", "sac.prior_margin_m=0", "sac.prior_robust_m=0.75")
+"""The teacher: the planner's robust mission on the training layout (the prior data and the guide)."""
+
 SETUPS: dict[str, Setup] = {
     "paper": Setup("paper", "paper setup", "the paper's MDP (polar moves) and plain SAC/AC"),
     "guided": Setup(
         "guided",
         "planner-guided",
         "target hover-point actions; SAC learns from the planner's robust mission (prior data, guide, LayerNorm)",
-        (
-            "mdp.action=target",
-            "mdp.observe_idle=true",
-            "sac.prior_data=planner",
-            "sac.bc_weight=1000",
-            "sac.critic_layer_norm=true",
-            "sac.target_entropy_scale=3",
-            "sac.prior_margin_m=0",
-            "sac.prior_robust_m=0.75",
-            "sac.final_lr_fraction=0.1",
-            "sac.total_steps=100000",
-        ),
+        (*GUIDED_MDP, *TEACHER, "sac.bc_weight=1000"),
+        label_without_teacher="guided MDP, no teacher",
+    ),
+    # the ablation's parts of ``guided`` (docs/agents.md "Ablation"): each label says what the learner got
+    "guided-rl": Setup(
+        "guided-rl",
+        "guided MDP, no teacher",
+        "guided's MDP and SAC settings (target actions, idle count, LayerNorm, entropy, falling rates), no teacher",
+        GUIDED_MDP,
+    ),
+    "guided-prior": Setup(
+        "guided-prior",
+        "planner's mission as prior data, no cloning",
+        "guided without behaviour cloning: the planner's robust mission is half of every batch (RLPD)",
+        (*GUIDED_MDP, *TEACHER, "sac.bc_weight=0"),
+        label_without_teacher="guided MDP, no teacher",
+    ),
+    "guided-bc": Setup(
+        "guided-bc",
+        "cloning the planner, no RL loss",
+        "guided's actor trained by behaviour cloning toward the planner's robust plan alone: no RL actor "
+        "loss, no prior transitions in the batch",
+        (*GUIDED_MDP, *TEACHER, "sac.bc_weight=1000", "sac.prior_fraction=0", "sac.actor_rl_weight=0"),
         label_without_teacher="guided MDP, no teacher",
     ),
 }

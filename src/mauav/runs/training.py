@@ -62,7 +62,9 @@ def build(
     agent = spec.agent_config()
     prior = None
     if uses_prior(agent) and not teacher:
-        agent = dataclasses.replace(agent, prior_data="none", bc_weight=0.0)
+        # an evaluation never updates: the teacher's terms go, and the RL loss is back (cloning alone needs them)
+        rl = {"actor_rl_weight": 1.0} if hasattr(agent, "actor_rl_weight") else {}
+        agent = dataclasses.replace(agent, prior_data="none", bc_weight=0.0, **rl)
     if uses_prior(agent):
         if spec.random_layouts:
             raise ConfigError(f"{spec.algo}.prior_data = {agent.prior_data!r} needs a fixed layout")
