@@ -1,7 +1,7 @@
 """Training throughput, memory and time to quality of our agents, with Stable-Baselines3 beside them.
 
 Usage: python benchmarks/train_throughput.py [--steps 4000] [--skip-sb3] [--skip-default-run]
-       python benchmarks/train_throughput.py --time-to-quality [--sb3-budget-s 900]
+       python benchmarks/train_throughput.py --time-to-quality [--budget-s 600] [--setup paper]
 
 1. our SAC, one environment, one gradient update per env step: env steps/s per
    seed for 64-64 and 256-256 networks (timed after the warm-up);
@@ -13,12 +13,15 @@ Usage: python benchmarks/train_throughput.py [--steps 4000] [--skip-sb3] [--skip
    peak memory, wall time, and the wall-clock at which its mission time first
    came within 5% of its final value;
 5. ``--time-to-quality`` (only that): the wall time until the deterministic
-   policy reads every BD with a mission at most 1.10x the planner's (SAC + MA,
-   paper layout, layout seed 0): ours in the guided setup (its planning time
-   included) against Stable-Baselines3 SAC with its default settings on
-   ``mauav/MAUAV-MA-v0``, one run each, side by side on this machine. The
-   evaluations themselves are not counted. SB3 stops at ``--sb3-budget-s``;
-   if it has not reached the quality by then, the ratio printed is a lower bound.
+   policy reads every BD with a mission at most 1.5x, 1.3x, 1.2x and 1.1x the
+   planner's (SAC + MA, paper layout, layout seed 0), like for like: ours in a
+   setup without a teacher (``--setup``, default ``paper``, the best such in
+   the ablation of docs/agents.md) against
+   Stable-Baselines3 SAC with its default settings on ``mauav/MAUAV-MA-v0``,
+   one run each, side by side, each with ``--budget-s`` of training; then our
+   planner-guided SAC as its own row, labelled as learning from the planner
+   (its planning time included). Evaluations are not counted; a level one
+   learner never reached gives a lower bound on the ratio.
 """
 
 import argparse
@@ -159,21 +162,32 @@ def planner_mission_s(layout_seed: int = 0) -> float:
     return rollout_actions(env, params, plan_actions(config, layout, "ma", plan))[1].mission_time_s
 
 
-def ours_time_to_quality(goal_s: float, max_steps: int = 300_000, window: int = 5_000) -> dict:
-    """Guided SAC + MA, one seed: train window by window, evaluate deterministically after each."""
+LEVELS = (float("inf"), 2.0, 1.5, 1.3, 1.2, QUALITY)
+"""Qualities timed: an all-read deterministic mission at most this many times the planner's (inf: any)."""
+
+
+def _evaluated(curve: list[dict], wall_s: float, steps: int, all_read: bool, mission_s: float) -> None:
+    curve.append(
+        {"wall_s": wall_s, "steps": steps, "all_read": bool(all_read), "mission_s": float(mission_s)}
+    )
+
+
+def ours_curve(setup: str, goal_s: float, budget_s: float, window: int = 5_000) -> list[dict]:
+    """Our SAC + MA in the learning ``setup``, one seed, its setup's own number of steps (at most
+    ``budget_s`` of training): evaluated deterministically after each ``window`` steps, stopping at
+    ``goal_s``. Planning the prior data (a teacher-guided setup) and compiling count as training time."""
     from mauav.policy import LearnedPolicy
     from mauav.runs.setups import SETUPS, apply_setup
     from mauav.runs.spec import RunSpec
     from mauav.runs.training import build
 
-    config, agents = apply_setup(SETUPS["guided"], preset("paper"), ("sac",))
-    agent = {**agents["sac"], "total_steps": max_steps}
-    spec = RunSpec("sac", "ma", agent, config.to_dict(), log_interval_steps=window)
+    config, agents = apply_setup(SETUPS[setup], preset("paper"), ("sac",))
+    spec = RunSpec("sac", "ma", agents["sac"], config.to_dict(), log_interval_steps=window, setup=setup)
     t0 = time.perf_counter()
-    env, params, trainer = build(spec)  # plans the prior data: counted
+    env, params, trainer = build(spec)
     state = jax.jit(trainer.init)(jax.random.PRNGKey(0))
     step = jax.jit(trainer.run_windows, static_argnums=1)
-    trained_s, evaluated = time.perf_counter() - t0, []
+    trained_s, curve = time.perf_counter() - t0, []
     for w in range(trainer.full_windows):
         t1 = time.perf_counter()
         state, _ = step(state, 1, w)
@@ -181,19 +195,15 @@ def ours_time_to_quality(goal_s: float, max_steps: int = 300_000, window: int = 
         trained_s += time.perf_counter() - t1
         policy = LearnedPolicy("ours", trainer.act, trainer.actor_params(state))
         summary = policy.rollout(env, params, jax.random.PRNGKey(0))[1]
-        evaluated.append((trainer.window_end_steps(w), summary.all_read, summary.mission_time_s))
-        if summary.all_read and summary.mission_time_s <= goal_s:
-            return {
-                "reached": True,
-                "wall_s": trained_s,
-                "steps": evaluated[-1][0],
-                "mission_s": evaluated[-1][2],
-            }
-    return {"reached": False, "wall_s": trained_s, "steps": max_steps, "mission_s": evaluated[-1][2]}
+        _evaluated(curve, trained_s, trainer.window_end_steps(w), summary.all_read, summary.mission_time_s)
+        if (summary.all_read and summary.mission_time_s <= goal_s) or trained_s >= budget_s:
+            break
+    return curve
 
 
-def sb3_time_to_quality(goal_s: float, budget_s: float, every: int = 5_000) -> dict | None:
-    """SB3 SAC with its defaults on mauav/MAUAV-MA-v0: learn ``every`` steps, evaluate deterministically."""
+def sb3_curve(goal_s: float, budget_s: float, every: int = 5_000) -> list[dict] | None:
+    """SB3 SAC with its defaults on mauav/MAUAV-MA-v0 (the paper's MDP, no teacher): learn ``every``
+    steps, evaluate deterministically, until ``goal_s`` or ``budget_s`` of training. None: not installed."""
     try:
         import gymnasium
         from stable_baselines3 import SAC
@@ -201,7 +211,7 @@ def sb3_time_to_quality(goal_s: float, budget_s: float, every: int = 5_000) -> d
         return None
     env, probe = gymnasium.make("mauav/MAUAV-MA-v0"), gymnasium.make("mauav/MAUAV-MA-v0")
     model = SAC("MlpPolicy", env, seed=0, device="cpu")
-    trained_s, steps, best = 0.0, 0, None
+    trained_s, steps, curve = 0.0, 0, []
     while trained_s < budget_s:
         t0 = time.perf_counter()
         model.learn(total_timesteps=every, reset_num_timesteps=False)
@@ -214,40 +224,81 @@ def sb3_time_to_quality(goal_s: float, budget_s: float, every: int = 5_000) -> d
             obs, _, terminated, truncated, info = probe.step(action)
             done = terminated or truncated
         mission = float(info["episode_mission_time_s"])
-        if terminated and (best is None or mission < best):
-            best = mission
+        _evaluated(curve, trained_s, steps, terminated, mission)
         if terminated and mission <= goal_s:
-            return {"reached": True, "wall_s": trained_s, "steps": steps, "mission_s": mission}
-    return {"reached": False, "wall_s": trained_s, "steps": steps, "mission_s": best}
+            break
+    return curve
 
 
-def time_to_quality(sb3_budget_s: float) -> None:
+def _level(level: float) -> str:
+    return "all read" if level == float("inf") else f"<= {level}x"
+
+
+def first_reached(curve: list[dict], goal_s: float) -> dict | None:
+    """The first evaluation of ``curve`` that read every BD within ``goal_s``, or None."""
+    return next((c for c in curve if c["all_read"] and c["mission_s"] <= goal_s), None)
+
+
+def _describe(curve: list[dict], planner_s: float) -> str:
+    cells = []
+    for level in LEVELS:
+        hit = first_reached(curve, level * planner_s)
+        cells.append(f"{hit['wall_s']:.1f} s ({hit['steps']:,} steps)" if hit else "not reached")
+    finished = [c["mission_s"] for c in curve if c["all_read"]]
+    best = f"{min(finished) / planner_s:.3f}x" if finished else "never read every BD"
+    last = curve[-1]
+    return " | ".join(cells) + f" | {best} | {last['steps']:,} steps, {last['wall_s']:.0f} s |"
+
+
+def time_to_quality(budget_s: float, setup: str = "paper", json_out: str | None = None) -> None:
+    """Side by side, one seed each: our SAC in ``setup`` (no teacher: like for like) and SB3 SAC with its
+    defaults, each with ``budget_s`` of training; then our planner-guided SAC, labelled as using the planner."""
+    from mauav.runs.setups import SETUPS
+    from mauav.runs.spec import uses_teacher
+
     planner = planner_mission_s()
     goal = QUALITY * planner
-    print(f"planner + MA on layout seed 0: {planner:.2f} s; quality: all read, mission <= {goal:.2f} s")
-    ours = ours_time_to_quality(goal)
-    state = "reached" if ours["reached"] else "NOT reached"
     print(
-        f"mauav SAC + MA (planner-guided: learns from the planner's mission): {state} after {ours['steps']} steps, {ours['wall_s']:.1f} s wall "
-        f"(mission {ours['mission_s']:.2f} s)"
+        f"planner + MA on layout seed 0: {planner:.2f} s; time until the deterministic policy reads every BD"
     )
-    sb3 = sb3_time_to_quality(goal, sb3_budget_s)
+    print(
+        f"at all, then within 2x, 1.5x, 1.3x, 1.2x, 1.1x of it (evaluations not counted; training budget {budget_s:.0f} s each)"
+    )
+    print()
+    print("| learner | teacher | " + " | ".join(_level(lv) for lv in LEVELS) + " | best all-read | ran |")
+    print("|---|---|" + "---|" * (len(LEVELS) + 2))
+    from mauav.runs.setups import apply_setup
+
+    _, agents = apply_setup(SETUPS[setup], preset("paper"), ("sac",))
+    if uses_teacher(agents["sac"]):
+        raise SystemExit(
+            f"--setup {setup} learns from the planner: the like-for-like row needs a setup without"
+        )
+    ours = ours_curve(setup, goal, budget_s)
+    print(f"| mauav SAC + MA ({SETUPS[setup].label_for(False)}) | none | {_describe(ours, planner)}")
+    sb3 = sb3_curve(goal, budget_s)
     if sb3 is None:
-        print("Stable-Baselines3 not installed (pip install torch==2.13.0 stable-baselines3): skipped")
-        return
-    found = f"best all-read mission {sb3['mission_s']:.2f} s" if sb3["mission_s"] else "never read every BD"
-    if sb3["reached"]:
-        print(f"SB3 SAC defaults: reached after {sb3['steps']} steps, {sb3['wall_s']:.1f} s wall")
-        print(
-            f"time to quality: mauav (planner-guided) is {sb3['wall_s'] / ours['wall_s']:.1f}x faster than "
-            "SB3 without a teacher: not a like-for-like comparison of the algorithms"
-        )
+        print("| Stable-Baselines3 SAC | not installed (pip install torch==2.13.0 stable-baselines3) |")
     else:
-        print(f"SB3 SAC defaults: NOT reached in {sb3['wall_s']:.0f} s ({sb3['steps']} steps; {found})")
-        print(
-            f"time to quality: mauav (planner-guided) is more than {sb3['wall_s'] / ours['wall_s']:.1f}x "
-            "faster than SB3 without a teacher (a lower bound; not a like-for-like comparison)"
-        )
+        print(f"| Stable-Baselines3 SAC, defaults, paper MDP | none | {_describe(sb3, planner)}")
+    guided = ours_curve("guided", goal, budget_s)
+    print(f"| mauav SAC + MA (planner-guided) | the planner's mission | {_describe(guided, planner)}")
+    print()
+    if sb3 is None:
+        return
+    for level in LEVELS:
+        a, b = first_reached(ours, level * planner), first_reached(sb3, level * planner)
+        if a and b:
+            print(f"<= {level}x, like for like: mauav is {b['wall_s'] / a['wall_s']:.1f}x sooner than SB3")
+        elif a:
+            last = sb3[-1]["wall_s"]
+            print(
+                f"<= {level}x, like for like: mauav is more than {last / a['wall_s']:.1f}x sooner (SB3 never)"
+            )
+        elif b:
+            print(f"<= {level}x, like for like: SB3 reached it in {b['wall_s']:.1f} s, mauav did not")
+        else:
+            print(f"<= {level}x: neither reached it without a teacher")
 
 
 def main() -> None:
@@ -258,10 +309,18 @@ def main() -> None:
     parser.add_argument("--skip-pinned", action="store_true")
     parser.add_argument("--sb3-repeats", type=int, default=2, help="SB3 is timed this many times; best kept.")
     parser.add_argument("--time-to-quality", action="store_true", help="Only the time-to-quality comparison.")
-    parser.add_argument("--sb3-budget-s", type=float, default=900.0, help="SB3's training time limit there.")
+    parser.add_argument("--json", default=None, help="--time-to-quality: also write every evaluation here.")
+    parser.add_argument(
+        "--budget-s", type=float, default=600.0, help="Each learner's training time limit there."
+    )
+    parser.add_argument(
+        "--setup",
+        default="paper",
+        help="Our like-for-like learner's setup, one without a teacher (paper: the best such in the ablation).",
+    )
     args = parser.parse_args()
     if args.time_to_quality:
-        time_to_quality(args.sb3_budget_s)
+        time_to_quality(args.budget_s, args.setup, args.json)
         return
     print(
         f"jax {jax.__version__} on {jax.devices()[0].platform}, {os.cpu_count()} cores; "

@@ -6,6 +6,9 @@ one slider step (the page's own ``setStep``, all steps in turn, and playing
 back with every step drawn). Needs Debian's ``chromium``.
 
     python benchmarks/viewer.py [--bds 200]
+    python benchmarks/viewer.py --screenshot runs/main/mission.html docs/figures/viewer.png [--at "#method=0&step=2"]
+
+The second form saves a screenshot of an existing page (how the README's was made).
 """
 
 import argparse
@@ -32,10 +35,21 @@ from mauav.reports.viewer import render_html
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bds", type=int, default=200)
+    parser.add_argument("--screenshot", nargs=2, metavar=("PAGE", "PNG"), help="Screenshot an existing page.")
+    parser.add_argument("--at", default="#method=0&step=2", help="The page's deep link for --screenshot.")
     args = parser.parse_args()
     executable = find_chromium()
     if executable is None:
         sys.exit("needs chromium (apt-get install -y chromium)")
+    if args.screenshot:
+        page, png = (Path(p) for p in args.screenshot)
+        if not page.is_file():
+            sys.exit(f"{str(page)!r} is not a page: run mauav run first")
+        with Browser(executable) as browser:
+            browser.open(page.resolve(), args.at)
+            browser.screenshot(png)
+        print(f"screenshot of {page}{args.at} -> {png}")
+        return
     k = args.bds
     side = 200.0 * math.sqrt(k / 20.0)
     config = preset("paper").with_overrides(

@@ -87,11 +87,14 @@ def test_the_table_shows_missions_read_counts_ratios_and_the_teacher(tmp_path):
     assert paper.count("none read all (0/1)") == 3 and "| 0/3 |" in paper  # never hidden
     guided = [j for j in jobs if j.kind == "learn" and j.setup == "guided" and j.antenna == "ma"]
     ratios = [
-        _result(tmp_path, j)["evaluations"][0]["mission_time_s"] / planned[("ma", j.layout_seed)] for j in guided
+        _result(tmp_path, j)["evaluations"][0]["mission_time_s"] / planned[("ma", j.layout_seed)]
+        for j in guided
     ]
     row = re.search(r"\| SAC \+ MA \(planner-guided\) \|(.*)\|", report).group(1)
     assert f"| {np.mean(ratios):.3f} | 3/3 | 100 s" in row
-    teacher = re.search(r"\| the teacher alone: the planner's robust mission \+ MA \(no learning\) \|(.*)\|", report)
+    teacher = re.search(
+        r"\| the teacher alone: the planner's robust mission \+ MA \(no learning\) \|(.*)\|", report
+    )
     expected = np.mean([41.0 / planned[("ma", s)] for s in ABLATION_LAYOUTS])
     assert teacher.group(1).count("41.00 s") == 3 and f"{expected:.3f}" in teacher.group(1)
 

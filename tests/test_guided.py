@@ -86,7 +86,9 @@ def test_cloning_alone_without_rl_loss_or_prior_transitions_still_copies_the_pla
     action = trainer.act(state.actor_params, prior.transitions.obs, None)
     # within 3 m of the planned hover points (less precise than with the prior transitions in the batch)
     assert float(jnp.max(jnp.abs(action[:, :2] - prior.transitions.action[:, :2]))) < 3e-2
-    summary = LearnedPolicy("bc", trainer.act, state.actor_params).rollout(env, params, jax.random.PRNGKey(0))[1]
+    summary = LearnedPolicy("bc", trainer.act, state.actor_params).rollout(
+        env, params, jax.random.PRNGKey(0)
+    )[1]
     assert summary.all_read and summary.steps == 2
 
 

@@ -12,7 +12,6 @@ table's order); running the same command again resumes whatever was
 interrupted and skips what is done.
 """
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -88,7 +87,9 @@ def _run_jobs(out: Path, jobs: list[Job], progress: bool, echo) -> None:
 
     def done(job: Job, outcome: dict[str, Any]) -> None:
         if not outcome["ok"]:
-            failed.append(f"{job.method.label} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})")
+            failed.append(
+                f"{job.method.label} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})"
+            )
         if bar is not None:
             bar.update(1)
             bar.set_postfix_str(f"done: {job.method.label}")

@@ -71,7 +71,9 @@ def _agent(algo: str, budget: Budget, setup_values: dict[str, Any] | None = None
     return algorithm.config_dict(algorithm.make_config(values))
 
 
-def learn_job(algo: str, antenna: str, scenario: dict[str, Any], layout_seed: int, budget: Budget, setup: str) -> Job:
+def learn_job(
+    algo: str, antenna: str, scenario: dict[str, Any], layout_seed: int, budget: Budget, setup: str
+) -> Job:
     """One learner (``algo`` with ``antenna``) in the learning ``setup`` on one scenario and layout."""
     sections = tuple(dict.fromkeys(a for a, _ in LEARNED))  # every algorithm's --set section
     learn_config, setup_agents = apply_setup(get_setup(setup), Config.from_dict(scenario), sections)
@@ -106,7 +108,11 @@ def ablation_jobs(budget: Budget, base: Config | None = None) -> dict[str, list[
     scenario = _scenario(base=base)
     return {
         f"layout={seed}": [
-            *(learn_job("sac", a, scenario, seed, budget, setup) for setup in ABLATION_SETUPS for a in PLANNED),
+            *(
+                learn_job("sac", a, scenario, seed, budget, setup)
+                for setup in ABLATION_SETUPS
+                for a in PLANNED
+            ),
             *(Job(kind="plan", antenna=a, scenario=scenario, layout_seed=seed) for a in PLANNED),
         ]
         for seed in ABLATION_LAYOUTS

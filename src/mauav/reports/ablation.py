@@ -78,7 +78,9 @@ def ablation_table(manifest: dict[str, Any], root: Path) -> tuple[str, dict[str,
     rows = ablation_rows(manifest, root)
     if not rows:
         return "", {}
-    layouts = sorted({layout for by_label in rows.values() for r in by_label.values() for layout in r["runs"]})
+    layouts = sorted(
+        {layout for by_label in rows.values() for r in by_label.values() for layout in r["runs"]}
+    )
     sections, data = [], {}
     for antenna, by_label in rows.items():
         head = (
