@@ -284,21 +284,24 @@ def time_to_quality(budget_s: float, setup: str = "paper", json_out: str | None 
     guided = ours_curve("guided", goal, budget_s)
     print(f"| mauav SAC + MA (planner-guided) | the planner's mission | {_describe(guided, planner)}")
     print()
+    if json_out is not None:  # every evaluation, to recompute any level
+        curves = {"planner_s": planner, "setup": setup, "ours": ours, "sb3": sb3, "guided": guided}
+        Path(json_out).write_text(json.dumps(curves, indent=1))
     if sb3 is None:
         return
     for level in LEVELS:
         a, b = first_reached(ours, level * planner), first_reached(sb3, level * planner)
+        name = _level(level)
         if a and b:
-            print(f"<= {level}x, like for like: mauav is {b['wall_s'] / a['wall_s']:.1f}x sooner than SB3")
+            print(f"{name}, like for like: mauav {a['wall_s']:.1f} s, SB3 {b['wall_s']:.1f} s: "
+                  f"{b['wall_s'] / a['wall_s']:.1f}x sooner")  # fmt: skip
         elif a:
             last = sb3[-1]["wall_s"]
-            print(
-                f"<= {level}x, like for like: mauav is more than {last / a['wall_s']:.1f}x sooner (SB3 never)"
-            )
+            print(f"{name}, like for like: mauav is more than {last / a['wall_s']:.1f}x sooner (SB3 never)")
         elif b:
-            print(f"<= {level}x, like for like: SB3 reached it in {b['wall_s']:.1f} s, mauav did not")
+            print(f"{name}, like for like: SB3 reached it in {b['wall_s']:.1f} s, mauav did not")
         else:
-            print(f"<= {level}x: neither reached it without a teacher")
+            print(f"{name}: neither reached it without a teacher")
 
 
 def main() -> None:

@@ -72,7 +72,8 @@ def run_main_job(
 
 
 def _run_jobs(out: Path, jobs: list[Job], progress: bool, echo) -> None:
-    """Run the jobs without a result, one per core; the first failure stops the main job."""
+    """Run the jobs without a result, one per core; failures are raised together once every job has run
+    (the finished ones are kept for the next run)."""
     todo = [job for job in jobs if load_result(out, job) is None]
     for job in jobs:
         echo(f"{'reusing' if job not in todo else 'queued'} {job.method.label} -> {job_dir(out, job)}")
