@@ -125,6 +125,7 @@ def test_reproduce_names_the_ablation_and_refuses_unknown_experiments(tmp_path):
     assert "ablation" not in EXPERIMENTS  # the default reproduction does not pay for it
 
 
+@pytest.mark.slow  # the algorithm is checked in CI by test_guided's cloning test
 @pytest.mark.parametrize("setup", ["guided-bc"])
 def test_cloning_alone_trains_and_evaluates_from_the_cli(tmp_path, setup):
     out = tmp_path / setup

@@ -45,7 +45,7 @@ from mauav.fileio import write_json_atomic
     default="cetsp",
     show_default=True,
     help="cetsp: close-enough tour for the mission time; cover: the first planner (fewest hover points); "
-    "policy: the pretrained generalist network (no search, docs/agents.md).",
+    "policy: the pretrained generalist network (no search, docs/generalist.md).",
 )
 @click.option(
     "--samples",
