@@ -253,7 +253,7 @@ def _describe(curve: list[dict], planner_s: float) -> str:
 def time_to_quality(budget_s: float, setup: str = "paper", json_out: str | None = None) -> None:
     """Side by side, one seed each: our SAC in ``setup`` (no teacher: like for like) and SB3 SAC with its
     defaults, each with ``budget_s`` of training; then our planner-guided SAC, labelled as using the planner."""
-    from mauav.runs.setups import SETUPS
+    from mauav.runs.setups import SETUPS, apply_setup
     from mauav.runs.spec import uses_teacher
 
     planner = planner_mission_s()
@@ -267,8 +267,6 @@ def time_to_quality(budget_s: float, setup: str = "paper", json_out: str | None 
     print()
     print("| learner | teacher | " + " | ".join(_level(lv) for lv in LEVELS) + " | best all-read | ran |")
     print("|---|---|" + "---|" * (len(LEVELS) + 2))
-    from mauav.runs.setups import apply_setup
-
     _, agents = apply_setup(SETUPS[setup], preset("paper"), ("sac",))
     if uses_teacher(agents["sac"]):
         raise SystemExit(

@@ -14,12 +14,12 @@ from mauav.cli.common import (
     quiet_option,
     setup_option,
 )
-from mauav.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS
+from mauav.experiments.paper import ALL_EXPERIMENTS
 
 
 @click.command("reproduce")
 @config_options()
-@click.argument("experiments", nargs=-1, type=click.Choice(EXPERIMENTS + EXTRA_EXPERIMENTS))
+@click.argument("experiments", nargs=-1, type=click.Choice(ALL_EXPERIMENTS))
 @click.option(
     "--quick", "budget", flag_value="quick", help="Small budgets, 2 seeds (under 15 minutes on 2 cores)."
 )

@@ -24,7 +24,7 @@ from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
 from mauav.reports.figures import PAPER_FIG5
 from mauav.reports.missions import load_missions
 from mauav.reports.plots import plot_trajectories
-from mauav.runs.jobs import Job, best_evaluation, job_dir, load_result, run_local
+from mauav.runs.jobs import Job, best_evaluation, job_dir, load_result, pending_jobs, run_with_progress
 from mauav.runs.setups import DEFAULT_SETUP, SETUP_PAPER, apply_setup, get_setup
 
 
@@ -74,32 +74,17 @@ def run_main_job(
 def _run_jobs(out: Path, jobs: list[Job], progress: bool, echo) -> None:
     """Run the jobs without a result, one per core; failures are raised together once every job has run
     (the finished ones are kept for the next run)."""
-    todo = [job for job in jobs if load_result(out, job) is None]
+    todo = pending_jobs(jobs, out)
     for job in jobs:
         echo(f"{'reusing' if job not in todo else 'queued'} {job.method.label} -> {job_dir(out, job)}")
-    if not todo:
-        return
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(todo), unit="job", desc="main job")
     failed = []
 
-    def done(job: Job, outcome: dict[str, Any]) -> None:
-        if not outcome["ok"]:
-            failed.append(
-                f"{job.method.label} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})"
-            )
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(f"done: {job.method.label}")
+    def failure(job: Job, outcome: dict[str, Any]) -> None:
+        failed.append(
+            f"{job.method.label} failed: {outcome['error']} (see {job_dir(out, job) / 'error.txt'})"
+        )
 
-    try:
-        run_local(todo, out, on_done=done)
-    finally:
-        if bar is not None:
-            bar.close()
+    run_with_progress(todo, out, "main job", progress, on_failure=failure)
     if failed:
         raise RuntimeError("; ".join(failed))
 

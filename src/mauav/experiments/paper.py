@@ -25,6 +25,7 @@ EXPERIMENTS = ("curves", "vs-k", "vs-l", "trajectories", "headline")
 """What ``mauav reproduce`` runs when no experiment is named."""
 EXTRA_EXPERIMENTS = ("ablation",)
 """Run only when named: they span several learning setups."""
+ALL_EXPERIMENTS = EXPERIMENTS + EXTRA_EXPERIMENTS
 ABLATION_SETUPS = ("paper", "guided-rl", "guided-bc", "guided-prior", "guided")
 """The ablation's learners, from no help to the whole ``guided`` setup (``runs/setups.py``)."""
 ABLATION_LAYOUTS = (0, 100, 101)
@@ -135,7 +136,7 @@ def experiment_jobs(
         return {f"layout={s}": point(_scenario(base=base), s) for s in seeds}
     if name == "ablation":
         return ablation_jobs(budget, base)
-    raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS + EXTRA_EXPERIMENTS)}")
+    raise ConfigError(f"unknown experiment {name!r}; allowed: {', '.join(ALL_EXPERIMENTS)}")
 
 
 def budget_for(name: str, seeds: int | None = None) -> Budget:

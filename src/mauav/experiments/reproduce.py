@@ -8,10 +8,10 @@ from typing import Any
 
 from mauav import __version__
 from mauav.config import Config, ConfigError
-from mauav.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
+from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
 from mauav.fileio import directory_lock, write_json_atomic
 from mauav.reports.figures import draw_all
-from mauav.runs.jobs import pending_jobs, run_local, run_ray
+from mauav.runs.jobs import pending_jobs, run_with_progress
 from mauav.runs.setups import DEFAULT_SETUP
 
 
@@ -40,11 +40,7 @@ def reproduce(
 def _reproduce(
     root, experiments, budget_name, seeds, engine, address, base, echo, progress, setup
 ) -> dict[str, Any]:
-    names = list(experiments) or list(EXPERIMENTS)
-    for name in names:
-        if name not in EXPERIMENTS + EXTRA_EXPERIMENTS:
-            allowed = ", ".join(EXPERIMENTS + EXTRA_EXPERIMENTS)
-            raise ConfigError(f"unknown experiment {name!r}; allowed: {allowed}")
+    names = list(experiments) or list(EXPERIMENTS)  # experiment_jobs refuses an unknown name below
     if engine not in ("local", "ray"):
         raise ConfigError(f"--engine {engine!r} is invalid: allowed is local or ray")
     budget = budget_for(budget_name, seeds)
@@ -69,30 +65,14 @@ def _reproduce(
         f"{len(names)} experiment(s), {unique} unique jobs, {unique - len(todo)} already done, "
         f"{len(todo)} to run on the {engine} engine"
     )
-    bar = None
-    if progress and todo:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(todo), unit="job", desc="reproduce")
     failures = []
 
-    def done(job, outcome):
-        if not outcome["ok"]:
-            failures.append({"label": job.label(), "key": job.key(), "error": outcome["error"]})
-            echo(f"job failed: {job.label()}: {outcome['error']}")
-        if bar is not None:
-            bar.update(1)
+    def failed(job, outcome):
+        failures.append({"label": job.label(), "key": job.key(), "error": outcome["error"]})
+        echo(f"job failed: {job.label()}: {outcome['error']}")
 
     t0 = time.perf_counter()
-    try:
-        if todo:
-            if engine == "local":
-                run_local(todo, root, on_done=done)
-            else:
-                run_ray(todo, root, address, on_done=done)
-    finally:
-        if bar is not None:
-            bar.close()
+    run_with_progress(todo, root, "reproduce", progress, engine, address, on_failure=failed)
     manifest["failures"] = failures
     manifest["wall_s"] = time.perf_counter() - t0
     write_json_atomic(root / "manifest.json", manifest)

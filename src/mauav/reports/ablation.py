@@ -16,17 +16,19 @@ from mauav.reports.stats import iqm
 from mauav.runs.jobs import Job, load_result
 
 
-def _cell(missions: list[float], finished: int, runs: int) -> str:
+def _cell(missions: list[float], runs: int) -> str:
+    """One layout's cell: the IQM of the ``missions`` of the runs that read every BD, out of ``runs``."""
     if runs == 0:
         return "not run"
     if not missions:
         return f"none read all (0/{runs})"
     text = f"{iqm(missions):.2f} s" if len(missions) > 1 else f"{missions[0]:.2f} s"
-    return text if finished == runs else f"{text} ({finished}/{runs} read all)"
+    return text if len(missions) == runs else f"{text} ({len(missions)}/{runs} read all)"
 
 
 def ablation_rows(manifest: dict[str, Any], root: Path) -> dict[str, dict[str, Any]]:
-    """By antenna, the rows of the table: ``{antenna: {label: {"layouts": {layout: [missions]}, ...}}}``."""
+    """By antenna, the rows of the table: ``{antenna: {label: {"runs": {layout: [evaluations]}, "wall_s": [...],
+    "vs_planner": [ratios]}}}``."""
     points = manifest["experiments"].get("ablation", {})
     planner: dict[tuple[str, int], float] = {}
     learned: dict[str, dict[str, dict[str, Any]]] = {}
@@ -95,7 +97,7 @@ def ablation_table(manifest: dict[str, Any], root: Path) -> tuple[str, dict[str,
                 evals = row["runs"].get(layout, [])
                 ok = [e["mission_time_s"] for e in evals if e["all_read"]]
                 finished, runs = finished + len(ok), runs + len(evals)
-                cells.append(_cell(ok, len(ok), len(evals)))
+                cells.append(_cell(ok, len(evals)))
             ratio = f"{np.mean(row['vs_planner']):.3f}" if row["vs_planner"] else "–"
             wall = f"{np.mean(row['wall_s']):.0f} s" if row["wall_s"] else "–"
             lines.append(f"| {label} | " + " | ".join(cells) + f" | {ratio} | {finished}/{runs} | {wall} |")

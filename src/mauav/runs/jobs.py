@@ -294,6 +294,41 @@ def run_local(
     return outcomes
 
 
+def run_with_progress(
+    jobs: list[Job],
+    root: Path,
+    desc: str,
+    progress: bool = True,
+    engine: str = "local",
+    address: str | None = None,
+    on_failure: Callable[[Job, dict], None] | None = None,
+) -> None:
+    """Run ``jobs`` on the local or the Ray engine with a progress bar of finished jobs;
+    ``on_failure(job, outcome)`` is called as each failed job reports (the others go on)."""
+    if not jobs:
+        return
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(jobs), unit="job", desc=desc)
+
+    def done(job: Job, outcome: dict) -> None:
+        if not outcome["ok"] and on_failure is not None:
+            on_failure(job, outcome)
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        if engine == "local":
+            run_local(jobs, root, on_done=done)
+        else:
+            run_ray(jobs, root, address, on_done=done)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def run_ray(
     jobs: list[Job],
     root: Path,
