@@ -9,6 +9,7 @@ from click.testing import CliRunner
 from mauav.cli import main
 from mauav.experiments.paper import BUDGETS, experiment_jobs
 from mauav.reports.stats import bootstrap_interval, iqm
+from mauav.reports.timing import job_seconds
 from mauav.runs.jobs import Job, result_path, run_local
 
 
@@ -96,6 +97,22 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     (out / "REPORT.md").unlink()
     redraw = CliRunner().invoke(main, ["figures", "--from", str(out)])
     assert redraw.exit_code == 0 and (out / "REPORT.md").is_file()
+    # where the time went: every job timed whole, each once, by the label the report shows
+    walls = {j.method.label: json.loads(result_path(out, j).read_text())["job_wall_s"] for j in jobs}
+    timing = json.loads((out / "summary.json").read_text())["time"]
+    assert timing["total_s"] == pytest.approx(sum(walls.values()))
+    assert {label: m["seconds"] for label, m in timing["methods"].items()} == {
+        k: [v] for k, v in walls.items()
+    }
+    assert all(m["partial"] == 0 for m in timing["methods"].values())
+    report = (out / "REPORT.md").read_text()
+    assert "## Where the time went" in report and all(f"| {label} | 1 |" in report for label in walls)
+
+
+def test_the_time_table_counts_older_results_by_their_training_or_planning_time():
+    assert job_seconds({"job_wall_s": 12.5, "wall_s": 10.0}) == (12.5, True)
+    assert job_seconds({"wall_s": 10.0}) == (10.0, False)  # a learn job written before 0.5.1
+    assert job_seconds({"planning_time_s": 3.0}) == (3.0, False)  # a plan job written before 0.5.1
 
 
 def test_a_failed_job_is_reported_and_does_not_stop_the_others(tmp_path):

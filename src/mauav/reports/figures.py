@@ -20,6 +20,7 @@ from mauav.fileio import read_document, write_json_atomic, write_text_atomic
 from mauav.reports.ablation import ablation_table
 from mauav.reports.plots import plot_trajectories, save_figure
 from mauav.reports.stats import summarize
+from mauav.reports.timing import time_table
 from mauav.runs.jobs import PLANNERS, Job, best_evaluation, load_result, missing_jobs, partial_note
 
 PAPER_FIG5 = {
@@ -380,6 +381,13 @@ def draw_all(root: str | Path) -> Path:
             "learns only to copy the planner's robust plan from the states it visits. *planner's mission "
             "as prior data, no cloning*: that mission is half of every batch (RLPD). *planner-guided*: "
             "both, the default. *the teacher alone*: the robust mission itself, flown.\n\n" + table + "\n"
+        )
+    table, data = time_table(manifest, root)
+    if table:
+        summary["time"] = data
+        sections.append(
+            "## Where the time went\n\nEach job's wall time (one core), summed by method; a job shared by "
+            "several experiments counts once.\n\n" + table + "\n"
         )
     failures = manifest.get("failures", [])
     if failures:

@@ -17,6 +17,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import time
 import traceback
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -137,8 +138,13 @@ def run_job(job_dict: dict[str, Any], root: str, progress: bool = False) -> dict
             if _read_result(out / "result.json") is not None:
                 return {"key": job.key(), "ok": True, "error": None, "skipped": True}
             write_json_atomic(out / "job.json", dataclasses.asdict(job))
+            started = time.perf_counter()
             result = _learn(job, out, progress) if job.kind == "learn" else _plan(job)
-            result |= {"job": dataclasses.asdict(job), "mauav_version": __version__}
+            result |= {
+                "job": dataclasses.asdict(job),
+                "mauav_version": __version__,
+                "job_wall_s": time.perf_counter() - started,  # the whole job, as reports/timing.py sums it
+            }
             write_json_atomic(out / "result.json", result)
             (out / "error.txt").unlink(missing_ok=True)
             return {"key": job.key(), "ok": True, "error": None, "skipped": False}
