@@ -3,7 +3,7 @@
 Usage:
     python benchmarks/generalist.py [--layouts 100] [--cells default|main|SPEC] [--antennas ma,fpa]
         [--samples 16] [--weights-dir DIR] [--out runs/bench-generalist] [--workers 2]
-        [--planner-only] [--speed] [--curves STEM] [--json FILE]
+        [--refine-s 0.5] [--planner-only] [--speed] [--curves STEM] [--json FILE]
 
 A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
 drawn with that K and L (training draws its layouts from other keys; the
@@ -17,7 +17,9 @@ validation layouts use seeds from 900,000). On each layout:
   the core its time limit assumes;
 - the policy (shipped weights unless ``--weights-dir``), all layouts of a cell
   in one batch: greedy; best of N (greedy and N - 1 samples under each of
-  the 8 symmetries of the square); best of N with the placement post-step.
+  the 8 symmetries of the square); best of N with the placement post-step;
+  and that plan refined (``--refine-s`` seconds per layout of the planner's
+  hover-point refinement, order of reading kept; 0 leaves the row out).
   Each plan is flown again by the package's evaluation (``PlanPolicy``), so its
   mission time is the env's.
 
@@ -143,7 +145,7 @@ def plan_missing(tasks: list[tuple], cache_path: Path, workers: int) -> dict[tup
 
 
 def policy_cell(
-    antenna: str, k: int, side: float, seeds: list[int], samples: int, weights: Path | None
+    antenna: str, k: int, side: float, seeds: list[int], samples: int, weights: Path | None, refine_s: float
 ) -> dict:
     """The policy's rows of one cell: mission times [layouts] per row and the time per mission."""
     import jax
@@ -156,17 +158,18 @@ def policy_cell(
     config = _config(k, side)
     layouts = [layout_from_seed(s, config.scenario) for s in seeds]
     greedy_only = plan_layouts(config, layouts, antenna, 0, False, weights, warm_up=True)
-    best = plan_layouts(config, layouts, antenna, samples, True, weights, warm_up=True)
-    rows = {
-        "greedy": greedy_only.best,
-        f"best of {8 * samples}": best.best,
-        f"best of {8 * samples} + placement": best.placed,
-    }
+    best = plan_layouts(config, layouts, antenna, samples, True, weights, warm_up=True, refine_s=refine_s)
+    placed = f"best of {8 * samples} + placement"
+    rows = {"greedy": greedy_only.best, f"best of {8 * samples}": best.best, placed: best.placed}
     times = {
         "greedy": greedy_only.policy_s / len(layouts),
         f"best of {8 * samples}": best.policy_s / len(layouts),
-        f"best of {8 * samples} + placement": (best.policy_s + best.place_s) / len(layouts),
+        placed: (best.policy_s + best.place_s) / len(layouts),
     }
+    if refine_s > 0:
+        refined = f"{placed} + refine ({refine_s:g} s)"
+        rows[refined] = best.refined
+        times[refined] = (best.policy_s + best.place_s + best.refine_s) / len(layouts)
     out = {}
     for name, plans in rows.items():
         missions, full = [], []
@@ -238,6 +241,12 @@ def main() -> None:
     )
     parser.add_argument("--out", type=Path, default=Path("runs/bench-generalist"))
     parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    parser.add_argument(
+        "--refine-s",
+        type=float,
+        default=0.5,
+        help="seconds of refinement per layout in the last row (0: no row)",
+    )
     parser.add_argument("--planner-only", action="store_true", help="fill the planner cache and stop")
     parser.add_argument("--layouts-for-large", type=int, default=None, help="layouts per cell for K >= 100")
     parser.add_argument(
@@ -282,7 +291,7 @@ def main() -> None:
             planner = [cache[(antenna, k, side, s)] for s in seeds]
             p_missions = np.array([r["mission_time_s"] for r in planner])
             weights = None if args.weights_dir is None else args.weights_dir / f"generalist-{antenna}.msgpack"
-            rows = policy_cell(antenna, k, side, seeds, args.samples, weights)
+            rows = policy_cell(antenna, k, side, seeds, args.samples, weights, args.refine_s)
             cell = f"K={k}, L={side:g}, {len(seeds)} layouts"
             p_full = np.mean([r["all_read"] for r in planner])
             p_time = np.median([r["planning_time_s"] for r in planner])  # the first of a worker compiles

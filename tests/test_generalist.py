@@ -195,7 +195,8 @@ def test_plan_method_policy_on_small_and_large_layouts(tiny_weights, tmp_path, k
     save_layout(layout_from_seed(11, config.scenario), layout_file, 200.0)
     args = ["plan", "--method", "policy", "--layout", str(layout_file), "--set", f"scenario.num_bds={k}",
             "--set", f"mdp.max_steps={max(50, k)}", "--weights", str(tiny_weights["ma"]), "--samples", "0",
-            "--bound-time", "0.2", "--save-plan", str(tmp_path / "plan.json"), "--json"]  # fmt: skip
+            "--bound-time", "0.2", "--save-plan", str(tmp_path / "plan.json"), "--json",
+            *(["--refine", "0.2"] if k == 5 else [])]  # fmt: skip
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)
@@ -268,7 +269,11 @@ def test_train_generalist_trains_and_resumes_from_the_command_line(tmp_path):
             ["plan", "--layout-seed", "0", "--method", "policy", "--time-limit", "3"],
             "the policy has no search",
         ),
-        (["plan", "--layout-seed", "0", "--weights", "w.msgpack"], "--weights is for --method policy"),
+        (
+            ["plan", "--layout-seed", "0", "--weights", "w.msgpack"],
+            "--weights and --refine are for --method policy",
+        ),
+        (["plan", "--layout-seed", "0", "--refine", "0.5"], "--weights and --refine are for --method policy"),
     ],
 )
 def test_options_that_do_not_apply_are_refused(tmp_path, args, message):

@@ -1,5 +1,6 @@
 """Planner and lower bound: known optima, feasibility, bound <= plan, better than nearest neighbour."""
 
+import dataclasses
 import json
 import math
 
@@ -10,7 +11,14 @@ from click.testing import CliRunner
 from mauav.cli import main
 from mauav.config import preset
 from mauav.env import DataCollectionEnv, Layout, layout_from_seed
-from mauav.planners import PlannerOptions, lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
+from mauav.planners import (
+    PlannerOptions,
+    lower_bound,
+    nearest_neighbour_plan,
+    plan_actions,
+    plan_mission,
+    refine_plan,
+)
 from mauav.planners.tour import local_search_order, open_tour, path_length, pyvrp_available
 from mauav.policy import PlanPolicy, evaluate
 
@@ -174,3 +182,20 @@ def test_more_hover_points_than_the_step_limit_falls_back_to_the_cover_plan():
     plan = plan_mission(config, layout, "ma", QUICK)
     assert len(plan.hover_xy_m) <= 4 and plan.method == "cover"
     assert fly(config, layout, "ma", plan).all_read
+
+
+def test_refining_a_plan_keeps_every_read_and_lowers_its_mission_time():
+    config = config_for(12)
+    layout = layout_from_seed(3, config.scenario)
+    nn = nearest_neighbour_plan(config, layout, "ma")  # hovers over the BDs: room to move
+    before = fly(config, layout, "ma", nn)
+    refined = refine_plan(config, layout, "ma", nn, time_limit_s=1.0)
+    after = fly(config, layout, "ma", refined)
+    assert before.all_read and after.all_read
+    assert after.mission_time_s < before.mission_time_s - 0.5
+    assert refined.planning_time_s >= nn.planning_time_s
+    # a plan that misses a BD is not the refinement's to mend: it comes back as it was
+    partial = dataclasses.replace(
+        nn, hover_xy_m=nn.hover_xy_m[:1], theta_init=nn.theta_init[:1], phi_init=nn.phi_init[:1]
+    )
+    assert refine_plan(config, layout, "ma", partial, time_limit_s=1.0) is partial

@@ -61,6 +61,15 @@ from mauav.fileio import write_json_atomic
     help="policy: move the hover points to the shortest path through the BDs' discs in the policy's order.",
 )
 @click.option(
+    "--refine",
+    "refine_s",
+    type=Seconds(0, 3600),
+    default=0.0,
+    show_default=True,
+    help="policy: then move its hover points, in its order, while the mission time falls, for this long "
+    "[s] (the planner's refinement, no order search; about 0.5 s brings the MA within 1-2% of the planner).",
+)
+@click.option(
     "--weights",
     type=NonEmptyPath(dir_okay=False),
     default=None,
@@ -90,6 +99,7 @@ def plan_command(
     solver: str,
     samples: int,
     place: bool,
+    refine_s: float,
     weights: str | None,
     save_plan: str | None,
     save_trajectory_file: str | None,
@@ -104,8 +114,8 @@ def plan_command(
 
     if method == "policy" and (time_limit is not None or solver != "auto"):
         raise UserError("--time-limit and --solver are the planner's: the policy has no search")
-    if method != "policy" and weights is not None:
-        raise UserError("--weights is for --method policy")
+    if method != "policy" and (weights is not None or refine_s > 0):
+        raise UserError("--weights and --refine are for --method policy")
     check_output_file(save_plan, [layout_file])
     check_output_file(save_trajectory_file, [layout_file, save_plan])
     layout = resolve_layout(config, layout_file, layout_seed)
@@ -113,9 +123,10 @@ def plan_command(
     if method == "policy":
         from mauav.runs.generalist_plan import plan_with_policy
 
-        plan = plan_with_policy(config, layout, antenna, samples, place, weights)
+        plan = plan_with_policy(config, layout, antenna, samples, place, weights, refine_s=refine_s)
         how = "greedy" if samples == 0 else f"best of {8 * samples}"
-        label = f"generalist policy + {env.antenna.label} ({how}{', placed' if place else ''})"
+        post = (", placed" if place else "") + (f", refined {refine_s:g} s" if refine_s > 0 else "")
+        label = f"generalist policy + {env.antenna.label} ({how}{post})"
     else:
         options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
         plan = plan_mission(config, layout, antenna, options)

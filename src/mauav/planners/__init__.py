@@ -7,6 +7,7 @@ from mauav.planners.planner import (
     nearest_neighbour_plan,
     plan_actions,
     plan_mission,
+    refine_plan,
 )
 
 __all__ = [
@@ -17,4 +18,5 @@ __all__ = [
     "nearest_neighbour_plan",
     "plan_actions",
     "plan_mission",
+    "refine_plan",
 ]

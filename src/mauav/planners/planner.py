@@ -236,6 +236,54 @@ def plan_mission(
     return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
 
 
+def refine_plan(
+    config: Config,
+    layout: Layout,
+    antenna: str | AntennaModel,
+    plan: PlanResult,
+    time_limit_s: float,
+    margin_m: float = _MARGIN_M,
+) -> PlanResult:
+    """``plan``'s hover points moved while the mission time falls, its order of reading kept.
+
+    The plan is flown in the env; each BD's visit point is the hover point
+    that read it, in the order they were read. :meth:`MissionModel.refine`
+    (step 3 of the module docstring) moves the visits for ``time_limit_s``
+    [s]; the result is checked in the env and kept only when it reads every
+    BD in less time. No order search: a post-step for plans from elsewhere
+    (the generalist policy's, ``runs/generalist_plan.py``).
+    """
+    started = time.perf_counter()
+    antenna = get_antenna(antenna)
+    env, params = make_env(config, antenna, layout)
+    sc = config.scenario
+    traj, before = rollout_actions(env, params, plan_to_actions(env, params, plan.steps()))
+    if not before.all_read:
+        return plan
+    served = np.asarray(traj.served)[: len(plan.hover_xy_m)]  # [H, K]: the BDs read at each hover point
+    first = np.argmax(served, axis=0)
+    order = np.argsort(first, kind="stable")
+    visits = np.asarray(plan.hover_xy_m, np.float64)[first[order]]
+    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
+    radii, _ = readable_radii_m(config, antenna, xi_db, sc.num_bds)
+    start = np.array([sc.start_x_m, sc.start_y_m], dtype=np.float64)
+    model = MissionModel(
+        config, np.asarray(layout.bd_xy_m, np.float64), np.asarray(layout.data_bits), start, antenna, xi_db
+    )
+    margin = max(float(margin_m), _MARGIN_M)
+    visits = model.refine(order, visits, radii - margin, time.perf_counter() + time_limit_s)
+    hover = _verified_hover_points(env, params, model, order, visits)
+    if len(hover) > config.mdp.max_steps:
+        return plan
+    theta, phi = _initial_angles(env, params, hover)
+    _, after = rollout_actions(env, params, plan_to_actions(env, params, plan_steps(hover, theta, phi)))
+    if not (after.all_read and after.mission_time_s < before.mission_time_s):
+        return plan
+    length = path_length(start, hover, np.arange(len(hover)), bool(sc.return_to_start))
+    seconds = plan.planning_time_s + time.perf_counter() - started
+    return PlanResult(hover, theta, phi, length, seconds, plan.method)
+
+
 def nearest_neighbour_plan(
     config: Config, layout: Layout, antenna: str | AntennaModel = DEFAULT_ANTENNA
 ) -> PlanResult:

@@ -7,8 +7,12 @@ every candidate flown in the env and the quickest kept). With ``place`` the
 chosen BDs' order is kept and its hover points are moved to the shortest
 path through those BDs' discs (the convex placement of
 ``planners/cetsp.py``, a cheap exact post-step, no order search); the result
-is the quicker of the two in the env. The order search of the planner never
-runs.
+is the quicker of the two in the env. With ``refine_s`` > 0 the plan's
+hover points are then moved, in the same order of reading, while the
+mission time falls (the planner's refinement, ``planners.refine_plan``,
+for ``refine_s`` seconds per layout): a model-based post-step that costs
+far more than the policy (about 0.5 s at K = 20), reported as its own row.
+The order search of the planner never runs.
 """
 
 import dataclasses
@@ -38,7 +42,7 @@ from mauav.physics.antennas import get_antenna
 from mauav.physics.link import readable_radii_m
 from mauav.planners.cetsp import place_visits
 from mauav.planners.mission import start_turn_times
-from mauav.planners.planner import PlanResult
+from mauav.planners.planner import PlanResult, refine_plan
 from mauav.planners.tour import path_length
 from mauav.runs.generalist import Weights, WeightsError, load_weights
 
@@ -80,6 +84,8 @@ class Planned:
     placed: list[PlanResult] | None
     policy_s: float  # wall time of the policy's rollouts (greedy and best of N) for the whole batch [s]
     place_s: float | None  # wall time of the post-step for the whole batch [s]
+    refined: list[PlanResult] | None = None  # after the refinement post-step (``refine_s`` > 0)
+    refine_s: float | None = None  # its wall time for the whole batch [s]
 
 
 def padded_size(k: int) -> int:
@@ -119,12 +125,16 @@ def plan_layouts(
     weights: str | Path | None = None,
     seed: int = 0,
     warm_up: bool = False,
+    refine_s: float = 0.0,
 ) -> Planned:
     """Plan every layout of ``layouts`` (all of one K) in one batch; see the module docstring.
 
     ``samples`` = 0 plans greedily only (best is greedy). With ``warm_up`` each part runs once
-    before it is timed, so the times exclude compiling (a benchmark's setting).
+    before it is timed, so the times exclude compiling (a benchmark's setting). ``refine_s`` [s]
+    > 0 refines each layout's final plan (placed, else best) for that long.
     """
+    if not refine_s >= 0:
+        raise ValueError(f"refine_s = {refine_s} is invalid: allowed is a number of seconds >= 0")
     w = get_weights(antenna, weights)
     k = layouts[0].num_bds
     if any(layout.num_bds != k for layout in layouts):
@@ -175,7 +185,17 @@ def plan_layouts(
         placed = [
             _plan_result(pick, b, start, config, share + place_s / len(layouts)) for b in range(len(layouts))
         ]
-    return Planned(greedy_plans, best_plans, placed, policy_s, place_s)
+    refined, refined_s = None, None
+    if refine_s > 0:
+        final = placed or best_plans
+        if warm_up:
+            refine_plan(config, layouts[0], antenna, final[0], refine_s)
+        t0 = time.perf_counter()
+        refined = [
+            refine_plan(config, lay, antenna, p, refine_s) for lay, p in zip(layouts, final, strict=True)
+        ]
+        refined_s = time.perf_counter() - t0
+    return Planned(greedy_plans, best_plans, placed, policy_s, place_s, refined, refined_s)
 
 
 def plan_with_policy(
@@ -186,10 +206,12 @@ def plan_with_policy(
     place: bool = False,
     weights: str | Path | None = None,
     seed: int = 0,
+    refine_s: float = 0.0,
 ) -> PlanResult:
-    """The policy's plan of one layout (best of N, or greedy with ``samples`` = 0; ``place``: post-step)."""
-    planned = plan_layouts(config, [layout], antenna, samples, place, weights, seed)
-    plan = (planned.placed or planned.best)[0]
+    """The policy's plan of one layout (best of N, or greedy with ``samples`` = 0; ``place``: the placement
+    post-step; ``refine_s`` > 0: then the refinement post-step for that many seconds)."""
+    planned = plan_layouts(config, [layout], antenna, samples, place, weights, seed, refine_s=refine_s)
+    plan = (planned.refined or planned.placed or planned.best)[0]
     if len(plan.hover_xy_m) > config.mdp.max_steps:
         raise ValueError(
             f"the policy's plan has {len(plan.hover_xy_m)} hover points, more than mdp.max_steps = "
