@@ -189,7 +189,7 @@ def test_refining_a_plan_keeps_every_read_and_lowers_its_mission_time():
     layout = layout_from_seed(3, config.scenario)
     nn = nearest_neighbour_plan(config, layout, "ma")  # hovers over the BDs: room to move
     before = fly(config, layout, "ma", nn)
-    refined = refine_plan(config, layout, "ma", nn, time_limit_s=1.0)
+    refined = refine_plan(config, layout, "ma", nn, time_limit_s=600.0, max_passes=1)  # bounded by work
     after = fly(config, layout, "ma", refined)
     assert before.all_read and after.all_read
     assert after.mission_time_s < before.mission_time_s - 0.5

@@ -147,19 +147,25 @@ class MissionModel:
         return fly + reading + float(np.sum(self._turning(pts, masks)))
 
     def refine(
-        self, order: np.ndarray, visits: np.ndarray, radius: float | np.ndarray, deadline: float
+        self,
+        order: np.ndarray,
+        visits: np.ndarray,
+        radius: float | np.ndarray,
+        deadline: float,
+        max_passes: int | None = None,
     ) -> np.ndarray:
         """Move hover points one at a time while the mission time falls (visits [K, 2] -> improved).
 
-        ``radius``: the BDs' readable radius [m], one or one per BD [K].
+        ``radius``: the BDs' readable radius [m], one or one per BD [K]. The search stops at
+        ``deadline`` (``time.perf_counter()``) or after ``max_passes`` passes over the hover points.
         """
         radii = np.broadcast_to(np.asarray(radius, np.float64), (self.k,))
         visits = np.asarray(visits, np.float64).copy()
         links = self.links(visits)
         best = self.mission_time(order, visits, links)
-        improved = True
-        while improved and time.perf_counter() < deadline:
-            improved = False
+        improved, passes = True, 0
+        while improved and time.perf_counter() < deadline and (max_passes is None or passes < max_passes):
+            improved, passes = False, passes + 1
             kept, _ = self.walk(order, visits, links[0])
             for n, i in enumerate(kept):
                 if time.perf_counter() >= deadline:

@@ -243,13 +243,15 @@ def refine_plan(
     plan: PlanResult,
     time_limit_s: float,
     margin_m: float = _MARGIN_M,
+    max_passes: int | None = None,
 ) -> PlanResult:
     """``plan``'s hover points moved while the mission time falls, its order of reading kept.
 
     The plan is flown in the env; each BD's visit point is the hover point
     that read it, in the order they were read. :meth:`MissionModel.refine`
     (step 3 of the module docstring) moves the visits for ``time_limit_s``
-    [s]; the result is checked in the env and kept only when it reads every
+    [s] of search (compiling comes before it), or ``max_passes`` passes over
+    the hover points (a bound by work, not the clock); the result is checked in the env and kept only when it reads every
     BD in less time. No order search: a post-step for plans from elsewhere
     (the generalist policy's, ``runs/generalist_plan.py``).
     """
@@ -271,7 +273,8 @@ def refine_plan(
         config, np.asarray(layout.bd_xy_m, np.float64), np.asarray(layout.data_bits), start, antenna, xi_db
     )
     margin = max(float(margin_m), _MARGIN_M)
-    visits = model.refine(order, visits, radii - margin, time.perf_counter() + time_limit_s)
+    model.mission_time(order, visits)  # compiles the turning times before the clock starts
+    visits = model.refine(order, visits, radii - margin, time.perf_counter() + time_limit_s, max_passes)
     hover = _verified_hover_points(env, params, model, order, visits)
     if len(hover) > config.mdp.max_steps:
         return plan
