@@ -84,7 +84,8 @@ def numpy_radius(xi_db, gain_dbi=10.0, altitude=30.0):
 
 # ---------------------------------------------------------------- close-enough TSP
 @pytest.mark.parametrize("closed", [True, False])
-@pytest.mark.parametrize("k", [3, 4, 5, 6])
+# K = 6: the reference's 720 orders took 4 min on a loaded 2-core machine; kept out of CI
+@pytest.mark.parametrize("k", [3, 4, 5, pytest.param(6, marks=pytest.mark.slow)])
 def test_tours_match_every_order_with_unequal_radii(k, closed):
     rng = np.random.default_rng(100 * k + closed)
     centres = rng.uniform(0.0, 100.0, (k, 2))
