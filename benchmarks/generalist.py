@@ -145,7 +145,14 @@ def plan_missing(tasks: list[tuple], cache_path: Path, workers: int) -> dict[tup
 
 
 def policy_cell(
-    antenna: str, k: int, side: float, seeds: list[int], samples: int, weights: Path | None, refine_s: float
+    antenna: str,
+    k: int,
+    side: float,
+    seeds: list[int],
+    samples: int,
+    weights: Path | None,
+    refine_s: float,
+    refine_passes: int | None = None,
 ) -> dict:
     """The policy's rows of one cell: mission times [layouts] per row and the time per mission."""
     import jax
@@ -158,7 +165,17 @@ def policy_cell(
     config = _config(k, side)
     layouts = [layout_from_seed(s, config.scenario) for s in seeds]
     greedy_only = plan_layouts(config, layouts, antenna, 0, False, weights, warm_up=True)
-    best = plan_layouts(config, layouts, antenna, samples, True, weights, warm_up=True, refine_s=refine_s)
+    best = plan_layouts(
+        config,
+        layouts,
+        antenna,
+        samples,
+        True,
+        weights,
+        warm_up=True,
+        refine_s=refine_s,
+        refine_passes=refine_passes,
+    )
     placed = f"best of {8 * samples} + placement"
     rows = {"greedy": greedy_only.best, f"best of {8 * samples}": best.best, placed: best.placed}
     times = {
@@ -167,7 +184,8 @@ def policy_cell(
         placed: (best.policy_s + best.place_s) / len(layouts),
     }
     if refine_s > 0:
-        refined = f"{placed} + refine ({refine_s:g} s)"
+        bound = f"{refine_s:g} s" + (f" or {refine_passes} passes" if refine_passes else "")
+        refined = f"{placed} + refine ({bound})"
         rows[refined] = best.refined
         times[refined] = (best.policy_s + best.place_s + best.refine_s) / len(layouts)
     out = {}
@@ -247,6 +265,12 @@ def main() -> None:
         default=0.5,
         help="seconds of refinement per layout in the last row (0: no row)",
     )
+    parser.add_argument(
+        "--refine-passes",
+        type=int,
+        default=None,
+        help="also end the refinement after this many passes (by work)",
+    )
     parser.add_argument("--planner-only", action="store_true", help="fill the planner cache and stop")
     parser.add_argument("--layouts-for-large", type=int, default=None, help="layouts per cell for K >= 100")
     parser.add_argument(
@@ -291,7 +315,9 @@ def main() -> None:
             planner = [cache[(antenna, k, side, s)] for s in seeds]
             p_missions = np.array([r["mission_time_s"] for r in planner])
             weights = None if args.weights_dir is None else args.weights_dir / f"generalist-{antenna}.msgpack"
-            rows = policy_cell(antenna, k, side, seeds, args.samples, weights, args.refine_s)
+            rows = policy_cell(
+                antenna, k, side, seeds, args.samples, weights, args.refine_s, args.refine_passes
+            )
             cell = f"K={k}, L={side:g}, {len(seeds)} layouts"
             p_full = np.mean([r["all_read"] for r in planner])
             p_time = np.median([r["planning_time_s"] for r in planner])  # the first of a worker compiles

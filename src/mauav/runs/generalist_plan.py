@@ -126,12 +126,14 @@ def plan_layouts(
     seed: int = 0,
     warm_up: bool = False,
     refine_s: float = 0.0,
+    refine_passes: int | None = None,
 ) -> Planned:
     """Plan every layout of ``layouts`` (all of one K) in one batch; see the module docstring.
 
     ``samples`` = 0 plans greedily only (best is greedy). With ``warm_up`` each part runs once
     before it is timed, so the times exclude compiling (a benchmark's setting). ``refine_s`` [s]
-    > 0 refines each layout's final plan (placed, else best) for that long.
+    > 0 refines each layout's final plan (placed, else best) for that long, or for ``refine_passes``
+    passes over its hover points if they end sooner (a bound by work: the same plans on any machine).
     """
     if not refine_s >= 0:
         raise ValueError(f"refine_s = {refine_s} is invalid: allowed is a number of seconds >= 0")
