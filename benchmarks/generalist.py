@@ -3,7 +3,7 @@
 Usage:
     python benchmarks/generalist.py [--layouts 100] [--cells default|main|SPEC] [--antennas ma,fpa]
         [--samples 16] [--weights-dir DIR] [--out runs/bench-generalist] [--workers 2]
-        [--refine-s 0.5] [--planner-only] [--speed] [--curves STEM] [--json FILE]
+        [--refine-s 0.5] [--starts] [--nudge] [--planner-only] [--speed] [--curves STEM] [--json FILE]
 
 A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
 drawn with that K and L (training draws its layouts from other keys; the
@@ -153,6 +153,8 @@ def policy_cell(
     weights: Path | None,
     refine_s: float,
     refine_passes: int | None = None,
+    starts: bool = False,
+    nudge: bool = False,
 ) -> dict:
     """The policy's rows of one cell: mission times [layouts] per row and the time per mission."""
     import jax
@@ -160,7 +162,7 @@ def policy_cell(
     from mauav.env import layout_from_seed, make_env
     from mauav.planners import plan_actions
     from mauav.policy import PlanPolicy
-    from mauav.runs.generalist_plan import plan_layouts
+    from mauav.runs.generalist_plan import padded_size, plan_layouts
 
     config = _config(k, side)
     layouts = [layout_from_seed(s, config.scenario) for s in seeds]
@@ -175,17 +177,24 @@ def policy_cell(
         warm_up=True,
         refine_s=refine_s,
         refine_passes=refine_passes,
+        starts=starts,
+        nudge=nudge,
     )
-    placed = f"best of {8 * samples} + placement"
-    rows = {"greedy": greedy_only.best, f"best of {8 * samples}": best.best, placed: best.placed}
+    n = 8 * samples + (8 * padded_size(k) if starts else 0)
+    of = f"best of {n}" + (f" ({8 * samples} samples, {8 * padded_size(k)} starts)" if starts else "")
+    placed = f"{of} + placement"
+    rows = {"greedy": greedy_only.best, of: best.best, placed: best.placed}
     times = {
         "greedy": greedy_only.policy_s / len(layouts),
-        f"best of {8 * samples}": best.policy_s / len(layouts),
+        of: best.policy_s / len(layouts),
         placed: (best.policy_s + best.place_s) / len(layouts),
     }
+    if nudge:
+        rows[f"{placed} + nudge"] = best.nudged
+        times[f"{placed} + nudge"] = (best.policy_s + best.place_s + best.nudge_s) / len(layouts)
     if refine_s > 0:
         bound = f"{refine_s:g} s" + (f" or {refine_passes} passes" if refine_passes else "")
-        refined = f"{placed} + refine ({bound})"
+        refined = f"{placed}{' + nudge' if nudge else ''} + refine ({bound})"
         rows[refined] = best.refined
         times[refined] = (best.policy_s + best.place_s + best.refine_s) / len(layouts)
     out = {}
@@ -271,6 +280,14 @@ def main() -> None:
         default=None,
         help="also end the refinement after this many passes (by work)",
     )
+    parser.add_argument(
+        "--starts",
+        action="store_true",
+        help="best of N also flies a greedy rollout from each BD first under each symmetry (POMO)",
+    )
+    parser.add_argument(
+        "--nudge", action="store_true", help="a row with the nudge post-step after the placement"
+    )
     parser.add_argument("--planner-only", action="store_true", help="fill the planner cache and stop")
     parser.add_argument("--layouts-for-large", type=int, default=None, help="layouts per cell for K >= 100")
     parser.add_argument(
@@ -316,7 +333,16 @@ def main() -> None:
             p_missions = np.array([r["mission_time_s"] for r in planner])
             weights = None if args.weights_dir is None else args.weights_dir / f"generalist-{antenna}.msgpack"
             rows = policy_cell(
-                antenna, k, side, seeds, args.samples, weights, args.refine_s, args.refine_passes
+                antenna,
+                k,
+                side,
+                seeds,
+                args.samples,
+                weights,
+                args.refine_s,
+                args.refine_passes,
+                args.starts,
+                args.nudge,
             )
             cell = f"K={k}, L={side:g}, {len(seeds)} layouts"
             p_full = np.mean([r["all_read"] for r in planner])

@@ -33,7 +33,7 @@ TINY = GeneralistConfig(
     iterations=2,
     layouts_per_batch=2,
     samples=2,
-    k_min=8,
+    k_min=9,  # one padded size (12): one compile of the training step
     k_max=12,
     k_bucket=4,
     eval_every=2,
@@ -123,14 +123,36 @@ def test_padded_bds_are_never_chosen_and_change_nothing(tiny_weights):
     assert float(g16.mission_time_s[0]) == pytest.approx(float(g7.mission_time_s[0]), rel=1e-5)
 
 
+def test_multi_start_forces_the_first_bd_and_only_adds_candidates(tiny_weights):
+    """POMO's multi-start: a forced first BD is served first, and best of N with the starts has the
+    same candidates as without plus the starts, so it is never slower; padding never starts."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 7})
+    w = load_weights(tiny_weights["ma"], "ma")
+    layout = layout_from_seed(4, config.scenario)
+    model, params = _model(w, config, 10)
+    inst = _instance(layout, config, "ma", 10)
+    encoded = model.encode(w.variables, inst, jnp.int32(0))
+    for first in (0, 3, 6):
+        ro = model.fly(w.variables, inst, jnp.int32(0), encoded, jax.random.PRNGKey(0), params, True, first)
+        assert int(ro.choice[0]) == first and bool(ro.all_read)
+    key = jax.random.PRNGKey(2)
+    _, plain = plan_batch(model, w.variables, _batch(inst), key, params, 2)
+    _, multi = plan_batch(model, w.variables, _batch(inst), key, params, 2, True)
+    assert float(multi.mission_time_s[0]) <= float(plain.mission_time_s[0]) + 1e-6
+    chosen = np.asarray(multi.choice[0])
+    assert bool(multi.all_read[0]) and np.all(chosen[chosen >= 0] < 7)
+
+
 @pytest.mark.parametrize("antenna", ["ma", "fpa"])
 def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna):
     """The policy's own rollout (padded env) and the plan replayed by the package's evaluation agree."""
     config = preset("paper").with_overrides({"scenario.num_bds": 9})
     layouts = [layout_from_seed(s, config.scenario) for s in (1, 2)]
-    planned = plan_layouts(config, layouts, antenna, samples=2, place=True, weights=tiny_weights[antenna])
+    planned = plan_layouts(
+        config, layouts, antenna, samples=2, place=True, weights=tiny_weights[antenna], nudge=True
+    )
     for layout, plans in zip(
-        layouts, zip(planned.greedy, planned.best, planned.placed, strict=True), strict=True
+        layouts, zip(planned.greedy, planned.best, planned.placed, planned.nudged, strict=True), strict=True
     ):
         env, params = make_env(config, antenna, layout)
         missions = []
@@ -140,8 +162,29 @@ def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna)
             )
             assert summary.all_read
             missions.append(summary.mission_time_s)
-        greedy, best, placed = missions
-        assert best <= greedy + 1e-3 and placed <= best + 1e-3
+        greedy, best, placed, nudged = missions  # each post-step keeps the quicker plan, checked in the env
+        assert best <= greedy + 1e-3 and placed <= best + 1e-3 and nudged <= placed + 1e-3
+
+
+def test_fine_tuning_starts_from_a_weights_file_and_multi_start_trains(tiny_weights, tmp_path):
+    """--init-weights: step 0 is the file's network, the run records the file's hash (a resume must match),
+    a file of other sizes is one line; a multi-start (POMO) step trains from there."""
+    config = preset("paper")
+    ms = dataclasses.replace(TINY, iterations=1, multistart=True)
+    run = GeneralistRun(tmp_path / "ft", "ma", ms, 0, config, init_weights=tiny_weights["ma"])
+    start = load_weights(tiny_weights["ma"], "ma").variables
+    leaves = zip(jax.tree.leaves(run.initial_state().variables), jax.tree.leaves(start), strict=True)
+    assert all(np.array_equal(x, y) for x, y in leaves)
+    assert len(run.spec()["init_weights"]["sha256"]) == 64
+    state = run.train(progress=False)
+    assert int(state.iteration) == 1
+    moved = zip(jax.tree.leaves(state.variables), jax.tree.leaves(start), strict=True)
+    assert not all(np.array_equal(x, y) for x, y in moved)
+    wider = dataclasses.replace(TINY, embed_dim=32)
+    with pytest.raises(ValueError, match="another network"):
+        GeneralistRun(tmp_path / "x", "ma", wider, 0, config, init_weights=tiny_weights["ma"])
+    with pytest.raises(WeightsError, match="for the 'fpa' antenna"):
+        GeneralistRun(tmp_path / "y", "ma", TINY, 0, config, init_weights=tiny_weights["fpa"])
 
 
 def test_a_resumed_training_continues_exactly(tmp_path):
@@ -196,7 +239,7 @@ def test_plan_method_policy_on_small_and_large_layouts(tiny_weights, tmp_path, k
     args = ["plan", "--method", "policy", "--layout", str(layout_file), "--set", f"scenario.num_bds={k}",
             "--set", f"mdp.max_steps={max(50, k)}", "--weights", str(tiny_weights["ma"]), "--samples", "0",
             "--bound-time", "0.2", "--save-plan", str(tmp_path / "plan.json"), "--json",
-            *(["--refine", "0.2"] if k == 5 else [])]  # fmt: skip
+            *(["--refine", "0.2", "--nudge"] if k == 5 else [])]  # fmt: skip
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)
@@ -271,9 +314,16 @@ def test_train_generalist_trains_and_resumes_from_the_command_line(tmp_path):
         ),
         (
             ["plan", "--layout-seed", "0", "--weights", "w.msgpack"],
-            "--weights and --refine are for --method policy",
+            "--weights, --nudge and --refine are for --method policy",
         ),
-        (["plan", "--layout-seed", "0", "--refine", "0.5"], "--weights and --refine are for --method policy"),
+        (
+            ["plan", "--layout-seed", "0", "--refine", "0.5"],
+            "--weights, --nudge and --refine are for --method policy",
+        ),
+        (
+            ["plan", "--layout-seed", "0", "--nudge"],
+            "--weights, --nudge and --refine are for --method policy",
+        ),
     ],
 )
 def test_options_that_do_not_apply_are_refused(tmp_path, args, message):

@@ -70,6 +70,12 @@ def generalist_config(values: dict):
     help="Run directory (default runs/generalist-ANTENNA; one seed-N folder per seed).",
 )
 @click.option("--resume", is_flag=True, help="Continue the runs in --out from their checkpoints.")
+@click.option(
+    "--init-weights",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="Fine-tune: start from this weights file (same antenna and network sizes; fresh optimizer).",
+)
 @quiet_option
 @friendly_errors
 def train_generalist_command(
@@ -80,6 +86,7 @@ def train_generalist_command(
     seed_base: int,
     out: str | None,
     resume: bool,
+    init_weights: str | None,
     quiet: bool,
 ) -> None:
     """Train the generalist policy on random layouts (K 10-50, L 100-300 m), with no planner data."""
@@ -115,7 +122,7 @@ def train_generalist_command(
     ):
         for seed in range(seed_base, seed_base + seeds):
             folder = root / f"seed-{seed}"
-            run = GeneralistRun(folder, antenna, gcfg, seed, config)
+            run = GeneralistRun(folder, antenna, gcfg, seed, config, init_weights)  # bad files: one line
             state = run.train(resume=resume, progress=not quiet)
             click.echo(
                 f"seed {seed}: {int(state.iteration)} of {gcfg.iterations} steps -> {folder / 'weights.msgpack'}"

@@ -61,6 +61,13 @@ from mauav.fileio import write_json_atomic
     help="policy: move the hover points to the shortest path through the BDs' discs in the policy's order.",
 )
 @click.option(
+    "--nudge/--no-nudge",
+    default=False,
+    show_default=True,
+    help="policy: then move each hover point in turn to the best of 8 nearby points while the mission "
+    "flown in the env falls (batched on the device, no order search; about 0.1 s at K = 20, K <= 50 advised).",
+)
+@click.option(
     "--refine",
     "refine_s",
     type=Seconds(0, 3600),
@@ -99,6 +106,7 @@ def plan_command(
     solver: str,
     samples: int,
     place: bool,
+    nudge: bool,
     refine_s: float,
     weights: str | None,
     save_plan: str | None,
@@ -114,8 +122,8 @@ def plan_command(
 
     if method == "policy" and (time_limit is not None or solver != "auto"):
         raise UserError("--time-limit and --solver are the planner's: the policy has no search")
-    if method != "policy" and (weights is not None or refine_s > 0):
-        raise UserError("--weights and --refine are for --method policy")
+    if method != "policy" and (weights is not None or refine_s > 0 or nudge):
+        raise UserError("--weights, --nudge and --refine are for --method policy")
     check_output_file(save_plan, [layout_file])
     check_output_file(save_trajectory_file, [layout_file, save_plan])
     layout = resolve_layout(config, layout_file, layout_seed)
@@ -123,9 +131,15 @@ def plan_command(
     if method == "policy":
         from mauav.runs.generalist_plan import plan_with_policy
 
-        plan = plan_with_policy(config, layout, antenna, samples, place, weights, refine_s=refine_s)
+        plan = plan_with_policy(
+            config, layout, antenna, samples, place, weights, refine_s=refine_s, nudge=nudge
+        )
         how = "greedy" if samples == 0 else f"best of {8 * samples}"
-        post = (", placed" if place else "") + (f", refined {refine_s:g} s" if refine_s > 0 else "")
+        post = (
+            (", placed" if place else "")
+            + (", nudged" if nudge else "")
+            + (f", refined {refine_s:g} s" if refine_s > 0 else "")
+        )
         label = f"generalist policy + {env.antenna.label} ({how}{post})"
     else:
         options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)

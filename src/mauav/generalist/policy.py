@@ -67,6 +67,9 @@ class GeneralistConfig:
     """B: random layouts per gradient step."""
     samples: int = 16
     """N: rollouts sampled per layout; their mean is the shared baseline."""
+    multistart: bool = False
+    """POMO's multi-start (Kwon et al. 2020): each layout's rollouts instead start from distinct first BDs,
+    one per padded slot (padded K rollouts; a padding slot's rollout chooses its first BD freely)."""
     learning_rate: float = 2e-4
     """Adam step size."""
     max_grad_norm: float = 1.0
@@ -123,6 +126,10 @@ class GeneralistConfig:
         if self.samples < 2:
             raise ConfigError(
                 f"generalist.samples = {self.samples} is invalid: the shared baseline needs >= 2"
+            )
+        if not isinstance(self.multistart, bool):
+            raise ConfigError(
+                f"generalist.multistart = {self.multistart!r} is invalid: allowed is true or false"
             )
         if self.k_min > self.k_max:
             raise ConfigError(
@@ -293,8 +300,13 @@ class Generalist:
         key: jax.Array,
         params: EnvParams,
         greedy: bool,
+        first: jax.Array | int = -1,
     ) -> Rollout:
-        """One episode of at most K steps in the env (see the module docstring)."""
+        """One episode of at most K steps in the env (see the module docstring).
+
+        ``first`` >= 0 forces the first step's BD (POMO's multi-start, Kwon et al. 2020): the pointer's
+        choice there is not the policy's, so its log-probability is left out (the offset's stays).
+        """
         bd_frame, enc = encoded
         k = inst.real.shape[0]
         state = start_state(inst)
@@ -315,10 +327,13 @@ class Generalist:
             )
             k_choice, k_z = jax.random.split(key_t)
             j = jnp.argmax(logits) if greedy else jax.random.categorical(k_choice, logits)
+            forced = (t == 0) & (first >= 0)
+            j = jnp.where(forced, first, j)
             mu, log_std = self.net.apply(variables, glimpse, enc.emb[j], hidden[j], method=PointerNet.offset)
             z = mu if greedy else mu + jnp.exp(log_std) * jax.random.normal(k_z, (2,))
             z = jax.lax.stop_gradient(z)
-            step_log_prob = jax.nn.log_softmax(logits)[j] + _gaussian_log_prob(z, mu, log_std)
+            pointer_log_prob = jnp.where(forced, 0.0, jax.nn.log_softmax(logits)[j])
+            step_log_prob = pointer_log_prob + _gaussian_log_prob(z, mu, log_std)
             hover_frame = hover_point(bd_frame[j], uav, inst.radius_m[j], z, self.radius_share)
             hover = jnp.clip(unsymmetric(sym, hover_frame, inst.side_m), 0.0, inst.side_m)
             theta, phi = pointing_at(hover, inst.bd_xy_m[j], altitude)
@@ -432,7 +447,7 @@ def make_optimizer(learning_rate: float, max_grad_norm: float) -> optax.Gradient
     return optax.chain(optax.clip_by_global_norm(max_grad_norm), optax.adam(learning_rate))
 
 
-@partial(jax.jit, static_argnames=("model", "samples", "learning_rate", "max_grad_norm"))
+@partial(jax.jit, static_argnames=("model", "samples", "learning_rate", "max_grad_norm", "multistart"))
 def train_step(
     model: Generalist,
     learning_rate: float,
@@ -442,14 +457,22 @@ def train_step(
     key: jax.Array,
     params: EnvParams,
     samples: int,
+    multistart: bool = False,
 ) -> tuple[TrainState, dict[str, jax.Array]]:
-    """One REINFORCE step with the shared baseline over ``samples`` rollouts of each layout."""
+    """One REINFORCE step with the shared baseline over ``samples`` rollouts of each layout (with
+    ``multistart``: over one rollout from each padded slot's BD as the first served)."""
     count = insts.real.shape[0]
     sym = jnp.zeros((), jnp.int32)
 
     def loss(variables):
         def per_layout(inst, key):
             encoded = model.encode(variables, inst, sym)
+            if multistart:
+                k = inst.real.shape[0]
+                firsts = jnp.where(inst.real, jnp.arange(k), -1)
+                return jax.vmap(lambda kk, f: model.fly(variables, inst, sym, encoded, kk, params, False, f))(
+                    jax.random.split(key, k), firsts
+                )
             keys = jax.random.split(key, samples)
             return jax.vmap(lambda k: model.fly(variables, inst, sym, encoded, k, params, False))(keys)
 
@@ -475,27 +498,41 @@ def train_step(
 
 
 # ---------------------------------------------------------------- planning
-@partial(jax.jit, static_argnames=("model", "samples"))
+@partial(jax.jit, static_argnames=("model", "samples", "starts"))
 def plan_batch(
-    model: Generalist, variables: Any, insts: Instance, key: jax.Array, params: EnvParams, samples: int
+    model: Generalist,
+    variables: Any,
+    insts: Instance,
+    key: jax.Array,
+    params: EnvParams,
+    samples: int,
+    starts: bool = False,
 ) -> tuple[Rollout, Rollout]:
     """(greedy rollouts [B], best-of-N rollouts [B]) of a batch of instances.
 
     ``samples`` = 0: greedy only (the second is the greedy one again). Otherwise the candidates
-    are the greedy rollout and ``samples`` - 1 sampled ones under each of the 8 symmetries.
+    are the greedy rollout and ``samples`` - 1 sampled ones under each of the 8 symmetries; with
+    ``starts`` also, under each symmetry, one greedy rollout from each real BD as the first served
+    (POMO's multi-start inference: K more candidates per symmetry).
     """
 
     def per_layout(inst, key):
         syms = jnp.arange(SYMMETRIES if samples else 1)
         encoded = jax.vmap(lambda s: model.encode(variables, inst, s))(syms)
+        k = inst.real.shape[0]
+        firsts = jnp.where(inst.real, jnp.arange(k), -1)  # padding: a free greedy rollout (a duplicate)
 
         def under(sym, enc, key):
             greedy = model.fly(variables, inst, sym, enc, key, params, True)
-            if samples <= 1:
-                return jax.tree.map(lambda x: x[None], greedy)
-            keys = jax.random.split(key, samples - 1)
-            sampled = jax.vmap(lambda k: model.fly(variables, inst, sym, enc, k, params, False))(keys)
-            return jax.tree.map(lambda g, s: jnp.concatenate([g[None], s]), greedy, sampled)
+            parts = [jax.tree.map(lambda x: x[None], greedy)]
+            if samples > 1:
+                keys = jax.random.split(key, samples - 1)
+                parts.append(jax.vmap(lambda k: model.fly(variables, inst, sym, enc, k, params, False))(keys))
+            if starts and samples:
+                parts.append(
+                    jax.vmap(lambda f: model.fly(variables, inst, sym, enc, key, params, True, f))(firsts)
+                )
+            return jax.tree.map(lambda *x: jnp.concatenate(x), *parts)
 
         cands = jax.vmap(under)(syms, encoded, jax.random.split(key, syms.shape[0]))
         cands = jax.tree.map(lambda x: x.reshape((-1, *x.shape[2:])), cands)  # [8 N, ...]

@@ -13,6 +13,7 @@ resumed run continues exactly as an uninterrupted one would.
 
 import csv
 import dataclasses
+import hashlib
 import io
 import json
 import time
@@ -81,7 +82,15 @@ def _radius(config: Config, antenna: str) -> float:
 class GeneralistRun:
     """One seed's training run in ``out`` (see the module docstring)."""
 
-    def __init__(self, out: Path, antenna: str, gcfg: GeneralistConfig, seed: int, config: Config) -> None:
+    def __init__(
+        self,
+        out: Path,
+        antenna: str,
+        gcfg: GeneralistConfig,
+        seed: int,
+        config: Config,
+        init_weights: str | Path | None = None,
+    ) -> None:
         self.out = Path(out)
         self.antenna = get_antenna(antenna).name
         self.gcfg = gcfg.validate()
@@ -95,6 +104,21 @@ class GeneralistRun:
         self.radius_m = _radius(config, antenna)
         self.optimizer = make_optimizer(gcfg.learning_rate, gcfg.max_grad_norm)
         self._models: dict[int, tuple[Generalist, Any]] = {}
+        self.init_weights = None if init_weights is None else Path(init_weights)
+        self._init: dict[str, Any] | None = None
+        if self.init_weights is not None:  # fine-tuning: start from a weights file (checked now, in one line)
+            w = load_weights(self.init_weights, self.antenna)
+            if w.net != self.gcfg.net() or w.radius_share != self.gcfg.radius_share:
+                raise ConfigError(
+                    f"--init-weights {str(self.init_weights)!r} has another network ({w.net.to_dict()}, "
+                    f"radius_share {w.radius_share}) than generalist.* here: set the same sizes"
+                )
+            digest = hashlib.sha256(self.init_weights.read_bytes()).hexdigest()
+            self._init = {
+                "sha256": digest,
+                "iteration": int(w.meta.get("iteration", 0)),
+                "variables": w.variables,
+            }
 
     # -------------------------------------------------------------- spec
     def spec(self) -> dict[str, Any]:
@@ -106,6 +130,11 @@ class GeneralistRun:
             "generalist": {k: v for k, v in fields.items() if k not in RESUMABLE},
             "scenario": self.config.to_dict(),
             "seed": self.seed,
+            **(
+                {"init_weights": {k: v for k, v in self._init.items() if k != "variables"}}
+                if self._init is not None
+                else {}
+            ),
         }
 
     def model(self, k_pad: int) -> tuple[Generalist, Any]:
@@ -125,9 +154,12 @@ class GeneralistRun:
         pad = -(-k // g.k_bucket) * g.k_bucket
         return pad, max(g.k_min, pad - g.k_bucket + 1), min(g.k_max, pad)
 
-    def initial_state(self) -> TrainState:
+    def initial_state(self, fine_tune: bool = True) -> TrainState:
+        """Step 0: a fresh network, or with ``fine_tune`` the ``init_weights`` file's if one was given."""
         model, _ = self.model(self.buckets(0)[0])
         variables = model.init(jax.random.PRNGKey(self.seed))
+        if fine_tune and self._init is not None:
+            variables = self._init["variables"]
         return TrainState(variables, self.optimizer.init(variables), jnp.zeros((), jnp.int32))
 
     # -------------------------------------------------------------- validation
@@ -190,7 +222,15 @@ class GeneralistRun:
                 )
                 g = self.gcfg
                 state, metrics = train_step(
-                    model, g.learning_rate, g.max_grad_norm, state, insts, k_step, params, g.samples
+                    model,
+                    g.learning_rate,
+                    g.max_grad_norm,
+                    state,
+                    insts,
+                    k_step,
+                    params,
+                    g.samples,
+                    g.multistart,
                 )
                 window.append({k: float(v) for k, v in metrics.items()})
                 if not np.isfinite(window[-1]["loss"]):
@@ -255,7 +295,7 @@ class GeneralistRun:
                     f"checkpoint {str(path)!r} belongs to another run (it differs in: {', '.join(differ) or 'kind'})"
                 )
 
-        state, _ = load_checkpoint(path, self.initial_state(), check_meta=check)
+        state, _ = load_checkpoint(path, self.initial_state(fine_tune=False), check_meta=check)
         rows = read_metrics_csv(self.out / METRICS)
         it = int(state.iteration)
         return state, [r for r in rows if r["iteration"] <= it]

@@ -86,6 +86,8 @@ class Planned:
     place_s: float | None  # wall time of the post-step for the whole batch [s]
     refined: list[PlanResult] | None = None  # after the refinement post-step (``refine_s`` > 0)
     refine_s: float | None = None  # its wall time for the whole batch [s]
+    nudged: list[PlanResult] | None = None  # after the nudge post-step (``nudge``)
+    nudge_s: float | None = None  # its wall time for the whole batch [s]
 
 
 def padded_size(k: int) -> int:
@@ -127,6 +129,8 @@ def plan_layouts(
     warm_up: bool = False,
     refine_s: float = 0.0,
     refine_passes: int | None = None,
+    starts: bool = False,
+    nudge: bool = False,
 ) -> Planned:
     """Plan every layout of ``layouts`` (all of one K) in one batch; see the module docstring.
 
@@ -134,6 +138,10 @@ def plan_layouts(
     before it is timed, so the times exclude compiling (a benchmark's setting). ``refine_s`` [s]
     > 0 refines each layout's final plan (placed, else best) for that long, or for ``refine_passes``
     passes over its hover points if they end sooner (a bound by work: the same plans on any machine).
+    ``starts`` adds, under each symmetry, a greedy rollout from each BD as the first served (POMO's
+    multi-start inference) to best of N's candidates. ``nudge`` then moves the final plan's hover points
+    one at a time while the mission flown in the env falls (``_nudged_rollouts``, on the device, batched),
+    before any refinement.
     """
     if not refine_s >= 0:
         raise ValueError(f"refine_s = {refine_s} is invalid: allowed is a number of seconds >= 0")
@@ -150,7 +158,7 @@ def plan_layouts(
     key = jax.random.PRNGKey(seed)
 
     def policy():
-        greedy, best = plan_batch(model, w.variables, batch, key, params, samples)
+        greedy, best = plan_batch(model, w.variables, batch, key, params, samples, starts)
         if model.env.antenna.steerable:
             greedy = _repointed(model, batch, greedy, params)
             best = greedy if samples == 0 else _repointed(model, batch, best, params)  # greedy only: the same
@@ -187,17 +195,41 @@ def plan_layouts(
         placed = [
             _plan_result(pick, b, start, config, share + place_s / len(layouts)) for b in range(len(layouts))
         ]
+    nudged, nudge_s = None, None
+    if nudge:
+        chosen = pick if place else best
+
+        def nudge_all():
+            return jax.block_until_ready(_nudged_rollouts(model, batch, chosen, params))
+
+        if warm_up:
+            nudge_all()
+        t0 = time.perf_counter()
+        after = nudge_all()
+        nudge_s = time.perf_counter() - t0
+        better = np.asarray(after.all_read) & (
+            np.asarray(after.mission_time_s) < np.asarray(chosen.mission_time_s)
+        )
+        kept = jax.tree.map(
+            lambda a, b: jnp.where(jnp.reshape(better, (-1,) + (1,) * (a.ndim - 1)), a, b), after, chosen
+        )
+        before_s = share + (place_s or 0.0) / len(layouts)
+        nudged = [
+            _plan_result(kept, b, start, config, before_s + nudge_s / len(layouts))
+            for b in range(len(layouts))
+        ]
     refined, refined_s = None, None
     if refine_s > 0:
-        final = placed or best_plans
+        final = nudged or placed or best_plans
         if warm_up:
-            refine_plan(config, layouts[0], antenna, final[0], refine_s)
+            refine_plan(config, layouts[0], antenna, final[0], refine_s, max_passes=refine_passes)
         t0 = time.perf_counter()
         refined = [
-            refine_plan(config, lay, antenna, p, refine_s) for lay, p in zip(layouts, final, strict=True)
+            refine_plan(config, lay, antenna, p, refine_s, max_passes=refine_passes)
+            for lay, p in zip(layouts, final, strict=True)
         ]
         refined_s = time.perf_counter() - t0
-    return Planned(greedy_plans, best_plans, placed, policy_s, place_s, refined, refined_s)
+    return Planned(greedy_plans, best_plans, placed, policy_s, place_s, refined, refined_s, nudged, nudge_s)
 
 
 def plan_with_policy(
@@ -209,11 +241,15 @@ def plan_with_policy(
     weights: str | Path | None = None,
     seed: int = 0,
     refine_s: float = 0.0,
+    nudge: bool = False,
 ) -> PlanResult:
     """The policy's plan of one layout (best of N, or greedy with ``samples`` = 0; ``place``: the placement
-    post-step; ``refine_s`` > 0: then the refinement post-step for that many seconds)."""
-    planned = plan_layouts(config, [layout], antenna, samples, place, weights, seed, refine_s=refine_s)
-    plan = (planned.refined or planned.placed or planned.best)[0]
+    post-step; ``nudge``: then the nudge post-step; ``refine_s`` > 0: then the refinement post-step for
+    that many seconds)."""
+    planned = plan_layouts(
+        config, [layout], antenna, samples, place, weights, seed, refine_s=refine_s, nudge=nudge
+    )
+    plan = (planned.refined or planned.nudged or planned.placed or planned.best)[0]
     if len(plan.hover_xy_m) > config.mdp.max_steps:
         raise ValueError(
             f"the policy's plan has {len(plan.hover_xy_m)} hover points, more than mdp.max_steps = "
@@ -300,3 +336,83 @@ def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: 
         )
 
     return jax.vmap(one)(insts, best.read_order)
+
+
+# ---------------------------------------------------------------- the nudge post-step
+NUDGE_SCALES = (0.5, 0.25, 0.1)
+"""Step sizes of the nudge post-step's rounds, in readable radii (one round over every hover point each)."""
+NUDGE_DIRECTIONS = 8
+"""Candidate moves of one hover point per round (unit directions, evenly spaced)."""
+
+
+def _fly_hovers(
+    env: DataCollectionEnv, inst: Instance, hovers: jax.Array, used: jax.Array, params: EnvParams
+):
+    """(final state, [T] whether each hover point read a BD, [T, 2] the MA's start pointing) of flying
+    ``hovers`` [T, 2] where ``used``: a point that would read nothing is skipped, and the MA starts, at
+    each, pointed at the BD read there with the least turning time (the planner's rule)."""
+    cfg = params.config
+
+    def step(state, visit):
+        point, use = visit
+        served = env.link_state(state, point, params)[0]
+        go = use & jnp.any(served)
+        if env.antenna.steerable:
+            theta, phi, t = start_turn_times(point, served, inst.bd_xy_m, cfg, env.antenna)
+            theta0, phi0 = start_pointing(theta[jnp.argmin(t)], phi[jnp.argmin(t)])
+        else:  # no turning: recorded pointed at the first BD read there
+            theta0, phi0 = pointing_at(point, inst.bd_xy_m[jnp.argmax(served)], cfg.scenario.altitude_m)
+        _, new_state, _, _, _ = env.step_physical(
+            state, move_to(state.uav_xy_m, point, theta0, phi0, cfg), params
+        )
+        new_state = jax.tree.map(lambda a, b: jnp.where(go, b, a), state, new_state)
+        return new_state, (go, jnp.stack([theta0, phi0]))
+
+    final, (went, pointing) = jax.lax.scan(step, start_state(inst), (hovers, used))
+    return final, went, pointing
+
+
+@partial(jax.jit, static_argnames=("model",))
+def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: EnvParams) -> Rollout:
+    """``plan``'s hover points, in its order, each moved in turn to the best of ``NUDGE_DIRECTIONS`` nearby
+    points when that shortens the whole mission flown in the env (every BD still read); rounds of
+    ``NUDGE_SCALES`` readable radii. A coordinate search over hover points, no order search: every
+    candidate is the whole plan flown again, so the result is exact (see :func:`_fly_hovers`)."""
+    env: DataCollectionEnv = model.env
+    angles = 2.0 * jnp.pi * jnp.arange(NUDGE_DIRECTIONS) / NUDGE_DIRECTIONS
+    directions = jnp.stack([jnp.cos(angles), jnp.sin(angles)], axis=1)  # [M, 2]
+
+    def mission(inst, hovers, used):
+        final, _, _ = _fly_hovers(env, inst, hovers, used, params)
+        return jnp.where(jnp.all(final.read), final.mission_time_s, jnp.inf)
+
+    def one(inst: Instance, ro: Rollout) -> Rollout:
+        used = ro.choice >= 0
+        hovers = jnp.where(used[:, None], ro.hover_xy_m, 0.0)
+        radius = jnp.sum(jnp.where(inst.real, inst.radius_m, 0.0)) / jnp.maximum(jnp.sum(inst.real), 1)
+        best = mission(inst, hovers, used)
+
+        def visit(scale):
+            def at(carry, i):
+                hovers, best = carry
+                moved = jnp.clip(hovers[i] + scale * radius * directions, 0.0, inst.side_m)  # [M, 2]
+                plans = jnp.repeat(hovers[None], NUDGE_DIRECTIONS, axis=0).at[:, i].set(moved)
+                score = jax.vmap(lambda h: mission(inst, h, used))(plans)
+                m = jnp.argmin(score)
+                better = used[i] & (score[m] < best - 1e-4)
+                return (jnp.where(better, plans[m], hovers), jnp.where(better, score[m], best)), None
+
+            return at
+
+        for scale in NUDGE_SCALES:
+            (hovers, best), _ = jax.lax.scan(visit(scale), (hovers, best), jnp.arange(used.shape[0]))
+        final, went, pointing = _fly_hovers(env, inst, hovers, used, params)
+        return ro._replace(
+            mission_time_s=final.mission_time_s,
+            all_read=jnp.all(final.read),
+            choice=jnp.where(went, ro.choice, -1),
+            hover_xy_m=jnp.where(went[:, None], hovers, jnp.nan),
+            pointing_rad=jnp.where(went[:, None], pointing, jnp.nan),
+        )
+
+    return jax.vmap(one)(insts, plan)
