@@ -339,7 +339,7 @@ def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: 
 
 
 # ---------------------------------------------------------------- the nudge post-step
-NUDGE_SCALES = (0.5, 0.25, 0.1)
+NUDGE_SCALES = (0.25, 0.1, 0.05, 0.025)
 """Step sizes of the nudge post-step's rounds, in readable radii (one round over every hover point each)."""
 NUDGE_DIRECTIONS = 8
 """Candidate moves of one hover point per round (unit directions, evenly spaced)."""
@@ -375,8 +375,8 @@ def _fly_hovers(
 @partial(jax.jit, static_argnames=("model",))
 def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: EnvParams) -> Rollout:
     """``plan``'s hover points, in its order, each moved in turn to the best of ``NUDGE_DIRECTIONS`` nearby
-    points when that shortens the whole mission flown in the env (every BD still read); rounds of
-    ``NUDGE_SCALES`` readable radii. A coordinate search over hover points, no order search: every
+    points, or dropped, when that shortens the whole mission flown in the env (every BD still read);
+    rounds of ``NUDGE_SCALES`` readable radii. A coordinate search over hover points, no order search: every
     candidate is the whole plan flown again, so the result is exact (see :func:`_fly_hovers`)."""
     env: DataCollectionEnv = model.env
     angles = 2.0 * jnp.pi * jnp.arange(NUDGE_DIRECTIONS) / NUDGE_DIRECTIONS
@@ -394,18 +394,25 @@ def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: 
 
         def visit(scale):
             def at(carry, i):
-                hovers, best = carry
+                hovers, used, best = carry
                 moved = jnp.clip(hovers[i] + scale * radius * directions, 0.0, inst.side_m)  # [M, 2]
-                plans = jnp.repeat(hovers[None], NUDGE_DIRECTIONS, axis=0).at[:, i].set(moved)
-                score = jax.vmap(lambda h: mission(inst, h, used))(plans)
+                plans = jnp.repeat(hovers[None], NUDGE_DIRECTIONS + 1, axis=0).at[:-1, i].set(moved)
+                uses = jnp.repeat(used[None], NUDGE_DIRECTIONS + 1, axis=0).at[-1, i].set(False)  # or drop it
+                score = jax.vmap(lambda h, u: mission(inst, h, u))(plans, uses)
                 m = jnp.argmin(score)
                 better = used[i] & (score[m] < best - 1e-4)
-                return (jnp.where(better, plans[m], hovers), jnp.where(better, score[m], best)), None
+                return (
+                    jnp.where(better, plans[m], hovers),
+                    jnp.where(better, uses[m], used),
+                    jnp.where(better, score[m], best),
+                ), None
 
             return at
 
         for scale in NUDGE_SCALES:
-            (hovers, best), _ = jax.lax.scan(visit(scale), (hovers, best), jnp.arange(used.shape[0]))
+            (hovers, used, best), _ = jax.lax.scan(
+                visit(scale), (hovers, used, best), jnp.arange(used.shape[0])
+            )
         final, went, pointing = _fly_hovers(env, inst, hovers, used, params)
         return ro._replace(
             mission_time_s=final.mission_time_s,
