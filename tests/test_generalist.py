@@ -26,7 +26,7 @@ from mauav.physics.link import bd_radii_m
 from mauav.planners.planner import plan_actions
 from mauav.policy import PlanPolicy
 from mauav.runs.checkpoint import save_checkpoint
-from mauav.runs.generalist import GeneralistRun, WeightsError, load_weights
+from mauav.runs.generalist import GeneralistRun, WeightsError, export_weights, load_weights
 from mauav.runs.generalist_plan import get_weights, plan_layouts, plan_with_policy, shipped_weights_path
 
 TINY = GeneralistConfig(
@@ -47,14 +47,15 @@ TINY = GeneralistConfig(
 
 @pytest.fixture(scope="module")
 def tiny_weights(tmp_path_factory):
-    """A tiny network after two training steps, for each antenna (the files a run exports)."""
+    """A tiny network for each antenna, in the file a run exports: the FPA's after two training steps, the
+    MA's as initialised (its training step is the costliest compile of this file; the CLI training test
+    trains the MA, the resume and fine-tuning tests train the FPA)."""
     root = tmp_path_factory.mktemp("generalist")
-    paths = {}
-    for antenna in ("ma", "fpa"):
-        run = GeneralistRun(root / antenna, antenna, TINY, 0, preset("paper"))
-        run.train(progress=False)
-        paths[antenna] = root / antenna / "weights.msgpack"
-    return paths
+    run = GeneralistRun(root / "fpa", "fpa", TINY, 0, preset("paper"))
+    run.train(progress=False)
+    ma = GeneralistRun(root / "ma", "ma", TINY, 0, preset("paper"))
+    export_weights(root / "ma" / "weights.msgpack", ma.initial_state().variables, "ma", TINY, 0, [])
+    return {"fpa": root / "fpa" / "weights.msgpack", "ma": root / "ma" / "weights.msgpack"}
 
 
 def _model(weights, config, k):
@@ -124,21 +125,25 @@ def test_padded_bds_are_never_chosen_and_change_nothing(tiny_weights):
 
 
 def test_multi_start_forces_the_first_bd_and_only_adds_candidates(tiny_weights):
-    """POMO's multi-start: a forced first BD is served first, and best of N with the starts has the
-    same candidates as without plus the starts, so it is never slower; padding never starts."""
+    """POMO's multi-start: a forced first BD is served first, and best of N with the starts keeps the
+    greedy rollout among its candidates, so it is never slower than greedy; padding never starts."""
     config = preset("paper").with_overrides({"scenario.num_bds": 7})
     w = load_weights(tiny_weights["ma"], "ma")
     layout = layout_from_seed(4, config.scenario)
     model, params = _model(w, config, 10)
     inst = _instance(layout, config, "ma", 10)
-    encoded = model.encode(w.variables, inst, jnp.int32(0))
-    for first in (0, 3, 6):
-        ro = model.fly(w.variables, inst, jnp.int32(0), encoded, jax.random.PRNGKey(0), params, True, first)
-        assert int(ro.choice[0]) == first and bool(ro.all_read)
-    key = jax.random.PRNGKey(2)
-    _, plain = plan_batch(model, w.variables, _batch(inst), key, params, 2)
-    _, multi = plan_batch(model, w.variables, _batch(inst), key, params, 2, True)
-    assert float(multi.mission_time_s[0]) <= float(plain.mission_time_s[0]) + 1e-6
+    sym = jnp.int32(0)
+
+    @jax.jit
+    def forced(firsts):
+        encoded = model.encode(w.variables, inst, sym)
+        key = jax.random.PRNGKey(0)
+        return jax.vmap(lambda f: model.fly(w.variables, inst, sym, encoded, key, params, True, f))(firsts)
+
+    ro = forced(jnp.array([0, 3, 6]))
+    assert np.asarray(ro.choice[:, 0]).tolist() == [0, 3, 6] and bool(np.all(ro.all_read))
+    greedy, multi = plan_batch(model, w.variables, _batch(inst), jax.random.PRNGKey(2), params, 1, True)
+    assert float(multi.mission_time_s[0]) <= float(greedy.mission_time_s[0]) + 1e-6
     chosen = np.asarray(multi.choice[0])
     assert bool(multi.all_read[0]) and np.all(chosen[chosen >= 0] < 7)
 
@@ -171,8 +176,8 @@ def test_fine_tuning_starts_from_a_weights_file_and_multi_start_trains(tiny_weig
     a file of other sizes is one line; a multi-start (POMO) step trains from there."""
     config = preset("paper")
     ms = dataclasses.replace(TINY, iterations=1, multistart=True)
-    run = GeneralistRun(tmp_path / "ft", "ma", ms, 0, config, init_weights=tiny_weights["ma"])
-    start = load_weights(tiny_weights["ma"], "ma").variables
+    run = GeneralistRun(tmp_path / "ft", "fpa", ms, 0, config, init_weights=tiny_weights["fpa"])
+    start = load_weights(tiny_weights["fpa"], "fpa").variables
     leaves = zip(jax.tree.leaves(run.initial_state().variables), jax.tree.leaves(start), strict=True)
     assert all(np.array_equal(x, y) for x, y in leaves)
     assert len(run.spec()["init_weights"]["sha256"]) == 64
@@ -190,17 +195,17 @@ def test_fine_tuning_starts_from_a_weights_file_and_multi_start_trains(tiny_weig
 def test_a_resumed_training_continues_exactly(tmp_path):
     config = preset("paper")
     four = dataclasses.replace(TINY, iterations=4)
-    GeneralistRun(tmp_path / "straight", "ma", four, 0, config).train(progress=False)
-    GeneralistRun(tmp_path / "halves", "ma", TINY, 0, config).train(progress=False)
-    GeneralistRun(tmp_path / "halves", "ma", four, 0, config).train(resume=True, progress=False)
-    a = load_weights(tmp_path / "straight" / "weights.msgpack", "ma").variables
-    b = load_weights(tmp_path / "halves" / "weights.msgpack", "ma").variables
+    GeneralistRun(tmp_path / "straight", "fpa", four, 0, config).train(progress=False)
+    GeneralistRun(tmp_path / "halves", "fpa", TINY, 0, config).train(progress=False)
+    GeneralistRun(tmp_path / "halves", "fpa", four, 0, config).train(resume=True, progress=False)
+    a = load_weights(tmp_path / "straight" / "weights.msgpack", "fpa").variables
+    b = load_weights(tmp_path / "halves" / "weights.msgpack", "fpa").variables
     assert all(np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True))
     rows = (tmp_path / "halves" / "metrics.csv").read_text().splitlines()
     assert [r.split(",")[0] for r in rows[1:]] == ["2", "4"]
     # another seed is another run: refused
     with pytest.raises(ValueError, match="another run"):
-        GeneralistRun(tmp_path / "halves", "ma", four, 1, config).train(resume=True, progress=False)
+        GeneralistRun(tmp_path / "halves", "fpa", four, 1, config).train(resume=True, progress=False)
 
 
 def test_bad_weights_files_are_one_line_errors(tiny_weights, tmp_path):

@@ -392,7 +392,7 @@ def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: 
         radius = jnp.sum(jnp.where(inst.real, inst.radius_m, 0.0)) / jnp.maximum(jnp.sum(inst.real), 1)
         best = mission(inst, hovers, used)
 
-        def visit(scale):
+        def round_at(carry, scale):  # one round over every hover point, steps of ``scale`` radii
             def at(carry, i):
                 hovers, used, best = carry
                 moved = jnp.clip(hovers[i] + scale * radius * directions, 0.0, inst.side_m)  # [M, 2]
@@ -407,12 +407,12 @@ def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: 
                     jnp.where(better, score[m], best),
                 ), None
 
-            return at
+            return jax.lax.scan(at, carry, jnp.arange(used.shape[0]))[0], None
 
-        for scale in NUDGE_SCALES:
-            (hovers, used, best), _ = jax.lax.scan(
-                visit(scale), (hovers, used, best), jnp.arange(used.shape[0])
-            )
+        # the rounds as a scan, not a Python loop: one copy of the round to compile, not one per step size
+        (hovers, used, best), _ = jax.lax.scan(
+            round_at, (hovers, used, best), jnp.asarray(NUDGE_SCALES, jnp.float32)
+        )
         final, went, pointing = _fly_hovers(env, inst, hovers, used, params)
         return ro._replace(
             mission_time_s=final.mission_time_s,
