@@ -7,7 +7,10 @@ every candidate flown in the env and the quickest kept). With ``place`` the
 chosen BDs' order is kept and its hover points are moved to the shortest
 path through those BDs' discs (the convex placement of
 ``planners/cetsp.py``, a cheap exact post-step, no order search); the result
-is the quicker of the two in the env. With ``refine_s`` > 0 the plan's
+is the quicker of the two in the env. With ``nudge`` each hover point in turn
+is moved to the best of 8 nearby points (or dropped) while the whole mission
+flown in the vmapped env falls (``_nudged_rollouts``; no order search, bounded
+by work, reported as its own row). With ``refine_s`` > 0 the plan's
 hover points are then moved, in the same order of reading, while the
 mission time falls (the planner's refinement, ``planners.refine_plan``,
 for ``refine_s`` seconds per layout): a model-based post-step that costs
