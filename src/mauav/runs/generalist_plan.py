@@ -265,29 +265,17 @@ def plan_with_policy(
 @partial(jax.jit, static_argnames=("model",))
 def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: EnvParams) -> Rollout:
     """``rollout``'s hover points flown again with the MA starting, at each, pointed at the BD read there
-    that gives the least turning time (the planner's rule, ``planners/planner.py``), not at the chosen BD."""
-    env: DataCollectionEnv = model.env
-    cfg = params.config
+    that gives the least turning time (the planner's rule, ``planners/planner.py``), not at the chosen BD
+    (:func:`_fly_hovers`; each of the policy's hover points reads its chosen BD, so none is skipped)."""
 
     def one(inst: Instance, ro: Rollout) -> Rollout:
-        state = start_state(inst)
-
-        def step(state, visit):
-            point, used = visit
-            served = env.link_state(state, point, params)[0]
-            theta, phi, t = start_turn_times(point, served, inst.bd_xy_m, cfg, env.antenna)
-            best = jnp.argmin(t)
-            theta0, phi0 = start_pointing(theta[best], phi[best])
-            _, new_state, _, _, _ = env.step_physical(
-                state, move_to(state.uav_xy_m, point, theta0, phi0, cfg), params
-            )
-            new_state = jax.tree.map(lambda a, b: jnp.where(used, b, a), state, new_state)
-            return new_state, jnp.where(used, jnp.stack([theta0, phi0]), jnp.nan)
-
         used = ro.choice >= 0
-        final, pointing = jax.lax.scan(step, state, (jnp.where(used[:, None], ro.hover_xy_m, 0.0), used))
+        hovers = jnp.where(used[:, None], ro.hover_xy_m, 0.0)
+        final, _, pointing = _fly_hovers(model.env, inst, hovers, used, params)
         return ro._replace(
-            mission_time_s=final.mission_time_s, all_read=jnp.all(final.read), pointing_rad=pointing
+            mission_time_s=final.mission_time_s,
+            all_read=jnp.all(final.read),
+            pointing_rad=jnp.where(used[:, None], pointing, jnp.nan),
         )
 
     return jax.vmap(one)(insts, rollout)
