@@ -23,7 +23,9 @@ the step size the same for every L). Layouts draw K uniformly from
 [k_min, k_max] (padded to a multiple of ``k_bucket``: a few compiled shapes),
 L from [side_min_m, side_max_m], and the start from the square's four corners
 (so the eight symmetries used at inference all start where training did).
-No planner output is used anywhere.
+No planner output is used anywhere. With ``multistart`` (POMO's multi-start)
+each layout's rollouts instead serve a different BD first, one per padded
+slot, and the forced first choice's log-probability is left out.
 
 Inference: ``greedy`` (argmax pointer, mean offset) and best of N (greedy and
 samples under each of the 8 symmetries of the square; every candidate flown
