@@ -104,20 +104,19 @@ class GeneralistRun:
         self.radius_m = _radius(config, antenna)
         self.optimizer = make_optimizer(gcfg.learning_rate, gcfg.max_grad_norm)
         self._models: dict[int, tuple[Generalist, Any]] = {}
-        self.init_weights = None if init_weights is None else Path(init_weights)
-        self._init: dict[str, Any] | None = None
-        if self.init_weights is not None:  # fine-tuning: start from a weights file (checked now, in one line)
-            w = load_weights(self.init_weights, self.antenna)
+        self._init_variables: Any = None  # fine-tuning: the weights file's network, step 0
+        self._init_spec: dict[str, Any] | None = None  # and what identifies that file, in the run's spec
+        if init_weights is not None:  # checked now, in one line
+            w = load_weights(init_weights, self.antenna)
             if w.net != self.gcfg.net() or w.radius_share != self.gcfg.radius_share:
                 raise ConfigError(
-                    f"--init-weights {str(self.init_weights)!r} has another network ({w.net.to_dict()}, "
+                    f"--init-weights {str(init_weights)!r} has another network ({w.net.to_dict()}, "
                     f"radius_share {w.radius_share}) than generalist.* here: set the same sizes"
                 )
-            digest = hashlib.sha256(self.init_weights.read_bytes()).hexdigest()
-            self._init = {
-                "sha256": digest,
+            self._init_variables = w.variables
+            self._init_spec = {
+                "sha256": hashlib.sha256(Path(init_weights).read_bytes()).hexdigest(),
                 "iteration": int(w.meta.get("iteration", 0)),
-                "variables": w.variables,
             }
 
     # -------------------------------------------------------------- spec
@@ -130,11 +129,7 @@ class GeneralistRun:
             "generalist": {k: v for k, v in fields.items() if k not in RESUMABLE},
             "scenario": self.config.to_dict(),
             "seed": self.seed,
-            **(
-                {"init_weights": {k: v for k, v in self._init.items() if k != "variables"}}
-                if self._init is not None
-                else {}
-            ),
+            **({"init_weights": self._init_spec} if self._init_spec is not None else {}),
         }
 
     def model(self, k_pad: int) -> tuple[Generalist, Any]:
@@ -158,8 +153,8 @@ class GeneralistRun:
         """Step 0: a fresh network, or with ``fine_tune`` the ``init_weights`` file's if one was given."""
         model, _ = self.model(self.buckets(0)[0])
         variables = model.init(jax.random.PRNGKey(self.seed))
-        if fine_tune and self._init is not None:
-            variables = self._init["variables"]
+        if fine_tune and self._init_variables is not None:
+            variables = self._init_variables
         return TrainState(variables, self.optimizer.init(variables), jnp.zeros((), jnp.int32))
 
     # -------------------------------------------------------------- validation

@@ -121,6 +121,25 @@ def _plan_result(rollout: Rollout, b: int, start: np.ndarray, config: Config, se
     return PlanResult(hover, pointing[:, 0], pointing[:, 1], length, seconds, "policy")
 
 
+def _timed(fn, warm_up: bool):
+    """(``fn()``, its wall time [s]); with ``warm_up`` ``fn`` runs once before, so compiling is not timed."""
+    if warm_up:
+        fn()
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def _quicker(after: Rollout, before: Rollout) -> Rollout:
+    """Per layout, ``after`` where it reads every BD in less time than ``before``, else ``before``."""
+    better = np.asarray(after.all_read) & (
+        np.asarray(after.mission_time_s) < np.asarray(before.mission_time_s)
+    )
+    return jax.tree.map(
+        lambda a, b: jnp.where(jnp.reshape(better, (-1,) + (1,) * (a.ndim - 1)), a, b), after, before
+    )
+
+
 def plan_layouts(
     config: Config,
     layouts: list[Layout],
@@ -139,8 +158,9 @@ def plan_layouts(
 
     ``samples`` = 0 plans greedily only (best is greedy). With ``warm_up`` each part runs once
     before it is timed, so the times exclude compiling (a benchmark's setting). ``refine_s`` [s]
-    > 0 refines each layout's final plan (placed, else best) for that long, or for ``refine_passes``
-    passes over its hover points if they end sooner (a bound by work: the same plans on any machine).
+    > 0 refines each layout's final plan (nudged, else placed, else best) for that long, or for
+    ``refine_passes`` passes over its hover points if they end sooner (a bound by work: the same plans
+    on any machine).
     ``starts`` adds, under each symmetry, a greedy rollout from each BD as the first served (POMO's
     multi-start inference) to best of N's candidates. ``nudge`` then moves the final plan's hover points
     one at a time while the mission flown in the env falls (``_nudged_rollouts``, on the device, batched),
@@ -173,49 +193,25 @@ def plan_layouts(
             _repointed(model, batch, after, params) if model.env.antenna.steerable else after
         )
 
-    if warm_up:
-        policy()
-    t0 = time.perf_counter()
-    greedy, best = policy()
-    policy_s = time.perf_counter() - t0
+    (greedy, best), policy_s = _timed(policy, warm_up)
     start = np.array([config.scenario.start_x_m, config.scenario.start_y_m])
     share = policy_s / len(layouts)
     greedy_plans = [_plan_result(greedy, b, start, config, share) for b in range(len(layouts))]
     best_plans = [_plan_result(best, b, start, config, share) for b in range(len(layouts))]
+    final = best  # the plan each post-step starts from: the latest kept
     placed, place_s = None, None
     if place:
-        if warm_up:
-            post(best)
-        t0 = time.perf_counter()
-        after = post(best)
-        place_s = time.perf_counter() - t0
-        better = np.asarray(after.all_read) & (
-            np.asarray(after.mission_time_s) < np.asarray(best.mission_time_s)
-        )
-        pick = jax.tree.map(
-            lambda a, b: jnp.where(jnp.reshape(better, (-1,) + (1,) * (a.ndim - 1)), a, b), after, best
-        )
+        after, place_s = _timed(lambda: post(best), warm_up)
+        final = _quicker(after, best)
         placed = [
-            _plan_result(pick, b, start, config, share + place_s / len(layouts)) for b in range(len(layouts))
+            _plan_result(final, b, start, config, share + place_s / len(layouts)) for b in range(len(layouts))
         ]
     nudged, nudge_s = None, None
     if nudge:
-        chosen = pick if place else best
-
-        def nudge_all():
-            return jax.block_until_ready(_nudged_rollouts(model, batch, chosen, params))
-
-        if warm_up:
-            nudge_all()
-        t0 = time.perf_counter()
-        after = nudge_all()
-        nudge_s = time.perf_counter() - t0
-        better = np.asarray(after.all_read) & (
-            np.asarray(after.mission_time_s) < np.asarray(chosen.mission_time_s)
+        after, nudge_s = _timed(
+            lambda: jax.block_until_ready(_nudged_rollouts(model, batch, final, params)), warm_up
         )
-        kept = jax.tree.map(
-            lambda a, b: jnp.where(jnp.reshape(better, (-1,) + (1,) * (a.ndim - 1)), a, b), after, chosen
-        )
+        kept = _quicker(after, final)
         before_s = share + (place_s or 0.0) / len(layouts)
         nudged = [
             _plan_result(kept, b, start, config, before_s + nudge_s / len(layouts))
@@ -223,13 +219,13 @@ def plan_layouts(
         ]
     refined, refined_s = None, None
     if refine_s > 0:
-        final = nudged or placed or best_plans
+        last = nudged or placed or best_plans
         if warm_up:
-            refine_plan(config, layouts[0], antenna, final[0], refine_s, max_passes=refine_passes)
+            refine_plan(config, layouts[0], antenna, last[0], refine_s, max_passes=refine_passes)
         t0 = time.perf_counter()
         refined = [
             refine_plan(config, lay, antenna, p, refine_s, max_passes=refine_passes)
-            for lay, p in zip(layouts, final, strict=True)
+            for lay, p in zip(layouts, last, strict=True)
         ]
         refined_s = time.perf_counter() - t0
     return Planned(greedy_plans, best_plans, placed, policy_s, place_s, refined, refined_s, nudged, nudge_s)
@@ -350,7 +346,8 @@ def _fly_hovers(
         go = use & jnp.any(served)
         if env.antenna.steerable:
             theta, phi, t = start_turn_times(point, served, inst.bd_xy_m, cfg, env.antenna)
-            theta0, phi0 = start_pointing(theta[jnp.argmin(t)], phi[jnp.argmin(t)])
+            least = jnp.argmin(t)
+            theta0, phi0 = start_pointing(theta[least], phi[least])
         else:  # no turning: recorded pointed at the first BD read there
             theta0, phi0 = pointing_at(point, inst.bd_xy_m[jnp.argmax(served)], cfg.scenario.altitude_m)
         _, new_state, _, _, _ = env.step_physical(
