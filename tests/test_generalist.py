@@ -27,7 +27,13 @@ from mauav.planners.planner import plan_actions
 from mauav.policy import PlanPolicy
 from mauav.runs.checkpoint import save_checkpoint
 from mauav.runs.generalist import GeneralistRun, WeightsError, export_weights, load_weights
-from mauav.runs.generalist_plan import get_weights, plan_layouts, plan_with_policy, shipped_weights_path
+from mauav.runs.generalist_plan import (
+    _repointed,
+    get_weights,
+    plan_layouts,
+    plan_with_policy,
+    shipped_weights_path,
+)
 
 TINY = GeneralistConfig(
     iterations=2,
@@ -171,6 +177,27 @@ def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna)
         assert best <= greedy + 1e-3 and placed <= best + 1e-3 and nudged <= placed + 1e-3
 
 
+def test_least_turning_training_pointing_is_the_rule_the_plans_fly(tiny_weights):
+    """``ma_pointing = "least-turning"`` makes the same choices as ``chosen`` (the pointing enters no feature)
+    and flies the mission that the plans' repointing gives the ``chosen`` rollout, never a slower one."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 9, "scenario.side_m": 60.0})  # dense
+    w = load_weights(tiny_weights["ma"], "ma")
+    batch = _batch(*(_instance(layout_from_seed(s, config.scenario), config, "ma", 10) for s in (1, 2, 3)))
+    env, params = make_env(config.with_overrides({"scenario.num_bds": 10}), "ma")
+    key = jax.random.PRNGKey(0)
+    chosen = Generalist(w.net, env, w.radius_share, "chosen")
+    least = Generalist(w.net, env, w.radius_share, "least-turning")
+    g_chosen, _ = plan_batch(chosen, w.variables, batch, key, params, 0)
+    g_least, _ = plan_batch(least, w.variables, batch, key, params, 0)
+    assert np.array_equal(np.asarray(g_chosen.choice), np.asarray(g_least.choice))
+    repointed = _repointed(chosen, batch, g_chosen, params)
+    t_chosen, t_least = np.asarray(g_chosen.mission_time_s), np.asarray(g_least.mission_time_s)
+    np.testing.assert_allclose(t_least, np.asarray(repointed.mission_time_s), rtol=1e-5)
+    assert np.all(t_least <= t_chosen + 1e-4) and np.any(t_least < t_chosen - 1e-3)
+    with pytest.raises(ValueError, match="ma_pointing = 'nope' is invalid"):
+        Generalist(w.net, env, w.radius_share, "nope")
+
+
 def test_fine_tuning_starts_from_a_weights_file_and_multi_start_trains(tiny_weights, tmp_path):
     """--init-weights: step 0 is the file's network, the run records the file's hash (a resume must match),
     a file of other sizes is one line; a multi-start (POMO) step trains from there."""
@@ -284,6 +311,7 @@ def test_the_shipped_weights_plan_the_paper_layout(antenna):
         ("generalist.radius_share=1.5", "radius_share = 1.5 is invalid"),
         ("generalist.learning_rate=nan", "learning_rate = nan is invalid"),
         ("generalist.nope=3", "unknown key 'generalist.nope'"),
+        ("generalist.ma_pointing=best", "ma_pointing = 'best' is invalid"),
     ],
 )
 def test_train_generalist_refuses_bad_hyperparameters(tmp_path, item, message):

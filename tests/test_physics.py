@@ -27,7 +27,9 @@ from mauav.physics import (
     reorientation_time_s,
     turn_angles_rad,
 )
+from mauav.physics.antennas import get_antenna
 from mauav.physics.backscatter import bd_received_power_dbm, reader_received_power_dbm
+from mauav.physics.start_pointing import least_turning_start, start_turn_times
 
 RADIO = preset("paper").radio
 
@@ -178,3 +180,53 @@ def test_jit_and_vmap_agree_with_python_loop():
     batched = jax.jit(jax.vmap(rate_at, in_axes=(0, 0, None)))(uav, bd, config)
     loop = np.array([float(rate_at(uav[i], bd[i], config)) for i in range(16)])
     np.testing.assert_allclose(np.asarray(batched), loop, rtol=1e-5)
+
+
+def _greedy_turning_np(theta, phi, start, cfg):
+    """NumPy reference: total turning time [s] of serving every BD greedily (least turn next), starting
+    pointed at BD ``start`` (docs/physics.md reading 6)."""
+    ma = cfg.ma
+    cur, left, total = start, set(range(len(theta))) - {start}, 0.0
+    while left:
+        cost = {j: ref.ma_turn(theta[j] - theta[cur], phi[j] - phi[cur], ma.azimuth_wrap)[0] for j in left}
+        nxt = min(sorted(cost), key=cost.get)
+        total += cost[nxt]
+        cur = nxt
+        left.remove(nxt)
+    return total
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_least_turning_start_matches_numpy(seed):
+    """physics.start_pointing: the start whose greedy serving turns least, against a NumPy brute force."""
+    cfg = preset("paper")
+    rng = np.random.default_rng(seed)
+    xy = np.array([100.0, 100.0])
+    bd = xy + rng.uniform(-40.0, 40.0, size=(6, 2))
+    mask = np.array([True, True, False, True, True, True])
+    d = np.hypot(*(bd - xy).T)
+    theta = np.arctan2(cfg.scenario.altitude_m, d)
+    phi = np.mod(np.arctan2(bd[:, 1] - xy[1], bd[:, 0] - xy[0]), 2 * np.pi)
+    served = np.flatnonzero(mask)
+    times = [_greedy_turning_np(theta[served], phi[served], i, cfg) for i in range(len(served))]
+    got_theta, got_phi = least_turning_start(
+        jnp.asarray(xy, jnp.float32), jnp.asarray(mask), jnp.asarray(bd, jnp.float32), cfg, get_antenna("ma")
+    )
+    # the start it points at (a reversed greedy path can tie: any start of least time will do)
+    chosen = np.flatnonzero(
+        np.isclose(theta, float(got_theta), atol=1e-5) & np.isclose(phi, float(got_phi), atol=1e-5)
+    )
+    assert len(chosen) == 1 and mask[chosen[0]]
+    assert times[list(served).index(chosen[0])] <= min(times) + 1e-5
+    t = np.asarray(start_turn_times(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), jnp.asarray(bd), cfg,
+                                    get_antenna("ma"))[2])  # fmt: skip
+    np.testing.assert_allclose(t[served], times, rtol=1e-4, atol=1e-6)
+    assert np.all(np.isinf(t[~mask]))
+
+
+def test_the_least_turning_start_points_straight_down_at_a_bd_below():
+    cfg = preset("paper")
+    xy = jnp.array([50.0, 50.0])
+    bd = jnp.array([[50.0, 50.0], [80.0, 50.0]])
+    theta, phi = least_turning_start(xy, jnp.array([True, False]), bd, cfg, get_antenna("ma"))
+    assert float(theta) == pytest.approx(np.pi / 2) and float(phi) == 0.0

@@ -9,7 +9,9 @@ Action (each step, closed loop, docs/generalist.md):
    the frame whose first axis points from the BD to the UAV; s = ``radius_share``
    keeps q strictly inside the disc, so the step reads BD j (and every other
    unread BD readable there, as the env decides);
-3. the MA starts pointed at BD j (it is served first, with no turn).
+3. the MA starts pointed at BD j (it is served first, with no turn), or with
+   ``ma_pointing = "least-turning"`` at the BD read there whose start turns
+   least (the rule every plan flies, ``physics.start_pointing``).
 
 The step itself is the package's env (``DataCollectionEnv.step_physical``):
 the mission time that the policy learns and is measured on is the env's.
@@ -53,10 +55,13 @@ from mauav.generalist.network import (
     PointerNet,
 )
 from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m, pointing_azimuth_rad
+from mauav.physics.start_pointing import least_turning_start, start_pointing
 from mauav.units import BITS_PER_MBIT
 
 SYMMETRIES = 8
 """The symmetries of the square: 4 rotations, each with or without a reflection."""
+MA_POINTINGS = ("chosen", "least-turning")
+"""The MA's start at each hover point of a rollout (``GeneralistConfig.ma_pointing``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,6 +93,10 @@ class GeneralistConfig:
     """Largest training square side L [m]."""
     radius_share: float = 0.99
     """s: the hover point lies within s r_j of BD j (r_j its readable radius)."""
+    ma_pointing: str = "chosen"
+    """Where the MA starts at each hover point in training: ``chosen`` (at the chosen BD, served first with
+    no turn) or ``least-turning`` (at the BD read there whose start gives the least turning time: the rule
+    every plan flies; each step then tries each BD as the start)."""
     eval_every: int = 100
     """Gradient steps between greedy evaluations on the fixed validation layouts."""
     eval_layouts: int = 64
@@ -132,6 +141,11 @@ class GeneralistConfig:
         if not isinstance(self.multistart, bool):
             raise ConfigError(
                 f"generalist.multistart = {self.multistart!r} is invalid: allowed is true or false"
+            )
+        if self.ma_pointing not in MA_POINTINGS:
+            raise ConfigError(
+                f"generalist.ma_pointing = {self.ma_pointing!r} is invalid: allowed is one of "
+                + ", ".join(MA_POINTINGS)
             )
         if self.k_min > self.k_max:
             raise ConfigError(
@@ -242,13 +256,6 @@ def hover_point(
     return centre + share * radius * (w[0] * e1 + w[1] * e2)
 
 
-def start_pointing(theta: jax.Array, phi: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """The MA's initial (theta, phi) [rad] towards a BD at elevation ``theta`` and pointing azimuth ``phi``
-    (NaN for a BD directly below: then straight down, theta = pi / 2, phi = 0)."""
-    below = jnp.isnan(phi)
-    return jnp.where(below, 0.5 * jnp.pi, theta), jnp.where(below, 0.0, phi)
-
-
 def pointing_at(hover: jax.Array, bd: jax.Array, altitude: jax.Array) -> tuple[jax.Array, jax.Array]:
     """The MA's initial (theta, phi) [rad] pointed at ``bd`` from ``hover`` (straight down if it is below)."""
     d = horizontal_distance_m(hover, bd)
@@ -263,14 +270,19 @@ def _gaussian_log_prob(z: jax.Array, mean: jax.Array, log_std: jax.Array) -> jax
 class Generalist:
     """The network with its env: encode, fly one episode, train, plan (see the module docstring)."""
 
-    def __init__(self, net: NetConfig, env: DataCollectionEnv, radius_share: float = 0.99) -> None:
+    def __init__(
+        self, net: NetConfig, env: DataCollectionEnv, radius_share: float = 0.99, ma_pointing: str = "chosen"
+    ) -> None:
+        if ma_pointing not in MA_POINTINGS:
+            raise ValueError(f"ma_pointing = {ma_pointing!r} is invalid: allowed is one of {MA_POINTINGS}")
         self.net_config = net
         self.net = PointerNet(net)
         self.env = env
         self.radius_share = float(radius_share)
+        self.ma_pointing = ma_pointing
 
     def _identity(self) -> tuple:
-        return (self.net_config, self.env, self.radius_share)
+        return (self.net_config, self.env, self.radius_share, self.ma_pointing)
 
     def __eq__(self, other: object) -> bool:  # equal models share compiled functions (a static jit argument)
         return isinstance(other, Generalist) and self._identity() == other._identity()
@@ -338,7 +350,11 @@ class Generalist:
             step_log_prob = pointer_log_prob + _gaussian_log_prob(z, mu, log_std)
             hover_frame = hover_point(bd_frame[j], uav, inst.radius_m[j], z, self.radius_share)
             hover = jnp.clip(unsymmetric(sym, hover_frame, inst.side_m), 0.0, inst.side_m)
-            theta, phi = pointing_at(hover, inst.bd_xy_m[j], altitude)
+            if self.env.antenna.steerable and self.ma_pointing == "least-turning":
+                served = self.env.link_state(state, hover, params)[0]
+                theta, phi = least_turning_start(hover, served, inst.bd_xy_m, params.config, self.env.antenna)
+            else:
+                theta, phi = pointing_at(hover, inst.bd_xy_m[j], altitude)
             act = move_to(state.uav_xy_m, hover, theta, phi, params.config)
             _, new_state, _, _, _ = self.env.step_physical(state, act, params)
             new_state = jax.tree.map(lambda old, new: jnp.where(done, old, new), state, new_state)

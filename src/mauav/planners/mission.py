@@ -27,22 +27,8 @@ import numpy as np
 
 from mauav.config import Config
 from mauav.physics.antennas import AntennaModel, get_antenna
-from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m, pointing_azimuth_rad
+from mauav.physics.start_pointing import start_turn_times
 from mauav.planners.readability import link_matrix
-
-
-@partial(jax.jit, static_argnames="antenna")
-def start_turn_times(xy: jax.Array, mask: jax.Array, bd: jax.Array, config: Config, antenna: AntennaModel):
-    """(theta [K], phi [K] of each BD from ``xy`` [rad], [K] turning time [s] of serving ``mask``
-    when starting pointed at each BD, inf for BDs outside ``mask``), by the antenna's model.
-
-    ``phi`` is NaN for a BD directly below (no azimuth; starting there points straight down).
-    """
-    d = horizontal_distance_m(xy, bd)
-    theta = elevation_rad(d, config.scenario.altitude_m)
-    phi = pointing_azimuth_rad(d, azimuth_rad(xy, bd))
-    t = jax.vmap(lambda t0, p0: antenna.reorient(theta, phi, mask, t0, p0, config)[1])(theta, phi)
-    return theta, phi, jnp.where(mask, t, jnp.inf)
 
 
 @partial(jax.jit, static_argnames="antenna")

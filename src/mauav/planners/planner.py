@@ -45,8 +45,9 @@ from mauav.env.plan import plan_to_actions
 from mauav.env.rollout import rollout_actions
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.link import readable_radii_m
+from mauav.physics.start_pointing import least_turning_start
 from mauav.planners.cover import cover_hover_points
-from mauav.planners.mission import MissionModel, start_turn_times
+from mauav.planners.mission import MissionModel
 from mauav.planners.readability import readable_matrix
 from mauav.planners.search import EXHAUSTIVE_MAX, TourSearch
 from mauav.planners.tour import path_length
@@ -116,14 +117,15 @@ def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[
     thetas, phis = [], []
     for h, xy in enumerate(hover):
         mask = readable[h] & ~read
-        theta, phi, t = (
-            np.asarray(x)
-            for x in start_turn_times(jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg, env.antenna)
-        )
-        best = int(np.argmin(t)) if mask.any() else None
-        below = best is not None and np.isnan(phi[best])  # a BD directly below: point straight down
-        thetas.append(0.5 * np.pi if below else (float(theta[best]) if best is not None else 0.0))
-        phis.append(0.0 if below or best is None else float(phi[best]))
+        if mask.any():
+            theta, phi = least_turning_start(
+                jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg, env.antenna
+            )
+            thetas.append(float(theta))
+            phis.append(float(phi))
+        else:
+            thetas.append(0.0)
+            phis.append(0.0)
         read |= mask
     return np.asarray(thetas), np.asarray(phis)
 

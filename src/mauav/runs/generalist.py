@@ -138,7 +138,10 @@ class GeneralistRun:
             side = max(self.gcfg.side_max_m, self.config.scenario.side_m)
             config = self.config.with_overrides({"scenario.num_bds": k_pad, "scenario.side_m": side})
             env, params = make_env(config, self.antenna)
-            self._models[k_pad] = (Generalist(self.gcfg.net(), env, self.gcfg.radius_share), params)
+            self._models[k_pad] = (
+                Generalist(self.gcfg.net(), env, self.gcfg.radius_share, self.gcfg.ma_pointing),
+                params,
+            )
         return self._models[k_pad]
 
     def buckets(self, iteration: int) -> tuple[int, int, int]:
@@ -162,7 +165,7 @@ class GeneralistRun:
         if not hasattr(self, "_validation"):
             config = self.config.with_overrides({"scenario.num_bds": 20, "scenario.side_m": 200.0})
             env, params = make_env(config, self.antenna)
-            model = Generalist(self.gcfg.net(), env, self.gcfg.radius_share)
+            model = Generalist(self.gcfg.net(), env, self.gcfg.radius_share, self.gcfg.ma_pointing)
             insts = [
                 instance_from_layout(
                     layout_from_seed(VALIDATION_SEED + i, config.scenario), np.full(20, self.radius_m), config

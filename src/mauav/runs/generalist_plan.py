@@ -38,13 +38,12 @@ from mauav.generalist.policy import (
     instance_from_layout,
     plan_batch,
     pointing_at,
-    start_pointing,
     start_state,
 )
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import readable_radii_m
+from mauav.physics.start_pointing import least_turning_start
 from mauav.planners.cetsp import place_visits
-from mauav.planners.mission import start_turn_times
 from mauav.planners.planner import PlanResult, refine_plan
 from mauav.planners.tour import path_length
 from mauav.runs.generalist import Weights, WeightsError, load_weights
@@ -345,9 +344,7 @@ def _fly_hovers(
         served = env.link_state(state, point, params)[0]
         go = use & jnp.any(served)
         if env.antenna.steerable:
-            theta, phi, t = start_turn_times(point, served, inst.bd_xy_m, cfg, env.antenna)
-            least = jnp.argmin(t)
-            theta0, phi0 = start_pointing(theta[least], phi[least])
+            theta0, phi0 = least_turning_start(point, served, inst.bd_xy_m, cfg, env.antenna)
         else:  # no turning: recorded pointed at the first BD read there
             theta0, phi0 = pointing_at(point, inst.bd_xy_m[jnp.argmax(served)], cfg.scenario.altitude_m)
         _, new_state, _, _, _ = env.step_physical(
