@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -12,6 +13,7 @@ from click.testing import CliRunner
 from mauav.cli.main import main
 from mauav.config import preset
 from mauav.env import Layout, layout_from_seed, make_env, save_layout
+from mauav.env.core import initial_state, move_to
 from mauav.generalist.policy import (
     SYMMETRIES,
     Generalist,
@@ -19,7 +21,9 @@ from mauav.generalist.policy import (
     hover_point,
     instance_from_layout,
     plan_batch,
+    random_instances,
     symmetric,
+    train_step,
     unsymmetric,
 )
 from mauav.physics.link import bd_radii_m
@@ -198,6 +202,50 @@ def test_least_turning_training_pointing_is_the_rule_the_plans_fly(tiny_weights)
         Generalist(w.net, env, w.radius_share, "nope")
 
 
+def test_the_mission_time_is_differentiable_through_the_hover_points():
+    """What ``offset_gradient = pathwise`` relies on: the env's mission time differentiated through the
+    hover points matches central differences (FPA: no turning; the read set stays the same), and stays
+    finite where a hover point is where the UAV already is (the first one at the start)."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 5, "scenario.side_m": 120.0})
+    layout = layout_from_seed(2, config.scenario)
+    env, params = make_env(config, "fpa", layout)
+    order = np.argsort(np.asarray(layout.bd_xy_m)[:, 0])
+    hovers = jnp.asarray(np.asarray(layout.bd_xy_m)[order] + 3.0, jnp.float32)
+
+    start = jnp.array([config.scenario.start_x_m, config.scenario.start_y_m], jnp.float32)
+
+    def mission(h):
+        state = initial_state(start, jnp.zeros(5, bool), params.layout)
+        for t in range(len(order)):
+            act = move_to(state.uav_xy_m, h[t], 0.0, 0.0, config)
+            _, state, _, _, _ = env.step_physical(state, act, params)
+        return state.mission_time_s
+
+    assert bool(mission(hovers) > 0)
+    grad = np.asarray(jax.grad(mission)(hovers))
+    eps = 0.05
+    for t, axis in [(0, 0), (2, 1), (4, 0)]:
+        step = jnp.zeros_like(hovers).at[t, axis].set(eps)
+        numeric = (float(mission(hovers + step)) - float(mission(hovers - step))) / (2 * eps)
+        assert grad[t, axis] == pytest.approx(numeric, rel=0.05, abs=2e-3)
+    still = np.asarray(jax.grad(mission)(hovers.at[0].set(start)))
+    assert np.all(np.isfinite(still))
+
+
+@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights, antenna):
+    model_config = dataclasses.replace(TINY, offset_gradient="pathwise")
+    run = GeneralistRun(Path("unused"), antenna, model_config, 0, preset("paper"), tiny_weights[antenna])
+    state = run.initial_state()
+    pad, lo, hi = run.buckets(0)
+    model, params = run.model(pad)
+    insts = random_instances(jax.random.PRNGKey(0), 2, pad, lo, hi, run.radius_m, model_config, params.config)
+    after, metrics = train_step(model, 1e-3, 1.0, state, insts, jax.random.PRNGKey(1), params, 2, False, True)
+    assert all(np.isfinite(float(v)) for v in metrics.values()) and float(metrics["grad_norm"]) > 0
+    moved = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), after.variables, state.variables)
+    assert any(jax.tree.leaves(moved))
+
+
 def test_fine_tuning_starts_from_a_weights_file_and_multi_start_trains(tiny_weights, tmp_path):
     """--init-weights: step 0 is the file's network, the run records the file's hash (a resume must match),
     a file of other sizes is one line; a multi-start (POMO) step trains from there."""
@@ -312,6 +360,7 @@ def test_the_shipped_weights_plan_the_paper_layout(antenna):
         ("generalist.learning_rate=nan", "learning_rate = nan is invalid"),
         ("generalist.nope=3", "unknown key 'generalist.nope'"),
         ("generalist.ma_pointing=best", "ma_pointing = 'best' is invalid"),
+        ("generalist.offset_gradient=exact", "offset_gradient = 'exact' is invalid"),
     ],
 )
 def test_train_generalist_refuses_bad_hyperparameters(tmp_path, item, message):

@@ -230,3 +230,12 @@ def test_the_least_turning_start_points_straight_down_at_a_bd_below():
     bd = jnp.array([[50.0, 50.0], [80.0, 50.0]])
     theta, phi = least_turning_start(xy, jnp.array([True, False]), bd, cfg, get_antenna("ma"))
     assert float(theta) == pytest.approx(np.pi / 2) and float(phi) == 0.0
+
+
+def test_horizontal_distance_has_a_finite_gradient_where_it_is_zero():
+    here = jnp.array([3.0, 4.0])
+    assert float(horizontal_distance_m(here, jnp.array([0.0, 0.0]))) == pytest.approx(5.0)
+    assert float(horizontal_distance_m(here, here)) == 0.0
+    grad = jax.grad(lambda p: horizontal_distance_m(p, here))(here)
+    assert np.all(np.asarray(grad) == 0.0)
+    np.testing.assert_allclose(jax.grad(lambda p: horizontal_distance_m(p, jnp.zeros(2)))(here), [0.6, 0.8])

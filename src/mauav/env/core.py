@@ -121,8 +121,10 @@ class PhysicalAction(struct.PyTreeNode):
 def move_to(here_xy_m, target_xy_m, theta_init, phi_init, config: Config) -> PhysicalAction:
     """The action that flies from ``here_xy_m`` exactly to ``target_xy_m`` [m] (a_f, a_r describe the move)."""
     delta = target_xy_m - here_xy_m
-    a_f = jnp.minimum(jnp.hypot(delta[0], delta[1]) / config.scenario.max_move_m, 1.0)
-    a_r = jnp.mod(jnp.arctan2(delta[1], delta[0]), TWO_PI)
+    still = jnp.all(delta == 0.0)  # no move: a_f = 0, a_r = 0, and a finite gradient (the double where)
+    delta = jnp.where(still, jnp.array([1.0, 0.0], delta.dtype), delta)
+    a_f = jnp.where(still, 0.0, jnp.minimum(jnp.hypot(delta[0], delta[1]) / config.scenario.max_move_m, 1.0))
+    a_r = jnp.where(still, 0.0, jnp.mod(jnp.arctan2(delta[1], delta[0]), TWO_PI))
     return PhysicalAction(a_f, a_r, theta_init, phi_init, target_xy_m[0], target_xy_m[1])
 
 
@@ -278,9 +280,14 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         served, theta, phi, d_h, t_read = self._link(state, new_xy, params)
         read_time = jnp.sum(t_read)
 
-        # -- antenna turns (docs/physics.md reading 6; none for a fixed antenna; no azimuth below)
+        # -- antenna turns (docs/physics.md reading 6; none for a fixed antenna; no azimuth below). Not
+        # differentiated: the serving order is discrete and its loop has no reverse mode, so a gradient of the
+        # mission time (the generalist's pathwise offsets) sees flight and reading, not turning.
         sequence, ma_time, ma_energy = self.antenna.reorient(
-            theta, pointing_azimuth_rad(d_h, phi), served, act.theta_init, act.phi_init, cfg
+            *jax.lax.stop_gradient(
+                (theta, pointing_azimuth_rad(d_h, phi), served, act.theta_init, act.phi_init)
+            ),
+            cfg,
         )
 
         read = state.read | served
@@ -377,7 +384,8 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
         served = meets_sensitivity(loss_db, cfg.radio, layout.xi_db) & ~state.read
         rate = data_rate_bps(loss_db, cfg.radio, layout.xi_db)
-        t_read = jnp.where(served, read_time_s(layout.data_bits, rate), 0.0)
+        # a BD not read may have no rate at all: divide by 1 there, so S / 0 = inf cannot reach a gradient
+        t_read = jnp.where(served, read_time_s(layout.data_bits, jnp.where(served, rate, 1.0)), 0.0)
         return served, theta, phi, d_h, t_read
 
     def is_terminated(self, state: EnvState, params: EnvParams) -> jax.Array:

@@ -61,6 +61,8 @@ from mauav.units import BITS_PER_MBIT
 SYMMETRIES = 8
 """The symmetries of the square: 4 rotations, each with or without a reflection."""
 MA_POINTINGS = ("chosen", "least-turning")
+OFFSET_GRADIENTS = ("score", "pathwise")
+"""How training differentiates the hover offset (``GeneralistConfig.offset_gradient``)."""
 """The MA's start at each hover point of a rollout (``GeneralistConfig.ma_pointing``)."""
 
 
@@ -93,6 +95,10 @@ class GeneralistConfig:
     """Largest training square side L [m]."""
     radius_share: float = 0.99
     """s: the hover point lies within s r_j of BD j (r_j its readable radius)."""
+    offset_gradient: str = "score"
+    """How the hover offset z learns: ``score`` (REINFORCE, its Gaussian log-probability in the loss) or
+    ``pathwise`` (z = mu + sigma eps, the env's mission time differentiated through the hover points; the
+    pointer stays REINFORCE). The state enters the network detached either way."""
     ma_pointing: str = "chosen"
     """Where the MA starts at each hover point in training: ``chosen`` (at the chosen BD, served first with
     no turn) or ``least-turning`` (at the BD read there whose start gives the least turning time: the rule
@@ -141,6 +147,11 @@ class GeneralistConfig:
         if not isinstance(self.multistart, bool):
             raise ConfigError(
                 f"generalist.multistart = {self.multistart!r} is invalid: allowed is true or false"
+            )
+        if self.offset_gradient not in OFFSET_GRADIENTS:
+            raise ConfigError(
+                f"generalist.offset_gradient = {self.offset_gradient!r} is invalid: allowed is one of "
+                + ", ".join(OFFSET_GRADIENTS)
             )
         if self.ma_pointing not in MA_POINTINGS:
             raise ConfigError(
@@ -315,11 +326,15 @@ class Generalist:
         params: EnvParams,
         greedy: bool,
         first: jax.Array | int = -1,
+        pathwise: bool = False,
     ) -> Rollout:
         """One episode of at most K steps in the env (see the module docstring).
 
         ``first`` >= 0 forces the first step's BD (POMO's multi-start, Kwon et al. 2020): the pointer's
         choice there is not the policy's, so its log-probability is left out (the offset's stays).
+        With ``pathwise`` the offset is reparameterised (z = mu + sigma eps, not detached) and left out of
+        the log-probability, so the mission time carries its gradient through the hover points (the network's
+        inputs are detached from the state always; steps after the end are cut from the gradient).
         """
         bd_frame, enc = encoded
         k = inst.real.shape[0]
@@ -331,11 +346,14 @@ class Generalist:
         def step(carry, inputs):
             key_t, t = inputs
             state, last, done, log_prob, read_key = carry
+            if pathwise:  # after the end, no gradient may reach the env (0 times an infinite slope is NaN)
+                state = jax.tree.map(lambda x: jnp.where(done, jax.lax.stop_gradient(x), x), state)
             uav = symmetric(sym, state.uav_xy_m, inst.side_m)
             avail = ~state.read
             avail = avail | ~jnp.any(avail)  # after the end (masked out): keep the softmaxes finite
-            context = jnp.concatenate([uav / inst.side_m, (jnp.sum(state.read & inst.real) / n_real)[None]])
-            dynamic = dynamic_features(inst, bd_frame, uav, state.read.astype(jnp.float32))
+            seen = jax.lax.stop_gradient(uav)  # the policy's input: detached from the offsets before it
+            context = jnp.concatenate([seen / inst.side_m, (jnp.sum(state.read & inst.real) / n_real)[None]])
+            dynamic = dynamic_features(inst, bd_frame, seen, state.read.astype(jnp.float32))
             logits, glimpse, hidden = self.net.apply(
                 variables, enc, last, context, dynamic, avail, method=PointerNet.decode
             )
@@ -345,9 +363,13 @@ class Generalist:
             j = jnp.where(forced, first, j)
             mu, log_std = self.net.apply(variables, glimpse, enc.emb[j], hidden[j], method=PointerNet.offset)
             z = mu if greedy else mu + jnp.exp(log_std) * jax.random.normal(k_z, (2,))
-            z = jax.lax.stop_gradient(z)
             pointer_log_prob = jnp.where(forced, 0.0, jax.nn.log_softmax(logits)[j])
-            step_log_prob = pointer_log_prob + _gaussian_log_prob(z, mu, log_std)
+            if pathwise:
+                z = jnp.where(done, jax.lax.stop_gradient(z), z)
+                step_log_prob = pointer_log_prob
+            else:
+                z = jax.lax.stop_gradient(z)
+                step_log_prob = pointer_log_prob + _gaussian_log_prob(z, mu, log_std)
             hover_frame = hover_point(bd_frame[j], uav, inst.radius_m[j], z, self.radius_share)
             hover = jnp.clip(unsymmetric(sym, hover_frame, inst.side_m), 0.0, inst.side_m)
             if self.env.antenna.steerable and self.ma_pointing == "least-turning":
@@ -465,7 +487,10 @@ def make_optimizer(learning_rate: float, max_grad_norm: float) -> optax.Gradient
     return optax.chain(optax.clip_by_global_norm(max_grad_norm), optax.adam(learning_rate))
 
 
-@partial(jax.jit, static_argnames=("model", "samples", "learning_rate", "max_grad_norm", "multistart"))
+@partial(
+    jax.jit,
+    static_argnames=("model", "samples", "learning_rate", "max_grad_norm", "multistart", "pathwise"),
+)
 def train_step(
     model: Generalist,
     learning_rate: float,
@@ -476,9 +501,12 @@ def train_step(
     params: EnvParams,
     samples: int,
     multistart: bool = False,
+    pathwise: bool = False,
 ) -> tuple[TrainState, dict[str, jax.Array]]:
     """One REINFORCE step with the shared baseline over ``samples`` rollouts of each layout (with
-    ``multistart``: over one rollout from each padded slot's BD as the first served)."""
+    ``multistart``: over one rollout from each padded slot's BD as the first served). With ``pathwise``
+    the offsets learn from the mission time's own gradient: loss + mean(T / b), b held fixed (the same
+    scale as the REINFORCE term: both estimate the gradient of E[T] / b)."""
     count = insts.real.shape[0]
     sym = jnp.zeros((), jnp.int32)
 
@@ -488,17 +516,22 @@ def train_step(
             if multistart:
                 k = inst.real.shape[0]
                 firsts = jnp.where(inst.real, jnp.arange(k), -1)
-                return jax.vmap(lambda kk, f: model.fly(variables, inst, sym, encoded, kk, params, False, f))(
-                    jax.random.split(key, k), firsts
-                )
+                return jax.vmap(
+                    lambda kk, f: model.fly(variables, inst, sym, encoded, kk, params, False, f, pathwise)
+                )(jax.random.split(key, k), firsts)
             keys = jax.random.split(key, samples)
-            return jax.vmap(lambda k: model.fly(variables, inst, sym, encoded, k, params, False))(keys)
+            return jax.vmap(
+                lambda k: model.fly(variables, inst, sym, encoded, k, params, False, -1, pathwise)
+            )(keys)
 
         out = jax.vmap(per_layout)(insts, jax.random.split(key, count))
         cost = out.mission_time_s  # [B, N]
-        baseline = jnp.mean(cost, axis=1, keepdims=True)
+        baseline = jax.lax.stop_gradient(jnp.mean(cost, axis=1, keepdims=True))
         advantage = jax.lax.stop_gradient((cost - baseline) / baseline)
-        return jnp.mean(advantage * out.log_prob), out
+        value = jnp.mean(advantage * out.log_prob)
+        if pathwise:
+            value = value + jnp.mean(cost / baseline)
+        return value, out
 
     (value, out), grads = jax.value_and_grad(loss, has_aux=True)(state.variables)
     updates, opt_state = make_optimizer(learning_rate, max_grad_norm).update(

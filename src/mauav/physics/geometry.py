@@ -11,9 +11,14 @@ BELOW_M = 1e-3
 
 
 def horizontal_distance_m(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike) -> jnp.ndarray:
-    """d_k [m]: horizontal UAV-BD distance; positions [..., 2] broadcast against each other."""
+    """d_k [m]: horizontal UAV-BD distance; positions [..., 2] broadcast against each other.
+
+    Its gradient at d = 0 is 0, not NaN (sqrt's slope there is infinite), so a mission time differentiated
+    through hover points stays finite when a point coincides with the UAV or a BD."""
     delta = jnp.asarray(bd_xy_m) - jnp.asarray(uav_xy_m)
-    return jnp.sqrt(jnp.sum(delta * delta, axis=-1))
+    squared = jnp.sum(delta * delta, axis=-1)
+    positive = squared > 0.0
+    return jnp.where(positive, jnp.sqrt(jnp.where(positive, squared, 1.0)), 0.0)
 
 
 def distance_3d_m(horizontal_m: ArrayLike, altitude_m: ArrayLike) -> jnp.ndarray:

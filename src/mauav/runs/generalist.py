@@ -229,6 +229,7 @@ class GeneralistRun:
                     params,
                     g.samples,
                     g.multistart,
+                    g.offset_gradient == "pathwise",
                 )
                 window.append({k: float(v) for k, v in metrics.items()})
                 if not np.isfinite(window[-1]["loss"]):
