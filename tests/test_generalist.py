@@ -232,8 +232,9 @@ def test_the_mission_time_is_differentiable_through_the_hover_points():
     assert np.all(np.isfinite(still))
 
 
-@pytest.mark.parametrize("antenna", ["ma", "fpa"])
-def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights, antenna):
+def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights):
+    """The MA's (the FPA's env gradient is checked above; the MA's turning is detached from it)."""
+    antenna = "ma"
     model_config = dataclasses.replace(TINY, offset_gradient="pathwise")
     run = GeneralistRun(Path("unused"), antenna, model_config, 0, preset("paper"), tiny_weights[antenna])
     state = run.initial_state()
