@@ -237,11 +237,19 @@ def curves(stem: Path) -> None:
     from mauav.runs.generalist import read_metrics_csv
 
     folder = Path(str(resources.files("mauav") / "weights"))
-    rows = {
-        label: read_metrics_csv(folder / f"generalist-{name}-metrics.csv")
-        for name, label in (("ma", "MA"), ("fpa", "FPA"))
-    }
-    for path in plot_generalist_curves(rows, stem):
+    rows, fine_tuned_from = {}, {}
+    for name, label in (("ma", "MA"), ("fpa", "FPA")):
+        base = read_metrics_csv(folder / f"generalist-{name}-metrics.csv")
+        tuned = folder / f"generalist-{name}-finetune-metrics.csv"
+        if tuned.is_file():  # the fine-tuning's steps and hours continue the base training's
+            step, wall = base[-1]["iteration"], base[-1]["wall_s"]
+            fine_tuned_from[label] = wall / 3600.0
+            base = base + [
+                {**r, "iteration": r["iteration"] + step, "wall_s": r["wall_s"] + wall}
+                for r in read_metrics_csv(tuned)
+            ]
+        rows[label] = base
+    for path in plot_generalist_curves(rows, stem, fine_tuned_from):
         print(path)
 
 

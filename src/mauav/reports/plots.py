@@ -100,10 +100,12 @@ def plot_trajectories(
     return save_figure(fig, path_stem, note)
 
 
-def plot_generalist_curves(curves: dict[str, list[dict]], path_stem: Path) -> list[Path]:
+def plot_generalist_curves(
+    curves: dict[str, list[dict]], path_stem: Path, fine_tuned_from: dict[str, float] | None = None
+) -> list[Path]:
     """Generalist training curves (``metrics.csv`` rows of ``mauav train-generalist``), one panel per antenna:
     the greedy mission time on the validation layouts and the training batches' mean, against hours of
-    training."""
+    training. ``fine_tuned_from``: per antenna, the hour a fine-tuning run took over (a dashed line)."""
     fig, axes = plt.subplots(1, len(curves), figsize=(5.2 * len(curves), 3.6), squeeze=False)
     for ax, (name, rows) in zip(axes[0], curves.items(), strict=True):
         hours = np.array([r["wall_s"] for r in rows]) / 3600.0
@@ -116,6 +118,10 @@ def plot_generalist_curves(curves: dict[str, list[dict]], path_stem: Path) -> li
             alpha=0.6,
             label="training batches, sampled (K 10-50, L 100-300 m)",
         )
+        if fine_tuned_from and name in fine_tuned_from:
+            ax.axvline(
+                fine_tuned_from[name], color="0.4", linestyle="--", linewidth=1, label="fine-tuning from here"
+            )
         steps = rows[-1]["iteration"] if rows else 0
         ax.set_title(f"{name}: {steps} gradient steps")
         ax.set_xlabel("training time [h] (one core)")
