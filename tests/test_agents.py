@@ -120,7 +120,6 @@ def tiny():
     return env, params
 
 
-@pytest.mark.heavy
 def test_sac_learns_the_three_bd_scenario():
     env, params = tiny()
     config = SACConfig(total_steps=16000, learning_starts=1000, num_envs=4, updates_per_step=0.5)

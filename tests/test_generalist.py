@@ -21,9 +21,11 @@ from mauav.generalist.policy import (
     hover_point,
     instance_from_layout,
     plan_batch,
+    pointing_at,
     random_instances,
     symmetric,
     train_step,
+    turning_slope,
     unsymmetric,
 )
 from mauav.physics.link import bd_radii_m
@@ -230,6 +232,45 @@ def test_the_mission_time_is_differentiable_through_the_hover_points():
         assert grad[t, axis] == pytest.approx(numeric, rel=0.05, abs=2e-3)
     still = np.asarray(jax.grad(mission)(hovers.at[0].set(start)))
     assert np.all(np.isfinite(still))
+
+
+def test_the_turning_slope_makes_the_mas_mission_differentiable():
+    """The MA's env detaches its turning; ``turning_slope`` (zero in value) adds the slope of the turns along
+    the order served. Env mission + slope, differentiated through the hover points, matches central
+    differences of the env's mission (a dense layout: each hover point reads several BDs and turns)."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 6, "scenario.side_m": 40.0})
+    layout = layout_from_seed(3, config.scenario)
+    env, params = make_env(config, "ma", layout)
+    bd = jnp.asarray(layout.bd_xy_m)
+    inst = _instance(layout, config, "ma")
+    start = jnp.array([config.scenario.start_x_m, config.scenario.start_y_m], jnp.float32)
+    hovers = jnp.array([[19.0, 21.0]], jnp.float32)  # reads all 6 (readable radius about 36 m), turning
+    first = [0]
+
+    def mission(h, slope=True):
+        state = initial_state(start, jnp.zeros(6, bool), params.layout)
+        extra = 0.0
+        for t, j in enumerate(first):
+            theta, phi = pointing_at(h[t], bd[j], config.scenario.altitude_m)
+            _, state, _, _, info = env.step_physical(
+                state, move_to(state.uav_xy_m, h[t], theta, phi, config), params
+            )
+            extra = extra + turning_slope(env, h[t], inst, info, theta, phi, params)
+            assert float(info["ma_time_s"]) > 0
+        assert bool(jnp.all(state.read))
+        return state.mission_time_s + (extra if slope else 0.0)
+
+    assert float(mission(hovers)) == pytest.approx(float(mission(hovers, False)))
+    grad = np.asarray(jax.grad(mission)(hovers))
+    eps = 0.01
+    for t, axis in [(0, 0), (0, 1)]:
+        step = jnp.zeros_like(hovers).at[t, axis].set(eps)
+        numeric = (float(mission(hovers + step, False)) - float(mission(hovers - step, False))) / (2 * eps)
+        assert grad[t, axis] == pytest.approx(numeric, rel=0.05, abs=2e-3)
+    turning_only = np.asarray(jax.grad(mission)(hovers)) - np.asarray(
+        jax.grad(lambda h: mission(h, False))(hovers)
+    )
+    assert np.abs(turning_only).max() > 1e-3  # the slope carries the turning: without it the check fails
 
 
 def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights):

@@ -9,7 +9,6 @@ from click.testing import CliRunner
 from mauav.cli import main
 
 
-@pytest.mark.heavy
 def test_main_job_reports_every_method_and_resumes(tmp_path):
     out = tmp_path / "main"
     args = ["run", "--sac-steps", "2000", "--out", str(out), "--quiet", "--set", "scenario.num_bds=8"]

@@ -60,7 +60,6 @@ def test_the_default_reproduction_trains_in_the_guided_setup():
 SWEEP = ["reproduce", "trajectories", "--tiny", "--setup", "paper"]
 
 
-@pytest.mark.heavy
 def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     out = tmp_path / "rep"
     result = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])

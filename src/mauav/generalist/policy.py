@@ -97,8 +97,9 @@ class GeneralistConfig:
     """s: the hover point lies within s r_j of BD j (r_j its readable radius)."""
     offset_gradient: str = "score"
     """How the hover offset z learns: ``score`` (REINFORCE, its Gaussian log-probability in the loss) or
-    ``pathwise`` (z = mu + sigma eps, the env's mission time differentiated through the hover points; the
-    pointer stays REINFORCE). The state enters the network detached either way."""
+    ``pathwise`` (z = mu + sigma eps, the env's mission time differentiated through the hover points, the
+    MA's turning through :func:`turning_slope`; the pointer stays REINFORCE). The state enters the network
+    detached either way."""
     ma_pointing: str = "chosen"
     """Where the MA starts at each hover point in training: ``chosen`` (at the chosen BD, served first with
     no turn) or ``least-turning`` (at the BD read there whose start gives the least turning time: the rule
@@ -345,7 +346,7 @@ class Generalist:
 
         def step(carry, inputs):
             key_t, t = inputs
-            state, last, done, log_prob, read_key = carry
+            state, last, done, log_prob, read_key, turning = carry
             if pathwise:  # after the end, no gradient may reach the env (0 times an infinite slope is NaN)
                 state = jax.tree.map(lambda x: jnp.where(done, jax.lax.stop_gradient(x), x), state)
             uav = symmetric(sym, state.uav_xy_m, inst.side_m)
@@ -377,9 +378,15 @@ class Generalist:
                 theta, phi = least_turning_start(hover, served, inst.bd_xy_m, params.config, self.env.antenna)
             else:
                 theta, phi = pointing_at(hover, inst.bd_xy_m[j], altitude)
+            if self.env.antenna.steerable and self.ma_pointing == "least-turning":
+                theta, phi = jax.lax.stop_gradient((theta, phi))  # its search over starts has no slope
             act = move_to(state.uav_xy_m, hover, theta, phi, params.config)
-            _, new_state, _, _, _ = self.env.step_physical(state, act, params)
+            _, new_state, _, _, info = self.env.step_physical(state, act, params)
             new_state = jax.tree.map(lambda old, new: jnp.where(done, old, new), state, new_state)
+            if pathwise and self.env.antenna.steerable:  # the env's turning has no slope: this one's
+                turning = turning + jnp.where(
+                    done, 0.0, turning_slope(self.env, hover, inst, info, theta, phi, params)
+                )
             log_prob = log_prob + jnp.where(done, 0.0, step_log_prob)
             record = (
                 jnp.where(done, -1, j),
@@ -390,7 +397,7 @@ class Generalist:
             now = new_state.read & ~state.read
             read_key = jnp.where(now, 2 * t + (jnp.arange(k) != j), read_key)
             done = done | jnp.all(new_state.read)
-            return (new_state, jnp.where(done, last, enc.emb[j]), done, log_prob, read_key), record
+            return (new_state, jnp.where(done, last, enc.emb[j]), done, log_prob, read_key, turning), record
 
         keys = jax.random.split(key, k)
         init = (
@@ -399,12 +406,36 @@ class Generalist:
             jnp.all(state.read),
             jnp.zeros((), jnp.float32),
             jnp.full(k, 4 * k, jnp.int32),
+            jnp.zeros((), jnp.float32),
         )
-        (final, _, _, log_prob, read_key), (choice, hover, pointing) = jax.lax.scan(
+        (final, _, _, log_prob, read_key, turning), (choice, hover, pointing) = jax.lax.scan(
             step, init, (keys, jnp.arange(k, dtype=jnp.int32))
         )
         order = jnp.argsort(read_key, stable=True)
-        return Rollout(final.mission_time_s, jnp.all(final.read), log_prob, choice, hover, pointing, order)
+        mission = final.mission_time_s + turning  # turning is 0 in value: only its slope is added
+        return Rollout(mission, jnp.all(final.read), log_prob, choice, hover, pointing, order)
+
+
+def turning_slope(
+    env: DataCollectionEnv,
+    hover: jax.Array,
+    inst: Instance,
+    info: dict,
+    theta0: jax.Array,
+    phi0: jax.Array,
+    params: EnvParams,
+) -> jax.Array:
+    """Zero in value, with the slope of the MA's turning time at ``hover`` [2]: the turns of the order the env
+    served (``info["sequence"]``, held fixed) from (theta0, phi0), recomputed along that order
+    (``AntennaModel.sequence_time_s``), minus themselves detached. Added to the env's mission time, it gives
+    the pathwise gradient the turning that the env's serving loop cannot differentiate."""
+    altitude = params.config.scenario.altitude_m
+    d = horizontal_distance_m(hover, inst.bd_xy_m)
+    theta = elevation_rad(d, altitude)
+    phi = pointing_azimuth_rad(d, azimuth_rad(hover, inst.bd_xy_m))
+    sequence = jax.lax.stop_gradient(info["sequence"])
+    t = env.antenna.sequence_time_s(theta, phi, sequence, theta0, phi0, params.config)
+    return t - jax.lax.stop_gradient(t)
 
 
 # ---------------------------------------------------------------- instances

@@ -96,6 +96,22 @@ class AntennaModel:
         zero = jnp.zeros((), jnp.float32)
         return -jnp.ones(k, jnp.int32), zero, zero
 
+    def sequence_time_s(
+        self,
+        theta: "jax.Array",
+        phi: "jax.Array",
+        sequence: "jax.Array",
+        theta0: "jax.Array",
+        phi0: "jax.Array",
+        config: Config,
+    ) -> "jax.Array":
+        """The turning time [s] of serving ``sequence`` ([K], -1 padded, as :meth:`reorient` returns it) from
+        (theta0, phi0): the same time, computed along a given order, so it is differentiable in the angles
+        (the order itself is not). A fixed antenna: zero."""
+        import jax.numpy as jnp
+
+        return jnp.zeros((), jnp.float32)
+
 
 @dataclasses.dataclass(frozen=True)
 class MovableAntenna(AntennaModel):
@@ -125,13 +141,22 @@ class MovableAntenna(AntennaModel):
         A pointing straight down (theta_init = pi/2) has no azimuth: the first turn
         costs no azimuth change; a BD whose ``phi`` is NaN (directly below) neither.
         """
-        import jax.numpy as jnp
-
         from mauav.physics.turn_order import serve
 
+        return serve(theta, phi, served, *self._start(theta0, phi0), config.ma)
+
+    def sequence_time_s(self, theta, phi, sequence, theta0, phi0, config):
+        from mauav.physics.turn_order import sequence_cost
+
+        return sequence_cost(sequence, theta, phi, *self._start(theta0, phi0), config.ma)[0]
+
+    @staticmethod
+    def _start(theta0, phi0):
+        """The initial pointing as the turns start from it: theta in [0, pi/2], no azimuth straight down."""
+        import jax.numpy as jnp
+
         theta0 = jnp.clip(theta0, 0.0, HALF_PI)
-        phi0 = jnp.where(theta0 >= HALF_PI - STRAIGHT_DOWN_RAD, jnp.nan, jnp.mod(phi0, TWO_PI))
-        return serve(theta, phi, served, theta0, phi0, config.ma)
+        return theta0, jnp.where(theta0 >= HALF_PI - STRAIGHT_DOWN_RAD, jnp.nan, jnp.mod(phi0, TWO_PI))
 
 
 @dataclasses.dataclass(frozen=True)

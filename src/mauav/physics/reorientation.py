@@ -26,10 +26,12 @@ def turn_angles_rad(
     """
     phi_from, phi_to = jnp.asarray(phi_from), jnp.asarray(phi_to)
     d_theta = jnp.abs(jnp.asarray(theta_to) - jnp.asarray(theta_from))
-    d_phi = jnp.abs(phi_to - phi_from)
+    undefined = jnp.isnan(phi_to) | jnp.isnan(phi_from)
+    # the NaN is replaced before abs, not after: a NaN slope (0 x sign(NaN)) would reach the defined azimuth
+    d_phi = jnp.abs(jnp.where(undefined, 0.0, phi_to - phi_from))
     if ma.azimuth_wrap:
         d_phi = jnp.minimum(d_phi, TWO_PI - d_phi)
-    return d_theta, jnp.where(jnp.isnan(phi_to) | jnp.isnan(phi_from), 0.0, d_phi)
+    return d_theta, d_phi
 
 
 def reorientation_time_s(d_theta: ArrayLike, d_phi: ArrayLike, ma: MAParams) -> jnp.ndarray:
