@@ -375,11 +375,10 @@ class Generalist:
             hover = jnp.clip(unsymmetric(sym, hover_frame, inst.side_m), 0.0, inst.side_m)
             if self.env.antenna.steerable and self.ma_pointing == "least-turning":
                 served = self.env.link_state(state, hover, params)[0]
-                theta, phi = least_turning_start(hover, served, inst.bd_xy_m, params.config, self.env.antenna)
+                start = least_turning_start(hover, served, inst.bd_xy_m, params.config, self.env.antenna)
+                theta, phi = jax.lax.stop_gradient(start)  # its search over starts has no slope
             else:
                 theta, phi = pointing_at(hover, inst.bd_xy_m[j], altitude)
-            if self.env.antenna.steerable and self.ma_pointing == "least-turning":
-                theta, phi = jax.lax.stop_gradient((theta, phi))  # its search over starts has no slope
             act = move_to(state.uav_xy_m, hover, theta, phi, params.config)
             _, new_state, _, _, info = self.env.step_physical(state, act, params)
             new_state = jax.tree.map(lambda old, new: jnp.where(done, old, new), state, new_state)
