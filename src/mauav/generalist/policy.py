@@ -54,16 +54,16 @@ from mauav.generalist.network import (
     NetConfig,
     PointerNet,
 )
-from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m, pointing_azimuth_rad
+from mauav.physics.geometry import pointing_angles_rad
 from mauav.physics.start_pointing import least_turning_start, start_pointing
 from mauav.units import BITS_PER_MBIT
 
 SYMMETRIES = 8
 """The symmetries of the square: 4 rotations, each with or without a reflection."""
 MA_POINTINGS = ("chosen", "least-turning")
+"""The MA's start at each hover point of a rollout (``GeneralistConfig.ma_pointing``)."""
 OFFSET_GRADIENTS = ("score", "pathwise")
 """How training differentiates the hover offset (``GeneralistConfig.offset_gradient``)."""
-"""The MA's start at each hover point of a rollout (``GeneralistConfig.ma_pointing``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -270,8 +270,7 @@ def hover_point(
 
 def pointing_at(hover: jax.Array, bd: jax.Array, altitude: jax.Array) -> tuple[jax.Array, jax.Array]:
     """The MA's initial (theta, phi) [rad] pointed at ``bd`` from ``hover`` (straight down if it is below)."""
-    d = horizontal_distance_m(hover, bd)
-    return start_pointing(elevation_rad(d, altitude), pointing_azimuth_rad(d, azimuth_rad(hover, bd)))
+    return start_pointing(*pointing_angles_rad(hover, bd, altitude))
 
 
 def _gaussian_log_prob(z: jax.Array, mean: jax.Array, log_std: jax.Array) -> jax.Array:
@@ -428,10 +427,7 @@ def turning_slope(
     served (``info["sequence"]``, held fixed) from (theta0, phi0), recomputed along that order
     (``AntennaModel.sequence_time_s``), minus themselves detached. Added to the env's mission time, it gives
     the pathwise gradient the turning that the env's serving loop cannot differentiate."""
-    altitude = params.config.scenario.altitude_m
-    d = horizontal_distance_m(hover, inst.bd_xy_m)
-    theta = elevation_rad(d, altitude)
-    phi = pointing_azimuth_rad(d, azimuth_rad(hover, inst.bd_xy_m))
+    theta, phi = pointing_angles_rad(hover, inst.bd_xy_m, params.config.scenario.altitude_m)
     sequence = jax.lax.stop_gradient(info["sequence"])
     t = env.antenna.sequence_time_s(theta, phi, sequence, theta0, phi0, params.config)
     return t - jax.lax.stop_gradient(t)

@@ -46,3 +46,10 @@ def azimuth_rad(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike) -> jnp.ndarray:
     delta = jnp.asarray(bd_xy_m) - jnp.asarray(uav_xy_m)
     phi = jnp.arctan2(delta[..., 1], delta[..., 0])
     return jnp.mod(phi, TWO_PI)
+
+
+def pointing_angles_rad(uav_xy_m: ArrayLike, bd_xy_m: ArrayLike, altitude_m: ArrayLike):
+    """(theta_k, phi_k) [rad]: the elevation (eq. (1)) and the pointing azimuth (NaN directly below) of each BD
+    at ``bd_xy_m`` [..., 2] seen from ``uav_xy_m``: where the MA points to serve it."""
+    d = horizontal_distance_m(uav_xy_m, bd_xy_m)
+    return elevation_rad(d, altitude_m), pointing_azimuth_rad(d, azimuth_rad(uav_xy_m, bd_xy_m))

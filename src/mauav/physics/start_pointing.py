@@ -15,7 +15,7 @@ import jax.numpy as jnp
 
 from mauav.config import Config
 from mauav.physics.antennas import AntennaModel
-from mauav.physics.geometry import azimuth_rad, elevation_rad, horizontal_distance_m, pointing_azimuth_rad
+from mauav.physics.geometry import pointing_angles_rad
 
 
 @partial(jax.jit, static_argnames="antenna")
@@ -25,9 +25,7 @@ def start_turn_times(xy: jax.Array, mask: jax.Array, bd: jax.Array, config: Conf
 
     ``phi`` is NaN for a BD directly below (no azimuth; starting there points straight down).
     """
-    d = horizontal_distance_m(xy, bd)
-    theta = elevation_rad(d, config.scenario.altitude_m)
-    phi = pointing_azimuth_rad(d, azimuth_rad(xy, bd))
+    theta, phi = pointing_angles_rad(xy, bd, config.scenario.altitude_m)
     t = jax.vmap(lambda t0, p0: antenna.reorient(theta, phi, mask, t0, p0, config)[1])(theta, phi)
     return theta, phi, jnp.where(mask, t, jnp.inf)
 
