@@ -4,6 +4,7 @@ Usage:
     python benchmarks/generalist.py [--layouts 100] [--cells default|main|SPEC] [--antennas ma,fpa]
         [--samples 16] [--weights-dir DIR] [--out runs/bench-generalist] [--workers 2]
         [--refine-s 0.5] [--starts] [--nudge] [--planner-only] [--speed] [--curves STEM] [--json FILE]
+        [--sac-layouts N] [--sac-budget default]
 
 A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
 drawn with that K and L (training draws its layouts from other keys; the
@@ -22,6 +23,15 @@ validation layouts use seeds from 900,000). On each layout:
   hover-point refinement, order of reading kept; 0 leaves the row out).
   Each plan is flown again by the package's evaluation (``PlanPolicy``), so its
   mission time is the env's.
+
+With ``--sac-layouts N``, the main cell (K = 20, L = 200 m) also gets the
+per-layout learners on its first N layouts: SAC in the ``guided`` setup (it
+learns from the planner's mission on that layout) and in the ``paper`` setup
+(no teacher), each a job of ``mauav sweep``'s kind (``--sac-budget``: steps
+and seeds vmapped; the best seed kept, as every report does), cached in
+``OUT/sac``. Their rows compare with the planner and the policy on the same N
+layouts, and their time per mission is the whole job's wall time (training
+and evaluation).
 
 The table gives, per cell and row, the mean mission time / the planner's
 (ratio of means) with the worst layout's ratio, the share of layouts with
@@ -254,21 +264,75 @@ def curves(stem: Path) -> None:
 
 
 def parse_cells(text: str) -> list[tuple[int, float]]:
+    """``default``, ``main`` or ``K,L;K,L;...`` (argparse's type: a bad value is a one-line usage error)."""
     if text == "default":
         return DEFAULT_CELLS
     if text == "main":
         return DEFAULT_CELLS[:1]
     cells = []
     for part in text.split(";"):
-        k, side = part.split(",")
-        cells.append((int(k), float(side)))
+        try:
+            k, side = part.split(",")
+            cells.append((int(k), float(side)))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"cell {part!r} is invalid: allowed is 'default', 'main' or K,L pairs split by ';' (20,200;50,100)"
+            ) from None
     return cells
+
+
+SAC_SETUPS = ("guided", "paper")
+
+
+def sac_rows(antenna: str, seeds: list[int], budget_name: str, out: Path, workers: int) -> dict[str, dict]:
+    """The per-layout SAC learners on the main cell's ``seeds``: missions, all-read flags and job wall times."""
+    from mauav.experiments.paper import budget_for, learn_job
+    from mauav.runs.jobs import best_evaluation, load_result, run_local
+
+    budget = budget_for(budget_name)
+    scenario = _config(20, 200.0).to_dict()  # the policy's and the planner's scenario
+    jobs = {
+        (setup, s): learn_job("sac", antenna, scenario, s, budget, setup)
+        for setup in SAC_SETUPS
+        for s in seeds
+    }
+    todo = [j for j in jobs.values() if load_result(out, j) is None]
+    if todo:
+        print(
+            f"SAC: {len(todo)} per-layout jobs to train ({len(jobs) - len(todo)} cached), {workers} workers"
+        )
+        t0 = time.perf_counter()
+        for outcome in run_local(todo, out, workers):
+            status = "done" if outcome["ok"] else f"FAILED: {outcome['error']}"
+            print(f"  {outcome['key']} {status} ({time.perf_counter() - t0:.0f} s)", flush=True)
+    rows = {}
+    for setup in SAC_SETUPS:
+        missions, full, walls, label = [], [], [], None
+        for s in seeds:
+            job = jobs[(setup, s)]
+            result = load_result(out, job)
+            if result is None:
+                raise SystemExit(f"SAC job {job.label()} has no result: see {out}/jobs/{job.key()}/error.txt")
+            best = result["evaluations"][best_evaluation(result["evaluations"])]
+            missions.append(best["mission_time_s"])
+            full.append(best["all_read"])
+            walls.append(result["job_wall_s"])
+            label = job.method.label
+        seeds_text = f"{budget.seeds} seeds, best seed" if budget.seeds > 1 else "1 seed"
+        name = f"{label}, trained per layout, {budget.steps['sac'] // 1000}k steps x {seeds_text}"
+        rows[name] = {"missions": missions, "all_read": full, "time_per_mission_s": float(np.mean(walls))}
+    return rows
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--layouts", type=int, default=100, help="layouts per cell (default 100)")
-    parser.add_argument("--cells", default="default", help="'default', 'main' (K=20, L=200) or 'K,L;K,L;...'")
+    parser.add_argument(
+        "--cells",
+        type=parse_cells,
+        default=DEFAULT_CELLS,
+        help="'default', 'main' (K=20, L=200) or 'K,L;K,L;...'",
+    )
     parser.add_argument("--antennas", default="ma,fpa")
     parser.add_argument("--samples", type=int, default=16, help="best of 8 x SAMPLES")
     parser.add_argument(
@@ -308,6 +372,13 @@ def main() -> None:
         metavar="STEM",
         help="only draw the shipped weights' training curves as STEM.png and STEM.pdf",
     )
+    parser.add_argument(
+        "--sac-layouts",
+        type=int,
+        default=0,
+        help="per-layout SAC (guided and paper) on the main cell's first N",
+    )
+    parser.add_argument("--sac-budget", default="default", help="the SAC jobs' budget (mauav sweep's names)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     if args.curves:
@@ -319,7 +390,7 @@ def main() -> None:
 
         speed(antennas, args.samples, args.weights_dir)
         return
-    cells = parse_cells(args.cells)
+    cells = args.cells
 
     def seeds_of(k):
         n = args.layouts_for_large if (args.layouts_for_large and k >= 100) else args.layouts
@@ -372,6 +443,23 @@ def main() -> None:
                 )
                 entry[name] = {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst, "all_read": full,
                                "time_per_mission_s": t}  # fmt: skip
+            if args.sac_layouts and (k, side) == (20, 200.0):
+                n = min(args.sac_layouts, len(seeds))
+                subset = p_missions[:n]
+                sub = f"K={k}, L={side:g}, first {n} layouts"
+                print(f"| {sub} | {antenna} | planner | 1 ({subset.mean():.2f} s) | 1 | | |")
+                learned = sac_rows(antenna, seeds[:n], args.sac_budget, args.out / "sac", args.workers)
+                for name, r in {**{k_: v for k_, v in rows.items()}, **learned}.items():
+                    m = np.array(r["missions"][:n])
+                    ratio, worst = m.mean() / subset.mean(), np.max(m / subset)
+                    t = r["time_per_mission_s"]
+                    shown = f"{t:.0f} s" if name in learned else f"{1e3 * t:.1f} ms"
+                    full = np.mean(r["all_read"][:n])
+                    # a mission that left BDs unread ended early: its time is no plan's, so no ratio
+                    means = f"{ratio:.3f} ({m.mean():.2f} s) | {worst:.3f}" if full == 1 else "- | -"
+                    print(f"| {sub} | {antenna} | {name} | {means} | {full:.0%} | {shown} |", flush=True)
+                    entry[f"first {n}: {name}"] = {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst,
+                                                   "all_read": full, "time_per_mission_s": t}  # fmt: skip
             report.append(entry)
     if args.json:
         args.json.write_text(json.dumps(report, indent=1, default=float))

@@ -199,3 +199,15 @@ def test_refining_a_plan_keeps_every_read_and_lowers_its_mission_time():
         nn, hover_xy_m=nn.hover_xy_m[:1], theta_init=nn.theta_init[:1], phi_init=nn.phi_init[:1]
     )
     assert refine_plan(config, layout, "ma", partial, time_limit_s=1.0) is partial
+
+
+def test_refinement_candidates_never_leave_the_area():
+    # a hover point at the left edge of a BD near the bottom edge: turned about the BD it went below
+    # y = 0 (the benchmark's planner on a K = 30, L = 100 m layout planned a hover point at y = -1.8 m)
+    from mauav.planners.mission import _candidates
+
+    own, q = np.array([3.0, 0.5]), np.array([0.0, 0.5])
+    cands = _candidates(q, own, np.array([0.0, 0.0]), np.array([10.0, 0.2]), 4.0, 100.0)
+    assert len(cands) > 0
+    assert np.all((cands >= 0.0) & (cands <= 100.0))
+    assert np.all(np.linalg.norm(cands - own, axis=1) <= 4.0)

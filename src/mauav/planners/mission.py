@@ -68,6 +68,7 @@ class MissionModel:
         self.start = np.asarray(start, np.float64)
         self.k = len(self.bd)
         self.speed = float(config.scenario.speed_m_s)
+        self.side = float(config.scenario.side_m)
         self.antenna = get_antenna(antenna)
         self.turns = self.antenna.steerable
         self._bd32 = jnp.asarray(self.bd, jnp.float32)
@@ -159,7 +160,7 @@ class MissionModel:
                 own = self.bd[order[i]]
                 prev = self.start if n == 0 else visits[kept[n - 1]]
                 nxt = visits[kept[n + 1]] if n + 1 < len(kept) else (self.start if self.closed else None)
-                cands = _candidates(visits[i], own, prev, nxt, float(radii[order[i]]))
+                cands = _candidates(visits[i], own, prev, nxt, float(radii[order[i]]), self.side)
                 if not len(cands):
                     continue
                 c_ok, c_time = self.links(cands)
@@ -176,8 +177,11 @@ class MissionModel:
         return visits
 
 
-def _candidates(q: np.ndarray, own: np.ndarray, prev: np.ndarray, nxt, radius: float) -> np.ndarray:
-    """Trial positions for one hover point, all within ``radius`` of its BD and in the same square."""
+def _candidates(
+    q: np.ndarray, own: np.ndarray, prev: np.ndarray, nxt, radius: float, side: float
+) -> np.ndarray:
+    """Trial positions for one hover point, all within ``radius`` of its BD and inside the area
+    [0, ``side``]^2 (a point turned about a BD near the edge can leave it, and no plan may fly there)."""
     out = [q + f * (own - q) for f in (0.15, 0.4, 1.0)]
     offset = q - own
     ang = np.arctan2(offset[1], offset[0])
@@ -192,4 +196,5 @@ def _candidates(q: np.ndarray, own: np.ndarray, prev: np.ndarray, nxt, radius: f
         if len(inside):
             out += list(inside[np.linspace(0, len(inside) - 1, min(5, len(inside))).astype(int)])
     pts = np.asarray(out)
-    return pts[np.linalg.norm(pts - own, axis=1) <= radius]
+    inside_area = np.all((pts >= 0.0) & (pts <= side), axis=1)
+    return pts[(np.linalg.norm(pts - own, axis=1) <= radius) & inside_area]
