@@ -4,7 +4,7 @@ Usage:
     python benchmarks/generalist.py [--layouts 100] [--cells default|main|SPEC] [--antennas ma,fpa]
         [--samples 16] [--weights-dir DIR] [--out runs/bench-generalist] [--workers 2]
         [--refine-s 0.5] [--starts] [--nudge] [--planner-only] [--speed] [--curves STEM] [--json FILE]
-        [--sac-layouts N] [--sac-budget default]
+        [--sac-layouts N] [--sac-budget default] [--select DIR]
 
 A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
 drawn with that K and L (training draws its layouts from other keys; the
@@ -33,6 +33,14 @@ and seeds vmapped; the best seed kept, as every report does), cached in
 layouts, and their time per mission is the whole job's wall time (training
 and evaluation).
 
+``--select DIR`` chooses among weights files (the checkpoints of a
+fine-tuning, say) without touching the benchmark's layouts: each
+``DIR/*.msgpack`` plans 32 layouts of each of four cells drawn from
+``SELECT_SEED`` (a third seed range: neither the benchmark's nor the
+training's validation's), greedy and best of N; the table gives each file's
+mean missions and the geometric mean, over the cells, of its best-of-N mean
+over the first file's.
+
 The table gives, per cell and row, the mean mission time / the planner's
 (ratio of means) with the worst layout's ratio, the share of layouts with
 every BD read, and the wall time per mission (policy: the batch's time / its
@@ -55,6 +63,9 @@ DEFAULT_CELLS = [
     (20, 200.0), (10, 100.0), (10, 300.0), (30, 100.0), (30, 300.0), (50, 100.0), (50, 300.0),
     (100, 200.0), (200, 200.0),
 ]  # fmt: skip
+SELECT_SEED = 3_000_000
+SELECT_CELLS = [(20, 200.0), (50, 100.0), (30, 300.0), (10, 100.0)]
+SELECT_LAYOUTS = 32
 FIELDS = ("antenna", "k", "side_m", "seed", "mission_time_s", "all_read", "planning_time_s", "distance_m")
 
 
@@ -239,6 +250,29 @@ def speed(antennas: list[str], samples: int, weights_dir: Path | None) -> None:
                 print(f"| {antenna} | {k} | {mode} | {n} | {1e3 * planned.policy_s / n:.2f} ms |", flush=True)
 
 
+def select(antenna: str, folder: Path, samples: int) -> None:
+    """Each weights file of ``folder`` on the selection layouts (see the module docstring)."""
+    files = sorted(folder.glob("*.msgpack"))
+    if not files:
+        raise SystemExit(f"--select: no .msgpack file in {folder}")
+    seeds = [SELECT_SEED + i for i in range(SELECT_LAYOUTS)]
+    head = " | ".join(f"K={k}, L={side:g}: greedy / best of {8 * samples}" for k, side in SELECT_CELLS)
+    print(f"| weights | {head} | best of {8 * samples} / first file's (geometric mean) |")
+    print("|---" * (len(SELECT_CELLS) + 2) + "|")
+    reference = None
+    for path in files:
+        means = []
+        for k, side in SELECT_CELLS:
+            rows = policy_cell(antenna, k, side, seeds, samples, path, 0.0)
+            greedy, best = (float(np.mean(r["missions"])) for r in list(rows.values())[:2])
+            means.append((greedy, best))
+        best_means = np.array([b for _, b in means])
+        reference = best_means if reference is None else reference
+        score = float(np.exp(np.mean(np.log(best_means / reference))))
+        cells = " | ".join(f"{g:.2f} / {b:.2f} s" for g, b in means)
+        print(f"| {path.name} | {cells} | {score:.4f} |", flush=True)
+
+
 def curves(stem: Path) -> None:
     """The shipped weights' training curves (their metrics files in the package) as ``stem``.png and .pdf."""
     from importlib import resources
@@ -379,12 +413,21 @@ def main() -> None:
         help="per-layout SAC (guided and paper) on the main cell's first N",
     )
     parser.add_argument("--sac-budget", default="default", help="the SAC jobs' budget (mauav sweep's names)")
+    parser.add_argument(
+        "--select", type=Path, default=None, metavar="DIR", help="only compare the weights files in DIR"
+    )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     if args.curves:
         curves(args.curves)
         return
     antennas = args.antennas.split(",")
+    if args.select:
+        import mauav.env
+
+        for antenna in antennas:
+            select(antenna, args.select, args.samples)
+        return
     if args.speed:
         import mauav.env
 
