@@ -103,12 +103,12 @@ def test_a_hover_point_lies_inside_its_disc(z):
 
 
 def test_permuting_the_bds_leaves_the_greedy_mission_unchanged(tiny_weights):
-    config = preset("paper").with_overrides({"scenario.num_bds": 12})
+    config = preset("paper").with_overrides({"scenario.num_bds": 10})  # the padded size of the tests below
     w = load_weights(tiny_weights["ma"], "ma")
     layout = layout_from_seed(5, config.scenario)
-    perm = np.random.default_rng(0).permutation(12)
+    perm = np.random.default_rng(0).permutation(10)
     permuted = Layout(bd_xy_m=layout.bd_xy_m[perm], data_bits=layout.data_bits[perm])
-    model, params = _model(w, config, 12)
+    model, params = _model(w, config, 10)
     batch = _batch(_instance(layout, config, "ma"), _instance(permuted, config, "ma"))
     greedy, _ = plan_batch(model, w.variables, batch, jax.random.PRNGKey(0), params, 0)
     t = np.asarray(greedy.mission_time_s)
@@ -124,16 +124,16 @@ def test_padded_bds_are_never_chosen_and_change_nothing(tiny_weights):
     config = preset("paper").with_overrides({"scenario.num_bds": 7})
     w = load_weights(tiny_weights["fpa"], "fpa")
     layout = layout_from_seed(3, config.scenario)
-    big, params_big = _model(w, config, 16)
+    big, params_big = _model(w, config, 10)
     small, params_small = _model(w, config, 7)
     key = jax.random.PRNGKey(1)
-    g16, b16 = plan_batch(big, w.variables, _batch(_instance(layout, config, "fpa", 16)), key, params_big, 3)
+    g10, b10 = plan_batch(big, w.variables, _batch(_instance(layout, config, "fpa", 10)), key, params_big, 3)
     g7, _ = plan_batch(small, w.variables, _batch(_instance(layout, config, "fpa", 7)), key, params_small, 0)
-    for rollout in (g16, b16):
+    for rollout in (g10, b10):
         chosen = np.asarray(rollout.choice[0])
         assert np.all(chosen[chosen >= 0] < 7) and (chosen >= 0).any()
         assert bool(rollout.all_read[0])
-    assert float(g16.mission_time_s[0]) == pytest.approx(float(g7.mission_time_s[0]), rel=1e-5)
+    assert float(g10.mission_time_s[0]) == pytest.approx(float(g7.mission_time_s[0]), rel=1e-5)
 
 
 def test_multi_start_forces_the_first_bd_and_only_adds_candidates(tiny_weights):
