@@ -472,8 +472,9 @@ def main() -> None:
             print(
                 f"| {cell} | {antenna} | planner | 1 ({p_missions.mean():.2f} s) | 1 | {p_full:.0%} | {p_time:.2f} s |"
             )
-            entry = {"antenna": antenna, "k": k, "side_m": side, "layouts": len(seeds),
-                     "planner": {"mean_s": p_missions.mean(), "all_read": p_full, "time_per_mission_s": p_time}}  # fmt: skip
+            entry = {"antenna": antenna, "k": k, "side_m": side, "layouts": len(seeds), "seeds": seeds,
+                     "planner": {"mean_s": p_missions.mean(), "all_read": p_full, "time_per_mission_s": p_time,
+                                 "missions": p_missions.tolist()}}  # fmt: skip
             for name, r in rows.items():
                 m = np.array(r["missions"])
                 ratio = m.mean() / p_missions.mean()
@@ -485,7 +486,7 @@ def main() -> None:
                     flush=True,
                 )
                 entry[name] = {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst, "all_read": full,
-                               "time_per_mission_s": t}  # fmt: skip
+                               "time_per_mission_s": t, "missions": m.tolist()}  # fmt: skip
             if args.sac_layouts and (k, side) == (20, 200.0):
                 n = min(args.sac_layouts, len(seeds))
                 subset = p_missions[:n]
@@ -504,8 +505,10 @@ def main() -> None:
                     entry[f"first {n}: {name}"] = {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst,
                                                    "all_read": full, "time_per_mission_s": t}  # fmt: skip
             report.append(entry)
-    if args.json:
-        args.json.write_text(json.dumps(report, indent=1, default=float))
+    if args.json:  # per cell and row: means, ratios and each layout's mission (in the order of "seeds")
+        tmp = args.json.with_name(args.json.name + ".tmp")
+        tmp.write_text(json.dumps(report, indent=1, default=float))
+        os.replace(tmp, args.json)
 
 
 if __name__ == "__main__":
