@@ -160,7 +160,7 @@ def test_multi_start_forces_the_first_bd_and_only_adds_candidates(tiny_weights):
     assert bool(multi.all_read[0]) and np.all(chosen[chosen >= 0] < 7)
 
 
-@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+@pytest.mark.parametrize("antenna", ["ma", pytest.param("fpa", marks=pytest.mark.slow)])  # FPA: no turning
 def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna):
     """The policy's own rollout (padded env) and the plan replayed by the package's evaluation agree."""
     config = preset("paper").with_overrides({"scenario.num_bds": 9})
