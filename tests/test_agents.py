@@ -69,7 +69,7 @@ def ac_v(config, state, obs):
 
 
 # ---------------------------------------------------------------- probes
-@pytest.mark.parametrize("algo", ["sac", "ac"])
+@pytest.mark.parametrize("algo", ["sac", pytest.param("ac", marks=pytest.mark.slow)])  # AC: the delayed probe
 def test_probe_constant_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
     _, _trainer, states = train_probe("constant", config)
@@ -83,7 +83,7 @@ def test_probe_constant_reward(algo):
         np.testing.assert_allclose(got, 1.0, atol=0.1)
 
 
-@pytest.mark.parametrize("algo", ["sac", "ac"])
+@pytest.mark.parametrize("algo", ["sac", pytest.param("ac", marks=pytest.mark.slow)])  # AC: the delayed probe
 def test_probe_observation_dependent_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
     _, _trainer, states = train_probe("observation", config)
