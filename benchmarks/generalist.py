@@ -27,7 +27,7 @@ validation layouts use seeds from 900,000). On each layout:
 With ``--sac-layouts N``, the main cell (K = 20, L = 200 m) also gets the
 per-layout learners on its first N layouts: SAC in the ``guided`` setup (it
 learns from the planner's mission on that layout) and in the ``paper`` setup
-(no teacher), each a job of ``mauav sweep``'s kind (``--sac-budget``: steps
+(no teacher), each a job of ``mauav reproduce``'s kind (``--sac-budget``: steps
 and seeds vmapped; the best seed kept, as every report does), cached in
 ``OUT/sac``. Their rows compare with the planner and the policy on the same N
 layouts, and their time per mission is the whole job's wall time (training
@@ -412,7 +412,12 @@ def main() -> None:
         default=0,
         help="per-layout SAC (guided and paper) on the main cell's first N",
     )
-    parser.add_argument("--sac-budget", default="default", help="the SAC jobs' budget (mauav sweep's names)")
+    parser.add_argument(
+        "--sac-budget",
+        default="default",
+        choices=("tiny", "quick", "default", "full"),
+        help="the SAC jobs' budget, as mauav reproduce's (default: 100k steps x 3 seeds)",
+    )
     parser.add_argument(
         "--select", type=Path, default=None, metavar="DIR", help="only compare the weights files in DIR"
     )
@@ -493,7 +498,7 @@ def main() -> None:
                 sub = f"K={k}, L={side:g}, first {n} layouts"
                 print(f"| {sub} | {antenna} | planner | 1 ({subset.mean():.2f} s) | 1 | | |")
                 learned = sac_rows(antenna, seeds[:n], args.sac_budget, args.out / "sac", args.workers)
-                for name, r in {**{k_: v for k_, v in rows.items()}, **learned}.items():
+                for name, r in {**rows, **learned}.items():
                     m = np.array(r["missions"][:n])
                     ratio, worst = m.mean() / subset.mean(), np.max(m / subset)
                     t = r["time_per_mission_s"]
