@@ -358,6 +358,28 @@ def sac_rows(antenna: str, seeds: list[int], budget_name: str, out: Path, worker
     return rows
 
 
+def report_row(
+    cell: str,
+    antenna: str,
+    name: str,
+    missions: list[float],
+    all_read: list[bool],
+    planner: np.ndarray,
+    seconds: float,
+    whole_job: bool = False,
+) -> dict:
+    """Print one row of the table (a mission time over the planner's on the same layouts) and return its JSON
+    entry. ``seconds``: per mission, or a whole training job's (``whole_job``)."""
+    m = np.asarray(missions)
+    ratio, worst, full = m.mean() / planner.mean(), np.max(m / planner), np.mean(all_read)
+    # a mission that left BDs unread ended early: its time is no plan's, so no ratio
+    means = f"{ratio:.3f} ({m.mean():.2f} s) | {worst:.3f}" if full == 1 else "- | -"
+    shown = f"{seconds:.0f} s" if whole_job else f"{1e3 * seconds:.1f} ms"
+    print(f"| {cell} | {antenna} | {name} | {means} | {full:.0%} | {shown} |", flush=True)
+    return {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst, "all_read": full,
+            "time_per_mission_s": seconds, "missions": m.tolist()}  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--layouts", type=int, default=100, help="layouts per cell (default 100)")
@@ -428,6 +450,10 @@ def main() -> None:
         return
     antennas = args.antennas.split(",")
     if args.select:
+        if len(antennas) != 1:
+            parser.error(
+                "--select compares the weights files of one antenna: add --antennas ma or --antennas fpa"
+            )
         import mauav.env
 
         for antenna in antennas:
@@ -481,17 +507,9 @@ def main() -> None:
                      "planner": {"mean_s": p_missions.mean(), "all_read": p_full, "time_per_mission_s": p_time,
                                  "missions": p_missions.tolist()}}  # fmt: skip
             for name, r in rows.items():
-                m = np.array(r["missions"])
-                ratio = m.mean() / p_missions.mean()
-                worst = np.max(m / p_missions)
-                full = np.mean(r["all_read"])
-                t = r["time_per_mission_s"]
-                print(
-                    f"| {cell} | {antenna} | {name} | {ratio:.3f} ({m.mean():.2f} s) | {worst:.3f} | {full:.0%} | {1e3 * t:.1f} ms |",
-                    flush=True,
+                entry[name] = report_row(
+                    cell, antenna, name, r["missions"], r["all_read"], p_missions, r["time_per_mission_s"]
                 )
-                entry[name] = {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst, "all_read": full,
-                               "time_per_mission_s": t, "missions": m.tolist()}  # fmt: skip
             if args.sac_layouts and (k, side) == (20, 200.0):
                 n = min(args.sac_layouts, len(seeds))
                 subset = p_missions[:n]
@@ -499,21 +517,15 @@ def main() -> None:
                 print(f"| {sub} | {antenna} | planner | 1 ({subset.mean():.2f} s) | 1 | | |")
                 learned = sac_rows(antenna, seeds[:n], args.sac_budget, args.out / "sac", args.workers)
                 for name, r in {**rows, **learned}.items():
-                    m = np.array(r["missions"][:n])
-                    ratio, worst = m.mean() / subset.mean(), np.max(m / subset)
-                    t = r["time_per_mission_s"]
-                    shown = f"{t:.0f} s" if name in learned else f"{1e3 * t:.1f} ms"
-                    full = np.mean(r["all_read"][:n])
-                    # a mission that left BDs unread ended early: its time is no plan's, so no ratio
-                    means = f"{ratio:.3f} ({m.mean():.2f} s) | {worst:.3f}" if full == 1 else "- | -"
-                    print(f"| {sub} | {antenna} | {name} | {means} | {full:.0%} | {shown} |", flush=True)
-                    entry[f"first {n}: {name}"] = {"mean_s": m.mean(), "ratio": ratio, "worst_ratio": worst,
-                                                   "all_read": full, "time_per_mission_s": t}  # fmt: skip
+                    entry[f"first {n}: {name}"] = report_row(
+                        sub, antenna, name, r["missions"][:n], r["all_read"][:n], subset,
+                        r["time_per_mission_s"], whole_job=name in learned,
+                    )  # fmt: skip
             report.append(entry)
     if args.json:  # per cell and row: means, ratios and each layout's mission (in the order of "seeds")
-        tmp = args.json.with_name(args.json.name + ".tmp")
-        tmp.write_text(json.dumps(report, indent=1, default=float))
-        os.replace(tmp, args.json)
+        from mauav.fileio import write_text_atomic
+
+        write_text_atomic(args.json, json.dumps(report, indent=1, default=float))
 
 
 if __name__ == "__main__":
