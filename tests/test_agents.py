@@ -9,6 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 import hand_episodes as hand
+from xla_options import OPTIMISED
 from mauav.agents.ac import ACConfig
 from mauav.agents.networks import TwinCritic, ValueNet
 from mauav.agents.registry import get_algorithm
@@ -125,7 +126,7 @@ def test_sac_learns_the_three_bd_scenario():
     config = SACConfig(total_steps=16000, learning_starts=1000, num_envs=4, updates_per_step=0.5)
     trainer = make_train(config, env, params, log_interval_steps=2000)
     keys = jax.random.split(jax.random.PRNGKey(0), 3)  # three seeds, vmapped: each must learn
-    states, metrics = jax.jit(jax.vmap(trainer.train))(keys)
+    states, metrics = jax.jit(jax.vmap(trainer.train), compiler_options=OPTIMISED)(keys)
     for seed in range(3):
         actor = jax.tree.map(lambda x, s=seed: x[s], states.actor_params)
         _, summary = LearnedPolicy("sac", trainer.act, actor).rollout(env, params, jax.random.PRNGKey(0))
@@ -148,7 +149,7 @@ def test_ac_improves_on_the_paper_scenario():
     env = DataCollectionEnv(20, "ma")
     config = ACConfig(total_steps=600_000, num_envs=16, n_steps=5)
     trainer = make_train(config, env, env.default_params, log_interval_steps=50_000)
-    _, metrics = jax.jit(trainer.train)(jax.random.PRNGKey(0))
+    _, metrics = jax.jit(trainer.train, compiler_options=OPTIMISED)(jax.random.PRNGKey(0))
     episodes = np.maximum(np.asarray(metrics.episodes), 1)
     frac = np.asarray(metrics.all_read) / episodes
     ret = np.asarray(metrics.return_sum) / episodes
