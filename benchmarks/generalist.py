@@ -84,6 +84,16 @@ def _pin(counter, cores) -> None:
     os.sched_setaffinity(0, {cores[index % len(cores)]})
 
 
+def weights_of(antenna: str, folder: Path | None, networks: int | None) -> list[Path]:
+    """The weights files of ``antenna``: the shipped names (``SHIPPED``) in ``folder`` (default: the package's),
+    the first ``networks`` of them (default: every one there)."""
+    from mauav.runs.generalist_plan import SHIPPED, shipped_weights_paths
+
+    files = shipped_weights_paths(antenna) if folder is None else [folder / n for n in SHIPPED[antenna]]
+    files = [f for f in files if f.is_file()] or files[:1]  # a missing main file: get_weights says so
+    return files[:networks] if networks else files
+
+
 def plan_one(task: tuple[str, int, float, int]) -> dict:
     """The planner on one layout, flown in the env (runs in a pool worker)."""
     import jax
@@ -171,7 +181,7 @@ def policy_cell(
     side: float,
     seeds: list[int],
     samples: int,
-    weights: Path | None,
+    weights: list[Path],
     refine_s: float,
     refine_passes: int | None = None,
     starts: bool = False,
@@ -201,12 +211,17 @@ def policy_cell(
         starts=starts,
         nudge=nudge,
     )
-    n = 8 * samples + (8 * padded_size(k) if starts else 0)
-    of = f"best of {n}" + (f" ({8 * samples} samples, {8 * padded_size(k)} starts)" if starts else "")
+    nets = len(weights)
+    n = nets * (8 * samples + (8 * padded_size(k) if starts else 0))
+    of = f"best of {n}" + (
+        f" ({nets * 8 * samples} samples, {nets * 8 * padded_size(k)} starts)" if starts else ""
+    )
+    of += f" ({nets} networks)" if nets > 1 else ""
     placed = f"{of} + placement"
-    rows = {"greedy": greedy_only.best, of: best.best, placed: best.placed}
+    greedy = "greedy" if nets == 1 else f"greedy (the quicker of {nets} networks')"
+    rows = {greedy: greedy_only.best, of: best.best, placed: best.placed}
     times = {
-        "greedy": greedy_only.policy_s / len(layouts),
+        greedy: greedy_only.policy_s / len(layouts),
         of: best.policy_s / len(layouts),
         placed: (best.policy_s + best.place_s) / len(layouts),
     }
@@ -232,7 +247,7 @@ def policy_cell(
     return out
 
 
-def speed(antennas: list[str], samples: int, weights_dir: Path | None) -> None:
+def speed(antennas: list[str], samples: int, weights_dir: Path | None, networks: int | None) -> None:
     """Wall time per mission, compiling excluded: greedy in a batch of 1,000 layouts (K = 20), best of N in
     a batch of 100 (K = 20), and both at K = 200 (batches of 100 and 10)."""
     from mauav.env import layout_from_seed
@@ -241,10 +256,13 @@ def speed(antennas: list[str], samples: int, weights_dir: Path | None) -> None:
     print("| antenna | K | mode | layouts in the batch | wall per mission |")
     print("|---|---|---|---|---|")
     for antenna in antennas:
-        weights = None if weights_dir is None else weights_dir / f"generalist-{antenna}.msgpack"
+        weights = weights_of(antenna, weights_dir, networks)
+        of = f"best of {8 * samples * len(weights)}" + (
+            f" ({len(weights)} networks)" if len(weights) > 1 else ""
+        )
         for k, greedy_batch, best_batch in ((20, 1000, 100), (200, 100, 10)):
             config = _config(k, 200.0)
-            for mode, n, s in (("greedy", greedy_batch, 0), (f"best of {8 * samples}", best_batch, samples)):
+            for mode, n, s in (("greedy", greedy_batch, 0), (of, best_batch, samples)):
                 layouts = [layout_from_seed(BENCH_SEED + i, config.scenario) for i in range(n)]
                 planned = plan_layouts(config, layouts, antenna, s, False, weights, warm_up=True)
                 print(f"| {antenna} | {k} | {mode} | {n} | {1e3 * planned.policy_s / n:.2f} ms |", flush=True)
@@ -263,7 +281,7 @@ def select(antenna: str, folder: Path, samples: int) -> None:
     for path in files:
         means = []
         for k, side in SELECT_CELLS:
-            rows = policy_cell(antenna, k, side, seeds, samples, path, 0.0)
+            rows = policy_cell(antenna, k, side, seeds, samples, [path], 0.0)
             greedy, best = (float(np.mean(r["missions"])) for r in list(rows.values())[:2])
             means.append((greedy, best))
         best_means = np.array([b for _, b in means])
@@ -282,8 +300,9 @@ def curves(stem: Path) -> None:
 
     folder = Path(str(resources.files("mauav") / "weights"))
     rows, fine_tuned_from = {}, {}
-    for name, label in (("ma", "MA"), ("fpa", "FPA")):
-        base = read_metrics_csv(folder / f"generalist-{name}-metrics.csv")
+    panels = (("ma", "ma", "MA"), ("ma", "ma-noturn", "MA, second network"), ("fpa", "fpa", "FPA"))
+    for base_name, name, label in panels:  # the MA's second network is the same base training fine-tuned
+        base = read_metrics_csv(folder / f"generalist-{base_name}-metrics.csv")
         tuned = folder / f"generalist-{name}-finetune-metrics.csv"
         if tuned.is_file():  # the fine-tuning's steps and hours continue the base training's
             step, wall = base[-1]["iteration"], base[-1]["wall_s"]
@@ -392,7 +411,16 @@ def main() -> None:
     parser.add_argument("--antennas", default="ma,fpa")
     parser.add_argument("--samples", type=int, default=16, help="best of 8 x SAMPLES")
     parser.add_argument(
-        "--weights-dir", type=Path, default=None, help="generalist-<antenna>.msgpack files (default: shipped)"
+        "--weights-dir",
+        type=Path,
+        default=None,
+        help="a folder with the shipped files' names (generalist-<antenna>*.msgpack; default: the package's)",
+    )
+    parser.add_argument(
+        "--networks",
+        type=int,
+        default=None,
+        help="use the first N of an antenna's weights files (the MA ships 2; default: all)",
     )
     parser.add_argument("--out", type=Path, default=Path("runs/bench-generalist"))
     parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
@@ -462,7 +490,7 @@ def main() -> None:
     if args.speed:
         import mauav.env
 
-        speed(antennas, args.samples, args.weights_dir)
+        speed(antennas, args.samples, args.weights_dir, args.networks)
         return
     cells = args.cells
 
@@ -484,7 +512,7 @@ def main() -> None:
             seeds = seeds_of(k)
             planner = [cache[(antenna, k, side, s)] for s in seeds]
             p_missions = np.array([r["mission_time_s"] for r in planner])
-            weights = None if args.weights_dir is None else args.weights_dir / f"generalist-{antenna}.msgpack"
+            weights = weights_of(antenna, args.weights_dir, args.networks)
             rows = policy_cell(
                 antenna,
                 k,

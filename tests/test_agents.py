@@ -9,7 +9,6 @@ import pytest
 from click.testing import CliRunner
 
 import hand_episodes as hand
-from xla_options import OPTIMISED
 from mauav.agents.ac import ACConfig
 from mauav.agents.networks import TwinCritic, ValueNet
 from mauav.agents.registry import get_algorithm
@@ -23,6 +22,7 @@ from mauav.runs.spec import RunSpec
 from mauav.runs.state import load_run_state
 from mauav.runs.training import build, train_run
 from probe_envs import ProbeEnv
+from xla_options import OPTIMISED
 
 SAC_PROBE = SACConfig(
     total_steps=3000,

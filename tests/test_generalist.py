@@ -39,6 +39,7 @@ from mauav.runs.generalist_plan import (
     plan_layouts,
     plan_with_policy,
     shipped_weights_path,
+    shipped_weights_paths,
 )
 
 TINY = GeneralistConfig(
@@ -183,6 +184,47 @@ def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna)
         assert best <= greedy + 1e-3 and placed <= best + 1e-3 and nudged <= placed + 1e-3
 
 
+def _missions(config, layouts, antenna, plans):
+    out = []
+    for layout, plan in zip(layouts, plans, strict=True):
+        env, params = make_env(config, antenna, layout)
+        _, summary = PlanPolicy("p", plan_actions(config, layout, antenna, plan)).rollout(
+            env, params, jax.random.PRNGKey(0)
+        )
+        assert summary.all_read
+        out.append(summary.mission_time_s)
+    return np.array(out)
+
+
+def test_an_ensemble_keeps_the_quickest_candidate_of_its_networks(tiny_weights, tmp_path):
+    """Several weights files plan as one policy: per layout the quickest of every network's candidates."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 9})
+    layouts = [layout_from_seed(s, config.scenario) for s in (1, 2, 3)]
+    other = tmp_path / "other.msgpack"  # a second MA network: the tiny one with other initial weights
+    run = GeneralistRun(tmp_path / "r", "ma", TINY, 1, preset("paper"))
+    export_weights(other, run.initial_state().variables, "ma", TINY, 1, [])
+    first, second = tiny_weights["ma"], other
+    alone = {f: plan_layouts(config, layouts, "ma", samples=0, weights=f).greedy for f in (first, second)}
+    one, two = (_missions(config, layouts, "ma", alone[f]) for f in (first, second))
+    assert not np.allclose(one, two)  # the networks differ, so the choice is not trivial
+    for order in ([first, second], [second, first]):  # in either order: a network left out fails one
+        both = plan_layouts(config, layouts, "ma", samples=0, weights=order).greedy
+        np.testing.assert_allclose(_missions(config, layouts, "ma", both), np.minimum(one, two), rtol=1e-5)
+    # best of N: the first network's candidates (the same key) are among the ensemble's
+    best_one = plan_layouts(config, layouts, "ma", samples=2, weights=first).best
+    best_both = plan_layouts(config, layouts, "ma", samples=2, weights=[first, second]).best
+    assert np.all(
+        _missions(config, layouts, "ma", best_both) <= _missions(config, layouts, "ma", best_one) + 1e-3
+    )
+    with pytest.raises(WeightsError, match="is for the 'fpa' antenna, not 'ma'"):
+        plan_layouts(config, layouts, "ma", samples=0, weights=[first, tiny_weights["fpa"]])
+    args = ["plan", "--method", "policy", "--layout-seed", "1", "--set", "scenario.num_bds=9", "--samples", "2",
+            "--no-place", "--bound-time", "0.2", "--weights", str(first), "--weights", str(second)]  # fmt: skip
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    assert "generalist policy + MA (best of 32, 2 networks)" in result.output
+
+
 def test_least_turning_training_pointing_is_the_rule_the_plans_fly(tiny_weights):
     """``ma_pointing = "least-turning"`` makes the same choices as ``chosen`` (the pointing enters no feature)
     and flies the mission that the plans' repointing gives the ``chosen`` rollout, never a slower one."""
@@ -271,6 +313,25 @@ def test_the_turning_slope_makes_the_mas_mission_differentiable():
         jax.grad(lambda h: mission(h, False))(hovers)
     )
     assert np.abs(turning_only).max() > 1e-3  # the slope carries the turning: without it the check fails
+
+
+def test_the_turning_slope_can_be_left_out_of_the_pathwise_gradient(tiny_weights):
+    """``generalist.turning_slope = false``: the same rollout, a gradient without the MA's turning."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 6, "scenario.side_m": 40.0})  # dense: turns
+    w = load_weights(tiny_weights["ma"], "ma")
+    inst = _instance(layout_from_seed(3, config.scenario), config, "ma", 10)
+    env, params = make_env(config.with_overrides({"scenario.num_bds": 10}), "ma")
+    sym, key = jnp.zeros((), jnp.int32), jax.random.PRNGKey(0)
+
+    def mission(variables, slope):
+        model = Generalist(w.net, env, w.radius_share, turning_slope=slope)
+        encoded = model.encode(variables, inst, sym)
+        return model.fly(variables, inst, sym, encoded, key, params, True, -1, True).mission_time_s
+
+    (with_slope, g1), (without, g0) = (jax.value_and_grad(mission)(w.variables, s) for s in (True, False))
+    assert float(with_slope) == pytest.approx(float(without))
+    diff = max(float(jnp.max(jnp.abs(a - b))) for a, b in zip(jax.tree.leaves(g1), jax.tree.leaves(g0)))
+    assert np.isfinite(diff) and diff > 1e-6
 
 
 def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights):
@@ -385,6 +446,9 @@ def test_the_shipped_weights_plan_the_paper_layout(antenna):
     layout = layout_from_seed(0, config.scenario)
     w = get_weights(antenna)
     assert w.meta["iteration"] > 0
+    files = shipped_weights_paths(antenna)  # the MA's two networks (an ensemble), the FPA's one
+    assert len(files) == {"ma": 2, "fpa": 1}[antenna]
+    assert all(get_weights(antenna, f).meta["iteration"] > 0 for f in files)
     plan = plan_with_policy(config, layout, antenna, samples=2)
     env, params = make_env(config, antenna, layout)
     _, summary = PlanPolicy("p", plan_actions(config, layout, antenna, plan)).rollout(
@@ -403,6 +467,7 @@ def test_the_shipped_weights_plan_the_paper_layout(antenna):
         ("generalist.nope=3", "unknown key 'generalist.nope'"),
         ("generalist.ma_pointing=best", "ma_pointing = 'best' is invalid"),
         ("generalist.offset_gradient=exact", "offset_gradient = 'exact' is invalid"),
+        ("generalist.turning_slope=maybe", "turning_slope = 'maybe' is invalid"),
     ],
 )
 def test_train_generalist_refuses_bad_hyperparameters(tmp_path, item, message):

@@ -79,8 +79,9 @@ from mauav.fileio import write_json_atomic
 @click.option(
     "--weights",
     type=NonEmptyPath(dir_okay=False),
-    default=None,
-    help="policy: a weights file of mauav train-generalist (default: the shipped weights).",
+    multiple=True,
+    help="policy: a weights file of mauav train-generalist; repeat it for an ensemble, whose networks' "
+    "candidates all enter best of N (default: the shipped weights; the MA's are two networks).",
 )
 @click.option(
     "--solver",
@@ -108,7 +109,7 @@ def plan_command(
     place: bool,
     nudge: bool,
     refine_s: float,
-    weights: str | None,
+    weights: tuple[str, ...],
     save_plan: str | None,
     save_trajectory_file: str | None,
     as_json: bool,
@@ -122,19 +123,21 @@ def plan_command(
 
     if method == "policy" and (time_limit is not None or solver != "auto"):
         raise UserError("--time-limit and --solver are the planner's: the policy has no search")
-    if method != "policy" and (weights is not None or refine_s > 0 or nudge):
+    if method != "policy" and (weights or refine_s > 0 or nudge):
         raise UserError("--weights, --nudge and --refine are for --method policy")
     check_output_file(save_plan, [layout_file])
     check_output_file(save_trajectory_file, [layout_file, save_plan])
     layout = resolve_layout(config, layout_file, layout_seed)
     env, params = make_env(config, antenna, layout)
     if method == "policy":
-        from mauav.runs.generalist_plan import plan_with_policy
+        from mauav.runs.generalist_plan import plan_with_policy, weights_files
 
+        networks = len(weights_files(antenna, weights or None))
         plan = plan_with_policy(
-            config, layout, antenna, samples, place, weights, refine_s=refine_s, nudge=nudge
+            config, layout, antenna, samples, place, weights or None, refine_s=refine_s, nudge=nudge
         )
-        how = "greedy" if samples == 0 else f"best of {8 * samples}"
+        how = "greedy" if samples == 0 else f"best of {8 * samples * networks}"
+        how += f", {networks} networks" if networks > 1 else ""
         post = (
             (", placed" if place else "")
             + (", nudged" if nudge else "")

@@ -181,7 +181,8 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             "is largely the teacher's, not a tour SAC found. **SAC (paper setup)** is the paper's MDP and "
             "SAC with no help from the planner. **generalist policy** is the pretrained network shipped "
             "with the package (trained once on random layouts, never on a planner's mission, never on "
-            "this layout): best of 128 rollouts and the placement post-step, no training here. "
+            "this layout): best of N (128 rollouts per network; the MA ships two networks) and the "
+            "placement post-step, no training here. "
             f"Steps per seed: planner-guided {results['sac']['total_steps']}, paper setup "
             f"{results['sac_paper']['total_steps']}; learned policies evaluated deterministically.",
             "",

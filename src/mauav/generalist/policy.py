@@ -100,6 +100,10 @@ class GeneralistConfig:
     ``pathwise`` (z = mu + sigma eps, the env's mission time differentiated through the hover points, the
     MA's turning through :func:`turning_slope`; the pointer stays REINFORCE). The state enters the network
     detached either way."""
+    turning_slope: bool = True
+    """With ``pathwise`` and the MA: add the slope of the MA's turning (:func:`turning_slope`) to the mission
+    time's gradient (false: the flight's and reading's slope alone, as 0.7.0 trained the MA's second shipped
+    network)."""
     ma_pointing: str = "chosen"
     """Where the MA starts at each hover point in training: ``chosen`` (at the chosen BD, served first with
     no turn) or ``least-turning`` (at the BD read there whose start gives the least turning time: the rule
@@ -145,10 +149,11 @@ class GeneralistConfig:
             raise ConfigError(
                 f"generalist.samples = {self.samples} is invalid: the shared baseline needs >= 2"
             )
-        if not isinstance(self.multistart, bool):
-            raise ConfigError(
-                f"generalist.multistart = {self.multistart!r} is invalid: allowed is true or false"
-            )
+        for name in ("multistart", "turning_slope"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(
+                    f"generalist.{name} = {getattr(self, name)!r} is invalid: allowed is true or false"
+                )
         if self.offset_gradient not in OFFSET_GRADIENTS:
             raise ConfigError(
                 f"generalist.offset_gradient = {self.offset_gradient!r} is invalid: allowed is one of "
@@ -282,7 +287,12 @@ class Generalist:
     """The network with its env: encode, fly one episode, train, plan (see the module docstring)."""
 
     def __init__(
-        self, net: NetConfig, env: DataCollectionEnv, radius_share: float = 0.99, ma_pointing: str = "chosen"
+        self,
+        net: NetConfig,
+        env: DataCollectionEnv,
+        radius_share: float = 0.99,
+        ma_pointing: str = "chosen",
+        turning_slope: bool = True,
     ) -> None:
         if ma_pointing not in MA_POINTINGS:
             raise ValueError(f"ma_pointing = {ma_pointing!r} is invalid: allowed is one of {MA_POINTINGS}")
@@ -291,9 +301,10 @@ class Generalist:
         self.env = env
         self.radius_share = float(radius_share)
         self.ma_pointing = ma_pointing
+        self.turning_slope = bool(turning_slope)
 
     def _identity(self) -> tuple:
-        return (self.net_config, self.env, self.radius_share, self.ma_pointing)
+        return (self.net_config, self.env, self.radius_share, self.ma_pointing, self.turning_slope)
 
     def __eq__(self, other: object) -> bool:  # equal models share compiled functions (a static jit argument)
         return isinstance(other, Generalist) and self._identity() == other._identity()
@@ -381,7 +392,7 @@ class Generalist:
             act = move_to(state.uav_xy_m, hover, theta, phi, params.config)
             _, new_state, _, _, info = self.env.step_physical(state, act, params)
             new_state = jax.tree.map(lambda old, new: jnp.where(done, old, new), state, new_state)
-            if pathwise and self.env.antenna.steerable:  # the env's turning has no slope: this one's
+            if pathwise and self.turning_slope and self.env.antenna.steerable:  # the env's turning: no slope
                 turning = turning + jnp.where(
                     done, 0.0, turning_slope(self.env, hover, inst, info, theta, phi, params)
                 )

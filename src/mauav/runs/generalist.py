@@ -63,6 +63,9 @@ METRIC_FIELDS = (
 
 RESUMABLE = ("iterations", "checkpoint_every_s")
 """Hyperparameters a resumed run may change: they do not change the steps already taken."""
+SILENT_DEFAULTS = {"turning_slope": True}
+"""Hyperparameters added after runs were written, left out of a run's spec at the value those runs trained
+with, so that they still resume."""
 
 
 class WeightsError(ValueError):
@@ -126,7 +129,11 @@ class GeneralistRun:
         return {
             "kind": "generalist",
             "antenna": self.antenna,
-            "generalist": {k: v for k, v in fields.items() if k not in RESUMABLE},
+            "generalist": {
+                k: v
+                for k, v in fields.items()
+                if k not in RESUMABLE and not (k in SILENT_DEFAULTS and v == SILENT_DEFAULTS[k])
+            },
             "scenario": self.config.to_dict(),
             "seed": self.seed,
             **({"init_weights": self._init_spec} if self._init_spec is not None else {}),
@@ -139,7 +146,13 @@ class GeneralistRun:
             config = self.config.with_overrides({"scenario.num_bds": k_pad, "scenario.side_m": side})
             env, params = make_env(config, self.antenna)
             self._models[k_pad] = (
-                Generalist(self.gcfg.net(), env, self.gcfg.radius_share, self.gcfg.ma_pointing),
+                Generalist(
+                    self.gcfg.net(),
+                    env,
+                    self.gcfg.radius_share,
+                    self.gcfg.ma_pointing,
+                    self.gcfg.turning_slope,
+                ),
                 params,
             )
         return self._models[k_pad]
@@ -165,7 +178,9 @@ class GeneralistRun:
         if not hasattr(self, "_validation"):
             config = self.config.with_overrides({"scenario.num_bds": 20, "scenario.side_m": 200.0})
             env, params = make_env(config, self.antenna)
-            model = Generalist(self.gcfg.net(), env, self.gcfg.radius_share, self.gcfg.ma_pointing)
+            model = Generalist(
+                self.gcfg.net(), env, self.gcfg.radius_share, self.gcfg.ma_pointing, self.gcfg.turning_slope
+            )
             insts = [
                 instance_from_layout(
                     layout_from_seed(VALIDATION_SEED + i, config.scenario), np.full(20, self.radius_m), config

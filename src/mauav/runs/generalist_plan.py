@@ -16,10 +16,16 @@ mission time falls (the planner's refinement, ``planners.refine_plan``,
 for ``refine_s`` seconds per layout): a model-based post-step that costs
 far more than the policy (about 0.5 s at K = 20), reported as its own row.
 The order search of the planner never runs.
+
+``weights`` may name several files of one antenna (an ensemble; the MA ships
+two networks, ``SHIPPED``): every network proposes its own candidates under
+every symmetry (a different key each), and per layout the quickest candidate
+of all is kept, greedy and best of N alike; the post-steps then start from it.
 """
 
 import dataclasses
 import time
+from collections.abc import Sequence
 from functools import partial
 from importlib import resources
 from pathlib import Path
@@ -56,18 +62,49 @@ PAD = 10
 """Layouts are padded to a multiple of this many BDs (a few compiled shapes)."""
 
 
+SHIPPED = {
+    "ma": ("generalist-ma.msgpack", "generalist-ma-noturn.msgpack"),
+    "fpa": ("generalist-fpa.msgpack",),
+}
+"""The shipped weights files of each antenna (``src/mauav/weights/README.md``): the MA's two networks, both
+fine-tuned with the pathwise offset gradient, with and without the turning slope, are better in different
+layouts (dense / sparse, docs/generalist.md), so planning uses both (an ensemble)."""
+
+WeightsArg = str | Path | Sequence[str | Path] | None
+"""A weights file, several (an ensemble of one antenna), or None: the shipped ones."""
+
+
+def shipped_weights_paths(antenna: str) -> list[Path]:
+    """Where the package's trained weights of ``antenna`` are (the first is its main network)."""
+    folder = resources.files("mauav") / "weights"
+    return [Path(str(folder / name)) for name in SHIPPED[get_antenna(antenna).name]]
+
+
 def shipped_weights_path(antenna: str) -> Path:
-    """Where the package's trained weights of ``antenna`` are."""
-    return Path(str(resources.files("mauav") / "weights" / f"generalist-{get_antenna(antenna).name}.msgpack"))
+    """Where the package's main network of ``antenna`` is (the first of ``shipped_weights_paths``)."""
+    return shipped_weights_paths(antenna)[0]
+
+
+def weights_files(antenna: str, weights: WeightsArg) -> list[Path]:
+    """The files ``weights`` names, in order (None: the shipped ones of ``antenna``)."""
+    if weights is None:
+        return shipped_weights_paths(antenna)
+    if isinstance(weights, (str, Path)):
+        return [Path(weights)]
+    files = [Path(w) for w in weights]
+    if not files:
+        raise WeightsError("no weights file given")
+    return files
 
 
 _LOADED: dict[tuple[str, str], Weights] = {}
 
 
 def get_weights(antenna: str, path: str | Path | None = None) -> Weights:
-    """The weights in ``path`` (default: the shipped ones of ``antenna``), loaded once per process."""
+    """The weights in ``path`` (default: the shipped main network of ``antenna``), loaded once per process."""
+    shipped = path is None or Path(path) in shipped_weights_paths(antenna)
     file = Path(path) if path is not None else shipped_weights_path(antenna)
-    if path is None and not file.is_file():
+    if shipped and not file.is_file():
         raise WeightsError(
             f"no shipped generalist weights for the {get_antenna(antenna).label} ({file} is missing)"
         )
@@ -145,7 +182,7 @@ def plan_layouts(
     antenna: str,
     samples: int = DEFAULT_SAMPLES,
     place: bool = False,
-    weights: str | Path | None = None,
+    weights: WeightsArg = None,
     seed: int = 0,
     warm_up: bool = False,
     refine_s: float = 0.0,
@@ -155,7 +192,8 @@ def plan_layouts(
 ) -> Planned:
     """Plan every layout of ``layouts`` (all of one K) in one batch; see the module docstring.
 
-    ``samples`` = 0 plans greedily only (best is greedy). With ``warm_up`` each part runs once
+    ``samples`` = 0 plans greedily only (best is greedy; with several networks, the quicker of their greedy
+    rollouts per layout). With ``warm_up`` each part runs once
     before it is timed, so the times exclude compiling (a benchmark's setting). ``refine_s`` [s]
     > 0 refines each layout's final plan (nudged, else placed, else best) for that long, or for
     ``refine_passes`` passes over its hover points if they end sooner (a bound by work: the same plans
@@ -167,12 +205,13 @@ def plan_layouts(
     """
     if not refine_s >= 0:
         raise ValueError(f"refine_s = {refine_s} is invalid: allowed is a number of seconds >= 0")
-    w = get_weights(antenna, weights)
+    members = [get_weights(antenna, f) for f in weights_files(antenna, weights)]
     k = layouts[0].num_bds
     if any(layout.num_bds != k for layout in layouts):
         raise ValueError("plan_layouts: every layout of one batch must have the same K")
     k_pad = padded_size(k)
-    model, params = _model(w, config, k_pad)
+    models = [_model(w, config, k_pad)[0] for w in members]
+    model, params = _model(members[0], config, k_pad)  # the post-steps use its env and radius share
     insts = [
         instance_from_layout(layout, _radii(config, antenna, layout), config, k_pad) for layout in layouts
     ]
@@ -180,10 +219,16 @@ def plan_layouts(
     key = jax.random.PRNGKey(seed)
 
     def policy():
-        greedy, best = plan_batch(model, w.variables, batch, key, params, samples, starts)
-        if model.env.antenna.steerable:
-            greedy = _repointed(model, batch, greedy, params)
-            best = greedy if samples == 0 else _repointed(model, batch, best, params)  # greedy only: the same
+        greedy = best = None
+        for i, (m, w) in enumerate(zip(models, members, strict=True)):
+            g, b = plan_batch(
+                m, w.variables, batch, jax.random.fold_in(key, i) if i else key, params, samples, starts
+            )
+            if model.env.antenna.steerable:
+                g = _repointed(model, batch, g, params)
+                b = g if samples == 0 else _repointed(model, batch, b, params)  # greedy only: the same
+            greedy = g if greedy is None else _quicker(g, greedy)
+            best = b if best is None else _quicker(b, best)
         return jax.block_until_ready((greedy, best))
 
     def post(best):
@@ -236,7 +281,7 @@ def plan_with_policy(
     antenna: str,
     samples: int = DEFAULT_SAMPLES,
     place: bool = False,
-    weights: str | Path | None = None,
+    weights: WeightsArg = None,
     seed: int = 0,
     refine_s: float = 0.0,
     nudge: bool = False,

@@ -31,8 +31,8 @@ SINGLE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_paralleli
 
 PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour", "policy": "generalist policy"}
 """Plan jobs' methods and their labels: the close-enough planner, the nearest-neighbour baseline, and the
-pretrained generalist policy (shipped weights, best of N with the placement post-step; it never saw a
-planner's mission)."""
+pretrained generalist policy (shipped weights, the MA's two networks as one ensemble, best of N with the
+placement post-step; it never saw a planner's mission)."""
 
 
 @dataclasses.dataclass(frozen=True)
