@@ -330,7 +330,8 @@ def test_the_turning_slope_can_be_left_out_of_the_pathwise_gradient(tiny_weights
 
     (with_slope, g1), (without, g0) = (jax.value_and_grad(mission)(w.variables, s) for s in (True, False))
     assert float(with_slope) == pytest.approx(float(without))
-    diff = max(float(jnp.max(jnp.abs(a - b))) for a, b in zip(jax.tree.leaves(g1), jax.tree.leaves(g0)))
+    pairs = zip(jax.tree.leaves(g1), jax.tree.leaves(g0), strict=True)
+    diff = max(float(jnp.max(jnp.abs(a - b))) for a, b in pairs)
     assert np.isfinite(diff) and diff > 1e-6
 
 

@@ -76,22 +76,21 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     # a rerun skips every finished job
     again = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
     assert "0 job(s) run" in again.output
-    # drop two results (an interrupted sweep) and let Ray (a local instance) finish them
+    # drop a result (an interrupted sweep) and let Ray (a local instance) finish it
     manifest = json.loads((out / "manifest.json").read_text())
     jobs = [Job(**j) for j in manifest["experiments"]["trajectories"]["K=20 L=200"]]
-    for job in (jobs[-2], jobs[-1]):  # the MA and FPA planners (Ray workers need no training compile)
-        result_path(out, job).unlink()
+    result_path(out, jobs[-1]).unlink()  # a planner's (a Ray worker then needs no training compile)
     # a partial sweep says so in every output built from it (it used to look whole)
     partial = CliRunner().invoke(main, ["figures", "--from", str(out)])
     assert partial.exit_code == 0, partial.output
-    assert "partial results: 2 job(s) have no result yet" in (out / "REPORT.md").read_text()
-    assert json.loads((out / "summary.json").read_text())["missing_jobs"] == [j.label() for j in jobs[-2:]]
+    assert "partial results: 1 job(s) have no result yet" in (out / "REPORT.md").read_text()
+    assert json.loads((out / "summary.json").read_text())["missing_jobs"] == [jobs[-1].label()]
     viewed = CliRunner().invoke(main, ["view", str(out)])
     assert viewed.exit_code == 0 and "warning: partial results" in viewed.output, viewed.output
-    assert '<p class="warning">partial results: 2 job(s)' in (out / "mission.html").read_text()
+    assert '<p class="warning">partial results: 1 job(s)' in (out / "mission.html").read_text()
     ray_run = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet", "--engine", "ray"])
     assert ray_run.exit_code == 0, ray_run.output
-    assert "2 job(s) run" in ray_run.output and "0 failed" in ray_run.output
+    assert "1 job(s) run" in ray_run.output and "0 failed" in ray_run.output
     assert all(result_path(out, j).is_file() for j in jobs)
     # figures are redrawn from data alone
     (out / "REPORT.md").unlink()

@@ -382,7 +382,10 @@ def load_weights(path: str | Path, antenna: str) -> Weights:
         raise WeightsError(f"weights file {str(path)!r} has no valid network description") from None
     from mauav.env import DataCollectionEnv
 
-    template = Generalist(net, DataCollectionEnv(4, name), share).init(jax.random.PRNGKey(0))
+    # the parameters' shapes and dtypes, as zeros: initialising the network for real would compile and
+    # run each layer's initialiser (about 200 small programs), only for the file to replace the values
+    shapes = jax.eval_shape(Generalist(net, DataCollectionEnv(4, name), share).init, jax.random.PRNGKey(0))
+    template = jax.tree.map(lambda x: np.zeros(x.shape, x.dtype), shapes)
     try:
         variables, _ = load_checkpoint(path, template)
     except CheckpointError as err:
