@@ -218,11 +218,6 @@ def test_an_ensemble_keeps_the_quickest_candidate_of_its_networks(tiny_weights, 
     )
     with pytest.raises(WeightsError, match="is for the 'fpa' antenna, not 'ma'"):
         plan_layouts(config, layouts, "ma", samples=0, weights=[first, tiny_weights["fpa"]])
-    args = ["plan", "--method", "policy", "--layout-seed", "1", "--set", "scenario.num_bds=9", "--samples", "2",
-            "--no-place", "--bound-time", "0.2", "--weights", str(first), "--weights", str(second)]  # fmt: skip
-    result = CliRunner().invoke(main, args)
-    assert result.exit_code == 0, result.output
-    assert "generalist policy + MA (best of 32, 2 networks)" in result.output
 
 
 def test_least_turning_training_pointing_is_the_rule_the_plans_fly(tiny_weights):
@@ -424,6 +419,13 @@ def test_plan_method_policy_on_small_and_large_layouts(tiny_weights, tmp_path, k
             "--set", f"mdp.max_steps={max(50, k)}", "--weights", str(tiny_weights["ma"]), "--samples", "0",
             "--bound-time", "0.2", "--save-plan", str(tmp_path / "plan.json"), "--json",
             *(["--refine", "0.2", "--nudge"] if k == 5 else [])]  # fmt: skip
+    if k == 5:  # --weights twice: an ensemble (of one network here), said in the label
+        shown = CliRunner().invoke(
+            main, [a for a in args if a != "--json"] + ["--weights", str(tiny_weights["ma"])]
+        )
+        assert (
+            shown.exit_code == 0 and "(greedy, 2 networks, placed, nudged, refined 0.2 s)" in shown.output
+        ), shown.output
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)
