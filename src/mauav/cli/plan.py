@@ -132,9 +132,10 @@ def plan_command(
     if method == "policy":
         from mauav.runs.generalist_plan import plan_with_policy, weights_files
 
-        networks = len(weights_files(antenna, weights or None))
+        files = weights_files(antenna, weights or None)  # none given: the shipped ones
+        networks = len(files)
         plan = plan_with_policy(
-            config, layout, antenna, samples, place, weights or None, refine_s=refine_s, nudge=nudge
+            config, layout, antenna, samples, place, files, refine_s=refine_s, nudge=nudge
         )
         how = "greedy" if samples == 0 else f"best of {8 * samples * networks}"
         how += f", {networks} networks" if networks > 1 else ""

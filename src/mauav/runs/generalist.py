@@ -139,22 +139,18 @@ class GeneralistRun:
             **({"init_weights": self._init_spec} if self._init_spec is not None else {}),
         }
 
+    def _generalist(self, env) -> Generalist:
+        """The run's model in ``env`` (its network sizes and the hyperparameters that shape a rollout)."""
+        g = self.gcfg
+        return Generalist(g.net(), env, g.radius_share, g.ma_pointing, g.turning_slope)
+
     def model(self, k_pad: int) -> tuple[Generalist, Any]:
         """The model and env params of one padded size (the env's K fixes its shapes)."""
         if k_pad not in self._models:
             side = max(self.gcfg.side_max_m, self.config.scenario.side_m)
             config = self.config.with_overrides({"scenario.num_bds": k_pad, "scenario.side_m": side})
             env, params = make_env(config, self.antenna)
-            self._models[k_pad] = (
-                Generalist(
-                    self.gcfg.net(),
-                    env,
-                    self.gcfg.radius_share,
-                    self.gcfg.ma_pointing,
-                    self.gcfg.turning_slope,
-                ),
-                params,
-            )
+            self._models[k_pad] = (self._generalist(env), params)
         return self._models[k_pad]
 
     def buckets(self, iteration: int) -> tuple[int, int, int]:
@@ -178,9 +174,7 @@ class GeneralistRun:
         if not hasattr(self, "_validation"):
             config = self.config.with_overrides({"scenario.num_bds": 20, "scenario.side_m": 200.0})
             env, params = make_env(config, self.antenna)
-            model = Generalist(
-                self.gcfg.net(), env, self.gcfg.radius_share, self.gcfg.ma_pointing, self.gcfg.turning_slope
-            )
+            model = self._generalist(env)
             insts = [
                 instance_from_layout(
                     layout_from_seed(VALIDATION_SEED + i, config.scenario), np.full(20, self.radius_m), config

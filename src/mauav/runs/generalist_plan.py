@@ -210,8 +210,9 @@ def plan_layouts(
     if any(layout.num_bds != k for layout in layouts):
         raise ValueError("plan_layouts: every layout of one batch must have the same K")
     k_pad = padded_size(k)
-    models = [_model(w, config, k_pad)[0] for w in members]
-    model, params = _model(members[0], config, k_pad)  # the post-steps use its env and radius share
+    built = [_model(w, config, k_pad) for w in members]
+    models = [m for m, _ in built]
+    model, params = built[0]  # the post-steps use the first network's model: its env and radius share
     insts = [
         instance_from_layout(layout, _radii(config, antenna, layout), config, k_pad) for layout in layouts
     ]
