@@ -345,6 +345,35 @@ def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights):
     assert any(jax.tree.leaves(moved))
 
 
+def test_the_mixed_offset_gradient_weights_the_score_and_the_pathwise_terms(tiny_weights):
+    """``mixed``: the same rollout as ``score`` and ``pathwise``; its log-probability keeps ``score_share`` of the
+    offset's (pathwise: none, score: all), and a training run passes the share to its step."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 6})
+    w = load_weights(tiny_weights["fpa"], "fpa")
+    inst = _instance(layout_from_seed(5, config.scenario), config, "fpa")
+    env, params = make_env(config, "fpa")
+    model = Generalist(w.net, env, w.radius_share)
+    sym, key = jnp.zeros((), jnp.int32), jax.random.PRNGKey(3)
+    encoded = model.encode(w.variables, inst, sym)
+
+    def fly(pathwise, share):
+        return model.fly(w.variables, inst, sym, encoded, key, params, False, -1, pathwise, share)
+
+    score, path, mixed = fly(False, 0.0), fly(True, 0.0), fly(True, 0.3)
+    assert float(score.mission_time_s) == float(path.mission_time_s)
+    assert np.array_equal(score.choice, mixed.choice) and np.allclose(
+        score.hover_xy_m, mixed.hover_xy_m, equal_nan=True
+    )
+    offset = float(score.log_prob) - float(path.log_prob)
+    assert abs(offset) > 1e-3  # the offsets' log-probability is in the score's and not in the pathwise one's
+    assert float(mixed.log_prob) == pytest.approx(float(path.log_prob) + 0.3 * offset, rel=1e-5)
+    assert GeneralistConfig().score_share == 0.5  # the default share, left out of a run's spec at that value
+    run = GeneralistRun(Path("unused"), "fpa", dataclasses.replace(TINY, offset_gradient="mixed"), 0, config)
+    assert "score_share" not in run.spec()["generalist"]
+    other = dataclasses.replace(TINY, offset_gradient="mixed", score_share=0.25)
+    assert GeneralistRun(Path("unused"), "fpa", other, 0, config).spec()["generalist"]["score_share"] == 0.25
+
+
 def test_fine_tuning_starts_from_a_weights_file_and_multi_start_trains(tiny_weights, tmp_path):
     """--init-weights: step 0 is the file's network, the run records the file's hash (a resume must match),
     a file of other sizes is one line; a multi-start (POMO) step trains from there."""
@@ -471,6 +500,8 @@ def test_the_shipped_weights_plan_the_paper_layout(antenna):
         ("generalist.ma_pointing=best", "ma_pointing = 'best' is invalid"),
         ("generalist.offset_gradient=exact", "offset_gradient = 'exact' is invalid"),
         ("generalist.turning_slope=maybe", "turning_slope = 'maybe' is invalid"),
+        ("generalist.score_share=1.5", "score_share = 1.5 is invalid"),
+        ("generalist.score_share=0", "score_share = 0.0 is invalid"),
     ],
 )
 def test_train_generalist_refuses_bad_hyperparameters(tmp_path, item, message):

@@ -62,7 +62,7 @@ SYMMETRIES = 8
 """The symmetries of the square: 4 rotations, each with or without a reflection."""
 MA_POINTINGS = ("chosen", "least-turning")
 """The MA's start at each hover point of a rollout (``GeneralistConfig.ma_pointing``)."""
-OFFSET_GRADIENTS = ("score", "pathwise")
+OFFSET_GRADIENTS = ("score", "pathwise", "mixed")
 """How training differentiates the hover offset (``GeneralistConfig.offset_gradient``)."""
 
 
@@ -98,8 +98,12 @@ class GeneralistConfig:
     offset_gradient: str = "score"
     """How the hover offset z learns: ``score`` (REINFORCE, its Gaussian log-probability in the loss) or
     ``pathwise`` (z = mu + sigma eps, the env's mission time differentiated through the hover points, the
-    MA's turning through :func:`turning_slope`; the pointer stays REINFORCE). The state enters the network
-    detached either way."""
+    MA's turning through :func:`turning_slope`; the pointer stays REINFORCE) or ``mixed`` (both:
+    ``score_share`` of the score estimate, which sees the reads a move gains or loses and the MA's turning,
+    and the rest pathwise). The state enters the network detached either way."""
+    score_share: float = 0.5
+    """With ``mixed``: the weight of the score estimate of the offset's gradient (the pathwise one gets 1 - it);
+    both estimate the same gradient, so the sum keeps its scale."""
     turning_slope: bool = True
     """With ``pathwise`` and the MA: add the slope of the MA's turning (:func:`turning_slope`) to the mission
     time's gradient (false: the flight's and reading's slope alone, as 0.7.0 trained the MA's second shipped
@@ -154,6 +158,10 @@ class GeneralistConfig:
                 raise ConfigError(
                     f"generalist.{name} = {getattr(self, name)!r} is invalid: allowed is true or false"
                 )
+        if not (isinstance(self.score_share, float) and 0.0 < self.score_share < 1.0):
+            raise ConfigError(
+                f"generalist.score_share = {self.score_share!r} is invalid: allowed is a number in (0, 1)"
+            )
         if self.offset_gradient not in OFFSET_GRADIENTS:
             raise ConfigError(
                 f"generalist.offset_gradient = {self.offset_gradient!r} is invalid: allowed is one of "
@@ -338,6 +346,7 @@ class Generalist:
         greedy: bool,
         first: jax.Array | int = -1,
         pathwise: bool = False,
+        score_share: float = 0.0,
     ) -> Rollout:
         """One episode of at most K steps in the env (see the module docstring).
 
@@ -345,7 +354,8 @@ class Generalist:
         choice there is not the policy's, so its log-probability is left out (the offset's stays).
         With ``pathwise`` the offset is reparameterised (z = mu + sigma eps, not detached) and left out of
         the log-probability, so the mission time carries its gradient through the hover points (the network's
-        inputs are detached from the state always; steps after the end are cut from the gradient).
+        inputs are detached from the state always; steps after the end are cut from the gradient);
+        ``score_share`` > 0 keeps that share of the offset's log-probability (``mixed``, :func:`train_step`).
         """
         bd_frame, enc = encoded
         k = inst.real.shape[0]
@@ -378,6 +388,9 @@ class Generalist:
             if pathwise:
                 z = jnp.where(done, jax.lax.stop_gradient(z), z)
                 step_log_prob = pointer_log_prob
+                if score_share:
+                    z_seen = jax.lax.stop_gradient(z)
+                    step_log_prob = step_log_prob + score_share * _gaussian_log_prob(z_seen, mu, log_std)
             else:
                 z = jax.lax.stop_gradient(z)
                 step_log_prob = pointer_log_prob + _gaussian_log_prob(z, mu, log_std)
@@ -526,7 +539,15 @@ def make_optimizer(learning_rate: float, max_grad_norm: float) -> optax.Gradient
 
 @partial(
     jax.jit,
-    static_argnames=("model", "samples", "learning_rate", "max_grad_norm", "multistart", "pathwise"),
+    static_argnames=(
+        "model",
+        "samples",
+        "learning_rate",
+        "max_grad_norm",
+        "multistart",
+        "pathwise",
+        "score_share",
+    ),
 )
 def train_step(
     model: Generalist,
@@ -539,11 +560,13 @@ def train_step(
     samples: int,
     multistart: bool = False,
     pathwise: bool = False,
+    score_share: float = 0.0,
 ) -> tuple[TrainState, dict[str, jax.Array]]:
     """One REINFORCE step with the shared baseline over ``samples`` rollouts of each layout (with
     ``multistart``: over one rollout from each padded slot's BD as the first served). With ``pathwise``
     the offsets learn from the mission time's own gradient: loss + mean(T / b), b held fixed (the same
-    scale as the REINFORCE term: both estimate the gradient of E[T] / b)."""
+    scale as the REINFORCE term: both estimate the gradient of E[T] / b); with ``score_share`` = a > 0
+    (``mixed``) the offset's score term is weighted a and the pathwise one 1 - a."""
     count = insts.real.shape[0]
     sym = jnp.zeros((), jnp.int32)
 
@@ -554,11 +577,15 @@ def train_step(
                 k = inst.real.shape[0]
                 firsts = jnp.where(inst.real, jnp.arange(k), -1)
                 return jax.vmap(
-                    lambda kk, f: model.fly(variables, inst, sym, encoded, kk, params, False, f, pathwise)
+                    lambda kk, f: model.fly(
+                        variables, inst, sym, encoded, kk, params, False, f, pathwise, score_share
+                    )
                 )(jax.random.split(key, k), firsts)
             keys = jax.random.split(key, samples)
             return jax.vmap(
-                lambda k: model.fly(variables, inst, sym, encoded, k, params, False, -1, pathwise)
+                lambda k: model.fly(
+                    variables, inst, sym, encoded, k, params, False, -1, pathwise, score_share
+                )
             )(keys)
 
         out = jax.vmap(per_layout)(insts, jax.random.split(key, count))
@@ -567,7 +594,7 @@ def train_step(
         advantage = jax.lax.stop_gradient((cost - baseline) / baseline)
         value = jnp.mean(advantage * out.log_prob)
         if pathwise:
-            value = value + jnp.mean(cost / baseline)
+            value = value + (1.0 - score_share) * jnp.mean(cost / baseline)
         return value, out
 
     (value, out), grads = jax.value_and_grad(loss, has_aux=True)(state.variables)

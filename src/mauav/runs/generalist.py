@@ -63,7 +63,7 @@ METRIC_FIELDS = (
 
 RESUMABLE = ("iterations", "checkpoint_every_s")
 """Hyperparameters a resumed run may change: they do not change the steps already taken."""
-SILENT_DEFAULTS = {"turning_slope": True}
+SILENT_DEFAULTS = {"turning_slope": True, "score_share": 0.5}
 """Hyperparameters added after runs were written, left out of a run's spec at the value those runs trained
 with, so that they still resume."""
 
@@ -238,7 +238,8 @@ class GeneralistRun:
                     params,
                     g.samples,
                     g.multistart,
-                    g.offset_gradient == "pathwise",
+                    g.offset_gradient != "score",
+                    g.score_share if g.offset_gradient == "mixed" else 0.0,
                 )
                 window.append({k: float(v) for k, v in metrics.items()})
                 if not np.isfinite(window[-1]["loss"]):
