@@ -502,6 +502,7 @@ def test_the_shipped_weights_plan_the_paper_layout(antenna):
         ("generalist.turning_slope=maybe", "turning_slope = 'maybe' is invalid"),
         ("generalist.score_share=1.5", "score_share = 1.5 is invalid"),
         ("generalist.score_share=0", "score_share = 0.0 is invalid"),
+        ("generalist.score_share=0.3", "score_share = 0.3 has no effect with offset_gradient = 'score'"),
     ],
 )
 def test_train_generalist_refuses_bad_hyperparameters(tmp_path, item, message):

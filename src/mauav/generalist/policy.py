@@ -167,6 +167,11 @@ class GeneralistConfig:
                 f"generalist.offset_gradient = {self.offset_gradient!r} is invalid: allowed is one of "
                 + ", ".join(OFFSET_GRADIENTS)
             )
+        if self.score_share != 0.5 and self.offset_gradient != "mixed":
+            raise ConfigError(
+                f"generalist.score_share = {self.score_share!r} has no effect with offset_gradient = "
+                f"{self.offset_gradient!r}: set generalist.offset_gradient=mixed"
+            )
         if self.ma_pointing not in MA_POINTINGS:
             raise ConfigError(
                 f"generalist.ma_pointing = {self.ma_pointing!r} is invalid: allowed is one of "
