@@ -347,7 +347,7 @@ def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights):
 
 def test_the_mixed_offset_gradient_weights_the_score_and_the_pathwise_terms(tiny_weights):
     """``mixed``: the same rollout as ``score`` and ``pathwise``; its log-probability keeps ``score_share`` of the
-    offset's (pathwise: none, score: all), and a training run passes the share to its step."""
+    offset's (pathwise: none, score: all); a run's spec leaves the default share out and keeps any other."""
     config = preset("paper").with_overrides({"scenario.num_bds": 6})
     w = load_weights(tiny_weights["fpa"], "fpa")
     inst = _instance(layout_from_seed(5, config.scenario), config, "fpa")

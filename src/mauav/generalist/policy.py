@@ -105,7 +105,7 @@ class GeneralistConfig:
     """With ``mixed``: the weight of the score estimate of the offset's gradient (the pathwise one gets 1 - it);
     both estimate the same gradient, so the sum keeps its scale."""
     turning_slope: bool = True
-    """With ``pathwise`` and the MA: add the slope of the MA's turning (:func:`turning_slope`) to the mission
+    """With ``pathwise`` or ``mixed`` and the MA: add the slope of the MA's turning (:func:`turning_slope`) to the mission
     time's gradient (false: the flight's and reading's slope alone, as 0.7.0 trained the MA's second shipped
     network)."""
     ma_pointing: str = "chosen"
@@ -167,7 +167,7 @@ class GeneralistConfig:
                 f"generalist.offset_gradient = {self.offset_gradient!r} is invalid: allowed is one of "
                 + ", ".join(OFFSET_GRADIENTS)
             )
-        if self.score_share != 0.5 and self.offset_gradient != "mixed":
+        if self.score_share != GeneralistConfig.score_share and self.offset_gradient != "mixed":
             raise ConfigError(
                 f"generalist.score_share = {self.score_share!r} has no effect with offset_gradient = "
                 f"{self.offset_gradient!r}: set generalist.offset_gradient=mixed"

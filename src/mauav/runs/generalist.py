@@ -63,7 +63,7 @@ METRIC_FIELDS = (
 
 RESUMABLE = ("iterations", "checkpoint_every_s")
 """Hyperparameters a resumed run may change: they do not change the steps already taken."""
-SILENT_DEFAULTS = {"turning_slope": True, "score_share": 0.5}
+SILENT_DEFAULTS = {"turning_slope": True, "score_share": GeneralistConfig.score_share}
 """Hyperparameters added after runs were written, left out of a run's spec at the value those runs trained
 with, so that they still resume."""
 
