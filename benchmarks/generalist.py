@@ -300,7 +300,7 @@ def curves(stem: Path) -> None:
 
     folder = Path(str(resources.files("mauav") / "weights"))
     rows, fine_tuned_from = {}, {}
-    panels = (("ma", "ma", "MA"), ("ma", "ma-noturn", "MA, second network"), ("fpa", "fpa", "FPA"))
+    panels = (("ma", "ma", "MA"), ("ma", "ma-mixed", "MA, second network"), ("fpa", "fpa", "FPA"))
     for base_name, name, label in panels:  # the MA's second network is the same base training fine-tuned
         base = read_metrics_csv(folder / f"generalist-{base_name}-metrics.csv")
         tuned = folder / f"generalist-{name}-finetune-metrics.csv"

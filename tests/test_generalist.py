@@ -481,6 +481,8 @@ def test_the_shipped_weights_plan_the_paper_layout(antenna):
     files = shipped_weights_paths(antenna)  # the MA's two networks (an ensemble), the FPA's one
     assert len(files) == {"ma": 2, "fpa": 1}[antenna]
     assert all(get_weights(antenna, f).meta["iteration"] > 0 for f in files)
+    gradients = [get_weights(antenna, f).meta["generalist"]["offset_gradient"] for f in files]
+    assert gradients == {"ma": ["pathwise", "mixed"], "fpa": ["pathwise"]}[antenna]
     plan = plan_with_policy(config, layout, antenna, samples=2)
     env, params = make_env(config, antenna, layout)
     _, summary = PlanPolicy("p", plan_actions(config, layout, antenna, plan)).rollout(

@@ -9,7 +9,7 @@ with string entry points, and JAX starts when an environment, a planner or
 an agent is first used.
 """
 
-__version__ = "0.9.1"
+__version__ = "0.10.0"
 
 from mauav.config import Config, ConfigError, preset
 

@@ -63,12 +63,13 @@ PAD = 10
 
 
 SHIPPED = {
-    "ma": ("generalist-ma.msgpack", "generalist-ma-noturn.msgpack"),
+    "ma": ("generalist-ma.msgpack", "generalist-ma-mixed.msgpack"),
     "fpa": ("generalist-fpa.msgpack",),
 }
-"""The shipped weights files of each antenna (``src/mauav/weights/README.md``): the MA's two networks, both
-fine-tuned with the pathwise offset gradient, with and without the turning slope, are better in different
-layouts (dense / sparse, docs/generalist.md), so planning uses both (an ensemble)."""
+"""The shipped weights files of each antenna (``src/mauav/weights/README.md``): the MA's two networks,
+fine-tunings of one base with the pathwise offset gradient and the turning slope, and with the mixed
+(score and pathwise) one without it, are better in different layouts (docs/generalist.md), so planning
+uses both (an ensemble)."""
 
 WeightsArg = str | Path | Sequence[str | Path] | None
 """A weights file, several (an ensemble of one antenna), or None: the shipped ones."""
