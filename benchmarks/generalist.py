@@ -297,21 +297,25 @@ def curves(stem: Path) -> None:
 
     from mauav.reports.plots import plot_generalist_curves
     from mauav.runs.generalist import read_metrics_csv
+    from mauav.runs.generalist_plan import SHIPPED
 
     folder = Path(str(resources.files("mauav") / "weights"))
     rows, fine_tuned_from = {}, {}
-    panels = (("ma", "ma", "MA"), ("ma", "ma-mixed", "MA, second network"), ("fpa", "fpa", "FPA"))
-    for base_name, name, label in panels:  # the MA's second network is the same base training fine-tuned
-        base = read_metrics_csv(folder / f"generalist-{base_name}-metrics.csv")
-        tuned = folder / f"generalist-{name}-finetune-metrics.csv"
-        if tuned.is_file():  # the fine-tuning's steps and hours continue the base training's
-            step, wall = base[-1]["iteration"], base[-1]["wall_s"]
-            fine_tuned_from[label] = wall / 3600.0
-            base = base + [
-                {**r, "iteration": r["iteration"] + step, "wall_s": r["wall_s"] + wall}
-                for r in read_metrics_csv(tuned)
-            ]
-        rows[label] = base
+    # every shipped network of an antenna is its one base training, fine-tuned
+    for antenna, files in SHIPPED.items():
+        base = read_metrics_csv(folder / f"generalist-{antenna}-metrics.csv")
+        step, wall = base[-1]["iteration"], base[-1]["wall_s"]
+        for i, name in enumerate(files):
+            ordinal = "" if i == 0 else ", second network" if i == 1 else f", network {i + 1}"
+            label = antenna.upper() + ordinal
+            rows[label] = base
+            tuned = folder / f"{Path(name).stem}-finetune-metrics.csv"
+            if tuned.is_file():  # the fine-tuning's steps and hours continue the base training's
+                fine_tuned_from[label] = wall / 3600.0
+                rows[label] = base + [
+                    {**r, "iteration": r["iteration"] + step, "wall_s": r["wall_s"] + wall}
+                    for r in read_metrics_csv(tuned)
+                ]
     for path in plot_generalist_curves(rows, stem, fine_tuned_from):
         print(path)
 

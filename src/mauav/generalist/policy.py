@@ -106,8 +106,8 @@ class GeneralistConfig:
     both estimate the same gradient, so the sum keeps its scale."""
     turning_slope: bool = True
     """With ``pathwise`` or ``mixed`` and the MA: add the slope of the MA's turning (:func:`turning_slope`) to the mission
-    time's gradient (false: the flight's and reading's slope alone, as 0.7.0 trained the MA's second shipped
-    network)."""
+    time's gradient (false: the flight's and reading's slope alone, as the MA's second shipped network was
+    fine-tuned)."""
     ma_pointing: str = "chosen"
     """Where the MA starts at each hover point in training: ``chosen`` (at the chosen BD, served first with
     no turn) or ``least-turning`` (at the BD read there whose start gives the least turning time: the rule
