@@ -87,7 +87,7 @@ def _pin(counter, cores) -> None:
 def weights_of(antenna: str, folder: Path | None, networks: int | None) -> list[Path]:
     """The weights files of ``antenna``: the shipped names (``SHIPPED``) in ``folder`` (default: the package's),
     the first ``networks`` of them (default: every one there)."""
-    from mauav.runs.generalist_plan import SHIPPED, shipped_weights_paths
+    from mauav.generalist.weights import SHIPPED, shipped_weights_paths
 
     files = shipped_weights_paths(antenna) if folder is None else [folder / n for n in SHIPPED[antenna]]
     files = [f for f in files if f.is_file()] or files[:1]  # a missing main file: get_weights says so
@@ -191,9 +191,9 @@ def policy_cell(
     import jax
 
     from mauav.env import layout_from_seed, make_env
+    from mauav.generalist.planning import padded_size, plan_layouts
     from mauav.planners import plan_actions
     from mauav.policy import PlanPolicy
-    from mauav.runs.generalist_plan import padded_size, plan_layouts
 
     config = _config(k, side)
     layouts = [layout_from_seed(s, config.scenario) for s in seeds]
@@ -251,7 +251,7 @@ def speed(antennas: list[str], samples: int, weights_dir: Path | None, networks:
     """Wall time per mission, compiling excluded: greedy in a batch of 1,000 layouts (K = 20), best of N in
     a batch of 100 (K = 20), and both at K = 200 (batches of 100 and 10)."""
     from mauav.env import layout_from_seed
-    from mauav.runs.generalist_plan import plan_layouts
+    from mauav.generalist.planning import plan_layouts
 
     print("| antenna | K | mode | layouts in the batch | wall per mission |")
     print("|---|---|---|---|---|")
@@ -295,9 +295,9 @@ def curves(stem: Path) -> None:
     """The shipped weights' training curves (their metrics files in the package) as ``stem``.png and .pdf."""
     from importlib import resources
 
+    from mauav.generalist.weights import SHIPPED
     from mauav.reports.plots import plot_generalist_curves
     from mauav.runs.generalist import read_metrics_csv
-    from mauav.runs.generalist_plan import SHIPPED
 
     folder = Path(str(resources.files("mauav") / "weights"))
     rows, fine_tuned_from = {}, {}

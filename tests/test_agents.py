@@ -14,10 +14,10 @@ from mauav.agents.networks import TwinCritic, ValueNet
 from mauav.agents.registry import get_algorithm
 from mauav.agents.sac import SACConfig
 from mauav.agents.train import make_train
+from mauav.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mauav.cli import main
 from mauav.env import DataCollectionEnv
 from mauav.policy import LearnedPolicy
-from mauav.runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mauav.runs.spec import RunSpec
 from mauav.runs.state import load_run_state
 from mauav.runs.training import build, train_run

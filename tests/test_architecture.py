@@ -54,6 +54,8 @@ def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
         "interrupts",
         "jax_setup",
         "registration",
+        "planning",
+        "checkpoint",
     ):
         (pkg / f"{name}.py").write_text("")
     (pkg / "physics" / "link.py").write_text("import toy.env\n")  # physics reaching up into env

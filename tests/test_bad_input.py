@@ -118,14 +118,14 @@ def test_a_corrupt_manifest_or_metrics(tmp_path):
 def test_altered_checkpoint_metadata(tmp_path):
     from flax import serialization
 
-    from mauav.runs.checkpoint import load_checkpoint, save_checkpoint
+    from mauav.checkpoint import load_checkpoint, save_checkpoint
 
     path = tmp_path / "c.msgpack"
     save_checkpoint(path, {"w": [1.0]}, {"windows_done": 1})
     payload = serialization.msgpack_restore(path.read_bytes())
     payload["meta"] = json.dumps({"windows_done": 99})
     path.write_bytes(serialization.msgpack_serialize(payload))
-    from mauav.runs.checkpoint import CheckpointError
+    from mauav.checkpoint import CheckpointError
 
     with pytest.raises(CheckpointError, match="checksum"):
         load_checkpoint(path, {"w": [1.0]})

@@ -14,6 +14,7 @@ from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_missi
 from mauav.planners.bound import close_enough_bound
 from mauav.planners.cetsp import dual_lower_bound, path_lengths, place_batches
 from mauav.planners.mission import MissionModel
+from mauav.planners.stop import MaxIterations
 from mauav.policy import PlanPolicy, evaluate
 
 
@@ -138,7 +139,7 @@ def test_search_finds_the_exhaustive_shortest_tour(k):
     bd = rng.uniform(0, 200, (k, 2))
     start = np.zeros(2)
     _, _, lengths = exhaustive(bd, start, 7.17, 200.0)
-    # bounded by work, not the clock: 30 kicks, then the branch-and-bound proves the optimum (its
-    # time limit is only a backstop), so a loaded machine cannot make it miss
-    tours = TourSearch(bd, start, 7.17, 200.0).run(120.0, max_rounds=30)
+    # bounded by work, not the clock: 30 kicks, then 20,000 branch-and-bound nodes prove the optimum,
+    # so a loaded machine cannot make it miss
+    tours = TourSearch(bd, start, 7.17, 200.0).run(MaxIterations(30))
     assert tours[0].length_m <= lengths.min() + 1e-3

@@ -10,10 +10,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from mauav.checkpoint import save_checkpoint
 from mauav.cli.main import main
 from mauav.config import preset
 from mauav.env import Layout, layout_from_seed, make_env, save_layout
 from mauav.env.core import initial_state, move_to
+from mauav.generalist.planning import _repointed, plan_layouts, plan_with_policy
 from mauav.generalist.policy import (
     SYMMETRIES,
     Generalist,
@@ -28,19 +30,18 @@ from mauav.generalist.policy import (
     turning_slope,
     unsymmetric,
 )
-from mauav.physics.link import bd_radii_m
-from mauav.planners.planner import plan_actions
-from mauav.policy import PlanPolicy
-from mauav.runs.checkpoint import save_checkpoint
-from mauav.runs.generalist import GeneralistRun, WeightsError, export_weights, load_weights
-from mauav.runs.generalist_plan import (
-    _repointed,
+from mauav.generalist.weights import (
+    WeightsError,
+    export_weights,
     get_weights,
-    plan_layouts,
-    plan_with_policy,
+    load_weights,
     shipped_weights_path,
     shipped_weights_paths,
 )
+from mauav.physics.link import bd_radii_m
+from mauav.planners.planner import plan_actions
+from mauav.policy import PlanPolicy
+from mauav.runs.generalist import GeneralistRun
 
 TINY = GeneralistConfig(
     iterations=2,

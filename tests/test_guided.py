@@ -203,7 +203,7 @@ def test_idle_observation_counts_steps_that_read_nothing_and_the_guide_recovers_
 def test_a_checkpoint_saved_before_the_idle_counter_still_loads(tmp_path):
     from flax import serialization
 
-    from mauav.runs.checkpoint import load_checkpoint, save_checkpoint
+    from mauav.checkpoint import load_checkpoint, save_checkpoint
 
     env, params, _ = hand_prior("ma")
     trainer = make_train(SACConfig(total_steps=8, num_envs=2, buffer_size=8), env, params)

@@ -10,11 +10,11 @@ from click.testing import CliRunner
 
 import mauav.runs.training as training_run
 from mauav.agents.common import IterationMetrics
+from mauav.checkpoint import CheckpointError, read_meta
 from mauav.cli import main
 from mauav.config import ConfigError, preset
 from mauav.experiments.main_job import main_jobs
 from mauav.fileio import DirectoryLocked, directory_lock
-from mauav.runs.checkpoint import CheckpointError, read_meta
 from mauav.runs.metrics import LOSS_BOUND, TrainingDiverged, check_finite, metrics_rows, write_metrics
 from mauav.runs.training import Interrupted, evaluate_run, train_run
 

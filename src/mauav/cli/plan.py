@@ -1,10 +1,14 @@
-"""``mauav plan``: the classical planner and the lower bound for one layout."""
+"""``mauav plan``: any registered planning method on one layout (with the lower bound) or on many."""
+
+import os
+from pathlib import Path
 
 import click
 
 from mauav.cli.common import (
     Config,
     NonEmptyPath,
+    RegistryChoice,
     Seconds,
     UserError,
     antenna_option,
@@ -20,32 +24,84 @@ from mauav.cli.common import (
     save_trajectory_option,
 )
 from mauav.fileio import write_json_atomic
+from mauav.planning import get_method, method_names
+
+# CLI option -> the field of a method's options it sets (a method that lacks the field refuses the option)
+_OPTION_FIELDS = {
+    "time_limit": ("--time-limit", "time_limit_s"),
+    "max_rounds": ("--max-rounds", "max_rounds"),
+    "solver": ("--solver", "solver"),
+    "samples": ("--samples", "samples"),
+    "place": ("--place/--no-place", "place"),
+    "nudge": ("--nudge", "nudge"),
+    "refine_s": ("--refine", "refine_s"),
+    "weights": ("--weights", "weights"),
+}
+
+
+def _method_help() -> str:
+    from mauav.planning import METHODS
+
+    return "; ".join(f"{m.name}: {m.description}" for m in METHODS.values())
+
+
+def _parse_seed_range(text: str | None) -> range | None:
+    if text is None:
+        return None
+    start, sep, stop = text.partition(":")
+    try:
+        first, last = int(start), int(stop)
+    except ValueError:
+        raise UserError(f"--layout-seeds {text!r} is invalid: allowed is START:STOP (integers)") from None
+    if not sep or not 0 <= first < last <= 2**31:
+        raise UserError(f"--layout-seeds {text!r} is invalid: allowed is START:STOP with 0 <= START < STOP")
+    return range(first, last)
 
 
 @click.command("plan")
 @config_options()
 @layout_options
+@click.option(
+    "--layout-seeds",
+    default=None,
+    metavar="START:STOP",
+    help="Plan many layouts: those drawn from seeds START..STOP-1 (K and L from --set scenario.num_bds, "
+    "scenario.side_m); rows to --out.",
+)
+@click.option(
+    "--layout-dir",
+    type=click.Path(exists=True, file_okay=False),
+    default=None,
+    help="Plan many layouts: every *.json layout file of this folder; rows to --out.",
+)
 @antenna_option
+@click.option(
+    "--method",
+    type=RegistryChoice(method_names),
+    default="cetsp",
+    show_default=True,
+    help="Planning method (registered): " + _method_help() + ".",
+)
+@click.option(
+    "--max-rounds",
+    type=click.IntRange(1, 10**6),
+    default=None,
+    help="Search: rounds of the order search (a bound by work: the same plan on any machine; default 8 + K, "
+    "at most 160, unless --time-limit is given).",
+)
 @click.option(
     "--time-limit",
     type=Seconds(0, 86400, low_open=True),
     default=None,
-    help="Planner search time [s] (default 1 + 0.1 K, at most 30; compiling comes before it). More time, better plans.",
+    help="Search: wall time [s] of search and refinement instead (with --max-rounds: whichever ends first). "
+    "More time, better plans, but plans that depend on the machine's load.",
 )
 @click.option(
     "--bound-time",
     type=Seconds(0, 86400),
-    default=2.0,
-    show_default=True,
-    help="Lower-bound branch-and-bound time [s].",
-)
-@click.option(
-    "--method",
-    type=click.Choice(["cetsp", "cover", "policy"]),
-    default="cetsp",
-    show_default=True,
-    help="cetsp: close-enough tour for the mission time; cover: the first planner (fewest hover points); "
-    "policy: the pretrained generalist network (no search, docs/generalist.md).",
+    default=None,
+    help="Lower-bound branch-and-bound time [s] (default 2 for a search, 0 for the policy: its closed-form "
+    "bounds only, which cost nothing).",
 )
 @click.option(
     "--samples",
@@ -65,7 +121,7 @@ from mauav.fileio import write_json_atomic
     default=False,
     show_default=True,
     help="policy: then move each hover point in turn to the best of 8 nearby points while the mission "
-    "flown in the env falls (batched on the device, no order search; about 0.1 s at K = 20, K <= 50 advised).",
+    "flown in the env falls (batched on the device, no order search; K <= 50 advised).",
 )
 @click.option(
     "--refine",
@@ -74,11 +130,11 @@ from mauav.fileio import write_json_atomic
     default=0.0,
     show_default=True,
     help="policy: then move its hover points, in its order, while the mission time falls, for this long "
-    "[s] (the planner's refinement, no order search; about 0.5 s brings the MA within 1-2% of the planner).",
+    "[s] (the planner's refinement, no order search).",
 )
 @click.option(
     "--weights",
-    type=NonEmptyPath(dir_okay=False),
+    type=NonEmptyPath(dir_okay=False, exists=True),
     multiple=True,
     help="policy: a weights file of mauav train-generalist; repeat it for an ensemble, whose networks' "
     "candidates all enter best of N (default: the shipped weights; the MA's are two networks).",
@@ -88,7 +144,20 @@ from mauav.fileio import write_json_atomic
     type=click.Choice(["auto", "pyvrp", "local"]),
     default="auto",
     show_default=True,
-    help="Open-tour solver inside the planner.",
+    help="Search: open-tour solver inside the planner.",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(1, 1024),
+    default=None,
+    help="Many layouts, search methods: processes, one per core (default: the cores).",
+)
+@click.option(
+    "--out",
+    "out_file",
+    type=NonEmptyPath(dir_okay=False),
+    default=None,
+    help="Many layouts: the rows (JSON Lines, one per layout); a summary goes beside it (.summary.json).",
 )
 @click.option(
     "--save-plan", type=NonEmptyPath(dir_okay=False), default=None, help="Write the plan (simulate's format)."
@@ -100,60 +169,97 @@ def plan_command(
     config: Config,
     layout_file: str | None,
     layout_seed: int | None,
+    layout_seeds: str | None,
+    layout_dir: str | None,
     antenna: str,
-    time_limit: float | None,
-    bound_time: float,
     method: str,
-    solver: str,
+    max_rounds: int | None,
+    time_limit: float | None,
+    bound_time: float | None,
     samples: int,
     place: bool,
     nudge: bool,
     refine_s: float,
     weights: tuple[str, ...],
+    solver: str,
+    workers: int | None,
+    out_file: str | None,
     save_plan: str | None,
     save_trajectory_file: str | None,
     as_json: bool,
 ) -> None:
-    """Plan hover points and a tour; report the mission, the lower bound and the gap."""
-    import jax
+    """Plan hover points and a tour with a registered method; report the mission, the lower bound and the gap.
 
-    from mauav.env import make_env
-    from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_mission
-    from mauav.policy import PlanPolicy
+    Many layouts at once with --layout-seeds or --layout-dir (one row per layout to --out).
 
-    if method == "policy" and (time_limit is not None or solver != "auto"):
-        raise UserError("--time-limit and --solver are the planner's: the policy has no search")
-    if method != "policy" and (weights or refine_s > 0 or nudge):
-        raise UserError("--weights, --nudge and --refine are for --method policy")
-    check_output_file(save_plan, [layout_file])
-    check_output_file(save_trajectory_file, [layout_file, save_plan])
+    \b
+    Examples:
+      mauav plan --layout-seed 7
+      mauav plan --layout-seed 7 --method policy
+      mauav plan --method policy --layout-seeds 0:1000 --out rows.jsonl
+    """
+    ctx = click.get_current_context()
+    chosen = get_method(method)
+    given = {
+        param: value
+        for param, value in {
+            "time_limit": time_limit,
+            "max_rounds": max_rounds,
+            "solver": solver,
+            "samples": samples,
+            "place": place,
+            "nudge": nudge,
+            "refine_s": refine_s,
+            "weights": tuple(weights) or None,
+        }.items()
+        if ctx.get_parameter_source(param) is click.core.ParameterSource.COMMANDLINE
+    }
+    values = {_OPTION_FIELDS[p][1]: v for p, v in given.items()}
+    chosen.check_option_names(
+        list(values), spell=lambda f: next(o for o, name in _OPTION_FIELDS.values() if name == f)
+    )
+    seeds = _parse_seed_range(layout_seeds)
+    many = seeds is not None or layout_dir is not None
+    if many:
+        if layout_file is not None or layout_seed is not None or (seeds is not None and layout_dir):
+            raise UserError("give one of --layout, --layout-seed, --layout-seeds, --layout-dir")
+        if out_file is None:
+            raise UserError("--layout-seeds and --layout-dir write rows: give --out FILE.jsonl")
+        if save_plan or save_trajectory_file or bound_time is not None:
+            raise UserError("--save-plan, --save-trajectory and --bound-time are for one layout")
+        check_output_file(out_file)
+        _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, Path(out_file), as_json)
+        return
+    if out_file is not None or workers is not None:
+        raise UserError("--out and --workers are for many layouts (--layout-seeds or --layout-dir)")
+    check_output_file(save_plan, [layout_file, *weights])
+    check_output_file(save_trajectory_file, [layout_file, save_plan, *weights])
+    _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_time, save_plan,
+              save_trajectory_file, as_json)  # fmt: skip
+
+
+def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_time, save_plan,
+              save_trajectory_file, as_json) -> None:  # fmt: skip
+    from mauav.jax_setup import use_compilation_cache
+
+    use_compilation_cache()
+    from mauav.planners import lower_bound
+
     layout = resolve_layout(config, layout_file, layout_seed)
-    env, params = make_env(config, antenna, layout)
-    if method == "policy":
-        from mauav.runs.generalist_plan import plan_with_policy, weights_files
-
-        files = weights_files(antenna, weights or None)  # none given: the shipped ones
-        networks = len(files)
-        plan = plan_with_policy(
-            config, layout, antenna, samples, place, files, refine_s=refine_s, nudge=nudge
-        )
-        how = "greedy" if samples == 0 else f"best of {8 * samples * networks}"
-        how += f", {networks} networks" if networks > 1 else ""
-        post = (
-            (", placed" if place else "")
-            + (", nudged" if nudge else "")
-            + (f", refined {refine_s:g} s" if refine_s > 0 else "")
-        )
-        label = f"generalist policy + {env.antenna.label} ({how}{post})"
-    else:
-        options = PlannerOptions(time_limit_s=time_limit, solver=solver, method=method)
-        plan = plan_mission(config, layout, antenna, options)
-        label = f"planner + {env.antenna.label}"
-    policy = PlanPolicy(label, plan_actions(config, layout, antenna, plan))
-    traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
+    options = chosen.make_options(values)
+    planner = chosen.planner
+    reason = planner.unavailable(antenna, options)
+    if reason:
+        raise UserError(reason)
+    if not as_json:
+        click.echo(f"planning with {planner.label(antenna, options)} ...", err=True)
+    plan = planner.plan(config, layout, antenna, options)
+    traj, summary = plan.trajectory, plan.summary
+    if bound_time is None:
+        bound_time = 0.0 if chosen.batched else 2.0
     bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=summary.distance_m)
     if save_plan:
-        write_json_atomic(save_plan, {"antenna": antenna, "steps": plan.steps()})
+        write_json_atomic(save_plan, plan.to_file(antenna))
     report = {
         "summary": summary.to_dict(),
         "lower_bound_s": bound.mission_time_s,
@@ -163,14 +269,15 @@ def plan_command(
         "bound_proved_shortest_tour": bound.proved_optimal,
         "planning_time_s": plan.planning_time_s,
         "method": plan.method,
+        "label": plan.label,
     }
     save_trajectory(
-        save_trajectory_file, traj, summary, antenna, label, config, lower_bound_s=bound.mission_time_s
+        save_trajectory_file, traj, summary, antenna, plan.label, config, lower_bound_s=bound.mission_time_s
     )
     if as_json:
         echo_json(report)
         return
-    click.echo(format_summary(summary, f"{label}, planned in {plan.planning_time_s:.2f} s"))
+    click.echo(format_summary(summary, f"{plan.label}, planned in {plan.planning_time_s:.2f} s"))
     click.echo(
         f"  lower bound       {bound.mission_time_s:10.2f} s  (fly {bound.fly_time_s:.2f}, "
         f"read {bound.read_time_s:.4f}, MA {bound.ma_time_s:.2f})"
@@ -185,3 +292,51 @@ def plan_command(
         click.echo(f"plan -> {save_plan}")
     if save_trajectory_file:
         click.echo(f"trajectory -> {save_trajectory_file}")
+
+
+def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out: Path, as_json) -> None:
+    if seeds is not None:
+        sources = [(f"seed:{s}", s) for s in seeds]
+    else:
+        files = sorted(Path(layout_dir).glob("*.json"))
+        if not files:
+            raise UserError(f"--layout-dir {layout_dir!r} has no *.json layout files")
+        sources = [(str(f), str(f)) for f in files]
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    workers = min(workers, len(sources))
+    from mauav.jax_setup import use_compilation_cache
+
+    use_compilation_cache()
+    from mauav.runs.batch_plan import plan_batch_rows, summarise, write_summary
+
+    options = chosen.make_options(values)
+    reason = chosen.planner.unavailable(antenna, options)
+    if reason:
+        raise UserError(reason)
+    label = chosen.planner.label(antenna, options)
+    if not as_json:
+        how = "in one batch per K" if chosen.batched else f"on {workers} process(es)"
+        click.echo(f"planning {len(sources)} layouts with {label} {how} ...", err=True)
+    import time
+
+    started = time.perf_counter()
+    count = [0]
+
+    def on_row(row):
+        count[0] += 1
+        if not as_json and not chosen.batched and (count[0] % 10 == 0 or count[0] == len(sources)):
+            click.echo(f"  {count[0]} planned", err=True)
+
+    rows = plan_batch_rows(config, sources, antenna, chosen.name, options, out, workers, on_row)
+    summary = summarise(rows) | {"wall_s": time.perf_counter() - started, "antenna": antenna}
+    summary_path = out.with_name(out.stem + ".summary.json")
+    write_summary(summary_path, summary, {"rows": str(out)})
+    if as_json:
+        echo_json(summary)
+        return
+    mean = summary["mission_time_s_mean"]
+    click.echo(f"{label}: {summary['layouts']} layouts, every BD read on {summary['all_read']}")
+    if mean is not None:
+        click.echo(f"  mission time of those: mean {mean:.2f} s, worst {summary['mission_time_s_max']:.2f} s")
+    click.echo(f"  wall time {summary['wall_s']:.1f} s; rows -> {out}; summary -> {summary_path}")

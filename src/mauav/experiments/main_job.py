@@ -4,7 +4,7 @@ On one fixed layout it trains SAC with the MA and with the FPA, in the
 default (guided) setup and in the paper's (``setups.py``), evaluates them
 deterministically, runs the planner (MA and FPA), the nearest-neighbour
 baseline, the lower bound and the shipped generalist policy (MA and FPA;
-``runs/generalist_plan.py``), and writes ``results.json``, ``REPORT.md`` and a
+``generalist/planner.py``), and writes ``results.json``, ``REPORT.md`` and a
 trajectory figure into the run directory. It is a small experiment: the same
 :class:`~mauav.runs.jobs.Job` s as ``mauav reproduce``, under ``jobs/<key>/``,
 on the local engine (one single-threaded process pinned to each core, in the
@@ -53,8 +53,20 @@ def main_jobs(
     scenario = config.to_dict()
     jobs += [Job("plan", antenna, scenario, layout_seed) for antenna in ANTENNAS]
     jobs.append(Job("plan", DEFAULT_ANTENNA, scenario, layout_seed, planner="nearest"))
-    jobs += [Job("plan", antenna, scenario, layout_seed, planner="policy") for antenna in ANTENNAS]
+    jobs += [
+        Job("plan", antenna, scenario, layout_seed, planner="policy")
+        for antenna in ANTENNAS
+        if policy_unavailable(antenna) is None
+    ]
     return jobs
+
+
+def policy_unavailable(antenna: str) -> str | None:
+    """Why the generalist policy cannot serve ``antenna`` in the main job (None: it can)."""
+    from mauav.planning import get_method
+
+    method = get_method("policy")
+    return method.planner.unavailable(antenna, method.make_options())
 
 
 def run_main_job(
@@ -91,6 +103,10 @@ def _run_jobs(out: Path, jobs: list[Job], progress: bool, echo) -> None:
 
 def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) -> dict[str, Any]:
     jobs = main_jobs(config, layout_seed, sac_steps, seeds)
+    for antenna in ANTENNAS:
+        reason = policy_unavailable(antenna)
+        if reason:
+            echo(f"left out: {reason}")
     _run_jobs(out, jobs, progress, echo)
     methods: dict[str, dict[str, Any]] = {}
     trajectories: dict[str, dict] = {}

@@ -149,6 +149,7 @@ def close_enough_bound(
     time_limit_s: float,
     upper_m: float = np.inf,
     closed: bool = False,
+    max_nodes: int | None = None,
 ) -> BranchAndBound:
     """Best-first branch-and-bound on the shortest close-enough path (lower bound and incumbent).
 
@@ -156,7 +157,9 @@ def close_enough_bound(
     from ``start`` (and back to it if ``closed``: every node's path then ends
     pinned at the start); best-first branch-and-bound for ``time_limit_s`` [s]
     (see the module docstring). ``upper_m`` (any feasible path length) only
-    prunes. The square is left out: a relaxation.
+    prunes. The square is left out: a relaxation. ``max_nodes`` also ends
+    it after about that many nodes (a bound by work; ``time_limit_s`` may
+    then be ``inf``).
     """
     bd = np.asarray(bd_xy, np.float64).reshape(-1, 2)
     k = len(bd)
@@ -177,7 +180,7 @@ def close_enough_bound(
     best: tuple[float, tuple[int, ...] | None, np.ndarray | None] = (np.inf, None, None)
     tie, nodes = 1, 1
     home = start[None] if closed else np.zeros((0, 2))
-    while frontier and time.perf_counter() < deadline:
+    while frontier and time.perf_counter() < deadline and (max_nodes is None or nodes < max_nodes):
         if frontier[0][0] >= min(upper, complete_bound) - 1e-9:
             break
         popped = [heapq.heappop(frontier) for _ in range(min(32, len(frontier)))]
@@ -234,11 +237,14 @@ def lower_bound(
     antenna: str | AntennaModel = DEFAULT_ANTENNA,
     time_limit_s: float = 2.0,
     upper_m: float = np.inf,
+    max_nodes: int | None = None,
 ) -> LowerBound:
     """The lower bound on the mission time of ``layout`` with ``antenna``.
 
     time_limit_s: branch-and-bound time [s] (0: closed-form bounds only);
-    upper_m: the length [m] of any complete mission's path, to prune (optional).
+    upper_m: the length [m] of any complete mission's path, to prune (optional);
+    max_nodes: the branch-and-bound's nodes at most (a bound by work: with ``time_limit_s`` = inf the
+    same bound on any machine).
     """
     sc = config.scenario
     antenna = get_antenna(antenna)
@@ -269,7 +275,7 @@ def lower_bound(
     )
     bnb, nodes, optimal = 0.0, 0, False
     if time_limit_s > 0:
-        result = close_enough_bound(bd, start, radii, time_limit_s, upper_m, closed=closed)
+        result = close_enough_bound(bd, start, radii, time_limit_s, upper_m, closed=closed, max_nodes=max_nodes)
         bnb, nodes, optimal = result.lower_m, result.nodes, result.proved_optimal
         length = max(length, bnb)
     read = float(np.sum(np.asarray(layout.data_bits, dtype=np.float64) / rates))

@@ -25,7 +25,7 @@ from mauav.config import Config
 from mauav.env import Layout
 from mauav.physics.antennas import AntennaModel
 from mauav.planners.readability import readable_matrix
-from mauav.planners.tour import open_tour, path_length
+from mauav.planners.tour import open_tour, path_length, pyvrp_iterations
 
 MAX_PAIR_CANDIDATES = 30_000
 """At most this many circle-crossing candidates (a seeded sample beyond it): memory stays bounded in K."""
@@ -144,11 +144,13 @@ def cover_hover_points(
     solver: str,
     seed: int,
     passes: int,
+    by_work: bool = False,
 ) -> np.ndarray:
     """Hover points [H, 2] in visiting order: cover, tour, refinement (see the module docstring).
 
     radius: the antenna's coverage radius [m] (places candidates only); the layout's own
-    xi per BD and ``scenario.return_to_start`` (a closed tour) are honoured.
+    xi per BD and ``scenario.return_to_start`` (a closed tour) are honoured. With ``by_work`` PyVRP
+    runs for the iterations that stand for ``time_limit_s`` (``tour.pyvrp_iterations``), not the clock.
     """
     sc = config.scenario
     bd_xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
@@ -165,7 +167,8 @@ def cover_hover_points(
         use = solver
         if not first and use == "auto" and len(hover) <= 60:
             use = "local"
-        return hover[open_tour(start, hover, time_limit_s, use, seed, closed)]
+        iterations = pyvrp_iterations(time_limit_s) if by_work else None
+        return hover[open_tour(start, hover, time_limit_s, use, seed, closed, max_iterations=iterations)]
 
     hover = tour(chosen, first=True)
     best_len = path_length(start, hover, np.arange(len(hover)), closed)

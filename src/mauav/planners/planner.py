@@ -33,7 +33,7 @@ hover points. The output is a plan in
 ``mauav simulate``'s format; its metrics always come from the environment.
 """
 
-import dataclasses
+import math
 import time
 
 import jax.numpy as jnp
@@ -46,6 +46,14 @@ from mauav.env.rollout import rollout_actions
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.link import readable_radii_m
 from mauav.physics.start_pointing import least_turning_start
+from mauav.planners.base import (
+    MARGIN_M,
+    PlannerOptions,
+    PlannerUnavailable,
+    PlanResult,
+    flown_plan,
+    plan_steps,
+)
 from mauav.planners.cover import cover_hover_points
 from mauav.planners.mission import MissionModel
 from mauav.planners.readability import readable_matrix
@@ -53,57 +61,9 @@ from mauav.planners.search import EXHAUSTIVE_MAX, TourSearch
 from mauav.planners.tour import path_length
 
 METHODS = ("cetsp", "cover")
+"""The methods of :func:`plan_mission` (``PlannerOptions.method``)."""
 
-_MARGIN_M = 2e-3
-"""Visit points stay this far [m] inside the readable radius, so float32 arrival errors never lose a read."""
-
-
-@dataclasses.dataclass(frozen=True)
-class PlannerOptions:
-    """Planner settings."""
-
-    time_limit_s: float | None = None
-    """Search time [s]; None: 1 + 0.1 K, at most 30 s (3 s at K = 20, 21 s at K = 200). More time, better tours."""
-    method: str = "cetsp"
-    """'cetsp' (close-enough tour, the default) or 'cover' (the first planner: fewest hover points)."""
-    solver: str = "auto"
-    """Open-tour solver: 'auto' (PyVRP if installed), 'pyvrp' or 'local' (built-in 2-opt/Or-opt)."""
-    refine_passes: int = 6
-    """Cover method: refinement passes at most."""
-    window: int = 7
-    """Close-enough search: visits per local-search window."""
-    keep: int = 24
-    """Close-enough search: shortest distinct tours ranked by mission time (the best 3 are refined)."""
-    seed: int = 0
-    margin_m: float = _MARGIN_M
-    """Visit points stay this far [m] inside the readable radius (at least the float32 guard, 2 mm)."""
-
-    def resolved_time_limit(self, num_bds: int) -> float:
-        return float(self.time_limit_s) if self.time_limit_s is not None else min(1.0 + 0.1 * num_bds, 30.0)
-
-
-@dataclasses.dataclass(frozen=True)
-class PlanResult:
-    """Hover points in visiting order, the MA's initial angles there, and the plan steps."""
-
-    hover_xy_m: np.ndarray  # [H, 2]
-    theta_init: np.ndarray  # [H]
-    phi_init: np.ndarray  # [H]
-    tour_length_m: float
-    planning_time_s: float
-    method: str = "cetsp"
-
-    def steps(self) -> list[dict[str, float]]:
-        """The plan in ``mauav simulate``'s format (target hover points with MA angles)."""
-        return plan_steps(self.hover_xy_m, self.theta_init, self.phi_init)
-
-
-def plan_steps(hover_xy: np.ndarray, theta: np.ndarray, phi: np.ndarray) -> list[dict[str, float]]:
-    """Target hover points [H, 2] with MA angles [H] in ``mauav simulate``'s step format."""
-    return [
-        {"x_m": float(x), "y_m": float(y), "theta_init": float(t), "phi_init": float(p)}
-        for (x, y), t, p in zip(hover_xy, theta, phi, strict=True)
-    ]
+_MARGIN_M = MARGIN_M
 
 
 def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -175,19 +135,21 @@ def plan_mission(
     xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
     radii, contiguous = readable_radii_m(config, antenna, xi_db, sc.num_bds)
     radius = float(radii.min())
-    limit = options.resolved_time_limit(sc.num_bds)
+    by_work = options.bounded_by_work
     env, params = make_env(config, antenna, layout)
 
     def cover() -> np.ndarray:
+        cover_s = 1.0 if by_work else min(float(options.time_limit_s), 1.0)
         return cover_hover_points(
             config,
             layout,
             antenna,
             radius,
-            min(limit, 1.0),
+            cover_s,
             options.solver,
             options.seed,
-            options.refine_passes,
+            options.cover_passes,
+            by_work=by_work,
         )
 
     margin = max(float(options.margin_m), _MARGIN_M)
@@ -213,14 +175,24 @@ def plan_mission(
         search.warm_up()
         model.mission_time(np.arange(sc.num_bds), bd_xy)
         search_start = time.perf_counter()  # the time limit is search time; compiling came before
-        tours = search.run(0.7 * limit, keep=options.keep if sc.num_bds > EXHAUSTIVE_MAX else 10**6)
-        # the shortest tours, refined for the mission time in the time left, best first
+        tours = search.run(
+            options.search_stop(sc.num_bds),
+            keep=options.keep if sc.num_bds > EXHAUSTIVE_MAX else 10**6,
+            exact_nodes=options.exact_nodes,
+        )
+        # the shortest tours, refined for the mission time (in the time left, if timed), best first
         ranked = sorted(tours, key=lambda t: model.mission_time(t.order, t.visits_xy_m))
-        refine_until = search_start + limit
+        refine_until = math.inf if by_work else search_start + float(options.time_limit_s)
         candidates = []
         for n, tour in enumerate(ranked[:3]):
             share = (refine_until - time.perf_counter()) / max(3 - n, 1)
-            visits = model.refine(tour.order, tour.visits_xy_m, radii - margin, time.perf_counter() + share)
+            visits = model.refine(
+                tour.order,
+                tour.visits_xy_m,
+                radii - margin,
+                time.perf_counter() + share,
+                options.refine_passes,
+            )
             candidates.append((model.mission_time(tour.order, visits), tour.order, visits))
         _, order, visits = min(candidates, key=lambda c: c[0])
         hover = _verified_hover_points(env, params, model, order, visits)
@@ -229,13 +201,14 @@ def plan_mission(
             method = "cover"
             hover = cover()
     if len(hover) > config.mdp.max_steps:
-        raise ValueError(
+        raise PlannerUnavailable(
             f"cannot plan within mdp.max_steps = {config.mdp.max_steps}: the fewest hover points found is "
             f"{len(hover)} (raise mdp.max_steps)"
         )
     theta, phi = _initial_angles(env, params, hover)
     length = path_length(start, hover, np.arange(len(hover)), bool(sc.return_to_start))
-    return PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
+    plan = PlanResult(hover, theta, phi, length, time.perf_counter() - started, method)
+    return flown_plan(config, layout, antenna, plan)
 
 
 def refine_plan(
@@ -243,25 +216,28 @@ def refine_plan(
     layout: Layout,
     antenna: str | AntennaModel,
     plan: PlanResult,
-    time_limit_s: float,
+    time_limit_s: float = math.inf,
     margin_m: float = _MARGIN_M,
     max_passes: int | None = None,
 ) -> PlanResult:
     """``plan``'s hover points moved while the mission time falls, its order of reading kept.
 
-    The plan is flown in the env; each BD's visit point is the hover point
-    that read it, in the order they were read. :meth:`MissionModel.refine`
-    (step 3 of the module docstring) moves the visits for ``time_limit_s``
-    [s] of search (compiling comes before it), or ``max_passes`` passes over
-    the hover points (a bound by work, not the clock); the result is checked in the env and kept only when it reads every
-    BD in less time. No order search: a post-step for plans from elsewhere
-    (the generalist policy's, ``runs/generalist_plan.py``).
+    The plan is flown in the env (once: a flown plan is not flown again);
+    each BD's visit point is the hover point that read it, in the order they
+    were read. :meth:`MissionModel.refine` (step 3 of the module docstring)
+    moves the visits for ``time_limit_s`` [s] of search (compiling comes
+    before it), or ``max_passes`` passes over the hover points (a bound by
+    work, not the clock); the result is checked in the env and kept only
+    when it reads every BD in less time. No order search: a post-step for
+    plans from elsewhere (the generalist policy's, ``generalist/planning.py``).
     """
     started = time.perf_counter()
     antenna = get_antenna(antenna)
+    if plan.summary is None:
+        plan = flown_plan(config, layout, antenna, plan)
     env, params = make_env(config, antenna, layout)
     sc = config.scenario
-    traj, before = rollout_actions(env, params, plan_to_actions(env, params, plan.steps()))
+    traj, before = plan.trajectory, plan.summary
     if not before.all_read:
         return plan
     served = np.asarray(traj.served)[: len(plan.hover_xy_m)]  # [H, K]: the BDs read at each hover point
@@ -281,12 +257,12 @@ def refine_plan(
     if len(hover) > config.mdp.max_steps:
         return plan
     theta, phi = _initial_angles(env, params, hover)
-    _, after = rollout_actions(env, params, plan_to_actions(env, params, plan_steps(hover, theta, phi)))
-    if not (after.all_read and after.mission_time_s < before.mission_time_s):
-        return plan
     length = path_length(start, hover, np.arange(len(hover)), bool(sc.return_to_start))
     seconds = plan.planning_time_s + time.perf_counter() - started
-    return PlanResult(hover, theta, phi, length, seconds, plan.method)
+    refined = flown_plan(config, layout, antenna, PlanResult(hover, theta, phi, length, seconds, plan.method))
+    if not (refined.summary.all_read and refined.summary.mission_time_s < before.mission_time_s):
+        return plan
+    return refined
 
 
 def nearest_neighbour_plan(
@@ -311,10 +287,13 @@ def nearest_neighbour_plan(
     env, params = make_env(config, antenna, layout)
     theta, phi = _initial_angles(env, params, hover)
     length = path_length(start, hover, np.arange(len(hover)), bool(sc.return_to_start))
-    return PlanResult(hover, theta, phi, length, time.perf_counter() - t0)
+    plan = PlanResult(hover, theta, phi, length, time.perf_counter() - t0, "nearest")
+    return flown_plan(config, layout, antenna, plan)
 
 
 def plan_actions(config: Config, layout: Layout, antenna: str | AntennaModel, plan: PlanResult) -> np.ndarray:
-    """The plan as physical actions [H, 4] for ``rollout_actions`` / ``PlanPolicy``."""
+    """The plan as physical actions [H, 6] for ``rollout_actions`` / ``PlanPolicy`` (a flown plan's own)."""
+    if plan.actions is not None:
+        return plan.actions
     env, params = make_env(config, antenna, layout)
     return plan_to_actions(env, params, plan.steps())

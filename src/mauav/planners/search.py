@@ -24,13 +24,15 @@ order, open or (``closed``) back to the start
    the walk accepts a tour up to ``ACCEPT_WORSE`` longer and returns to the
    best every ``RESTART_EVERY`` rounds. With at most ``EXHAUSTIVE_MAX`` discs
    every order is placed instead.
-4. Until the time limit; the best distinct orders are returned so that the
+4. Until the stopping criterion (``planners/stop/``: rounds, rounds without
+   improvement, wall time, or several); the best distinct orders are returned so that the
    caller can choose by mission time (turning and reading included), not by
    length alone.
 """
 
 import dataclasses
 import itertools
+import math
 import time
 
 import numpy as np
@@ -43,7 +45,11 @@ from mauav.planners.cetsp import (
     segment_projections,
     warm_up,
 )
-from mauav.planners.tour import open_tour, pyvrp_available
+from mauav.planners.stop import MaxRuntime, StoppingCriterion
+from mauav.planners.tour import open_tour, pyvrp_available, pyvrp_iterations
+
+EXACT_NODES = 20_000
+"""Branch-and-bound nodes of the exact phase when the search is bounded by work, not by the clock."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,6 +120,7 @@ class TourSearch:
         self.iters = iters
         self.rng = np.random.default_rng(seed)
         self.tour_solver = tour_solver
+        self.by_work = False  # set by ``run``: PyVRP then counts iterations, not seconds
 
     def warm_up(self) -> None:
         """Compile every batch shape the search will use, so that its time limit is search time."""
@@ -451,7 +458,8 @@ class TourSearch:
         solver = self.tour_solver
         if not first and solver == "auto" and pyvrp_available():
             solver = "pyvrp"
-        return open_tour(self.start, points, time_limit_s, solver, seed, self.closed, gaps)
+        iterations = pyvrp_iterations(time_limit_s) if self.by_work else None
+        return open_tour(self.start, points, time_limit_s, solver, seed, self.closed, gaps, iterations)
 
     def _double_bridge(self, order: np.ndarray) -> np.ndarray:
         if self.k < 8:
@@ -460,31 +468,52 @@ class TourSearch:
         return np.concatenate([order[:a], order[b:c], order[a:b], order[c:]])
 
     def run(
-        self, time_limit_s: float, keep: int = 6, exact_share: float = 0.5, max_rounds: int | None = None
+        self,
+        stop: StoppingCriterion | float,
+        keep: int = 6,
+        exact_share: float = 0.5,
+        exact_nodes: int = EXACT_NODES,
     ) -> list[Tour]:
-        """The ``keep`` best distinct tours found within ``time_limit_s`` [s], shortest first.
+        """The ``keep`` best distinct tours found before ``stop`` ends the search, shortest first.
 
-        ``exact_share`` of the time goes to the close-enough branch-and-bound
+        ``stop``: a stopping criterion (``planners/stop/``), called once per
+        round of the iterated local search, or a number of seconds
+        (:class:`MaxRuntime`). The close-enough branch-and-bound
         (``bound.close_enough_bound``, with the search's best as its upper
-        bound), whose best complete solution, when it finds one, joins the pool.
-        ``max_rounds`` also ends the local search after that many kicks, so a
-        run is bounded by work rather than by the clock (tests on a loaded machine).
+        bound) then runs for ``exact_share`` of the time of a time-bounded
+        search, or for ``exact_nodes`` nodes of a work-bounded one (0: not at
+        all); its best complete solution, when it finds one, joins the pool.
+        Under a work bound (no clock in ``stop``) the same input gives the
+        same tours on any machine and under any load.
         """
         from mauav.planners.bound import close_enough_bound
 
+        stop = MaxRuntime(float(stop)) if isinstance(stop, int | float) else stop
         t0 = time.perf_counter()
+        deadline = stop.deadline
+        self.by_work = stop.bounded_by_work
         if self.k <= EXHAUSTIVE_MAX:
             return self.exhaustive()
-        pool = self._iterated_local_search(time_limit_s * (1.0 - exact_share), max_rounds)
+        share = 0.0 if self.by_work else exact_share
+        local_deadline = t0 + (1.0 - share) * (deadline - t0) if math.isfinite(deadline) else math.inf
+        pool = self._iterated_local_search(stop, local_deadline)
         best = min(pool.values(), key=lambda t: t.length_m)
-        remaining = t0 + time_limit_s - time.perf_counter()
-        if remaining > 0 and self.k > 2:
+        remaining = deadline - time.perf_counter()
+        exact = self.k > 2 and (exact_nodes > 0 if self.by_work else exact_share > 0 and remaining > 0)
+        if exact:
             exact = close_enough_bound(
-                self.bd, self.start, self.radii, remaining, best.length_m + 1e-3, closed=self.closed
+                self.bd,
+                self.start,
+                self.radii,
+                remaining,
+                best.length_m + 1e-3,
+                closed=self.closed,
+                max_nodes=exact_nodes if self.by_work else None,
             )
             if exact.best_sequence is not None:
                 tour = self.complete(exact.best_sequence, exact.best_visits_xy_m)
-                tour = self.improve(tour, time.perf_counter() + 0.2 * time_limit_s)
+                finish = math.inf if self.by_work else time.perf_counter() + 0.2 * (deadline - t0)
+                tour = self.improve(tour, finish)
                 pool.setdefault(tuple(tour.order), tour)
         return sorted(pool.values(), key=lambda t: t.length_m)[:keep]
 
@@ -494,11 +523,9 @@ class TourSearch:
         q, lengths = self._place_batch(*self._orders_batch(orders))
         return [Tour(orders[i], q[i, : self.k], float(lengths[i])) for i in np.argsort(lengths)]
 
-    def _iterated_local_search(
-        self, time_limit_s: float, max_rounds: int | None = None
-    ) -> dict[tuple[int, ...], Tour]:
+    def _iterated_local_search(self, stop: StoppingCriterion, deadline: float) -> dict[tuple[int, ...], Tour]:
         t0 = time.perf_counter()
-        deadline = t0 + time_limit_s
+        time_limit_s = deadline - t0  # inf under a work bound
         first_time = float(np.clip(0.02 * self.k, 0.05, 2.0))
         tsp_time = float(np.clip(0.002 * self.k, 0.02, 0.5))  # a re-sequencing round starts near a good order
         # several starts, each improved for at most START_SHARE of the time; the best walks on
@@ -511,10 +538,11 @@ class TourSearch:
         for make in starts:
             if time.perf_counter() < deadline or not pool:
                 tour = self.improve(make(), min(deadline, time.perf_counter() + START_SHARE * time_limit_s))
+                # (under a work bound each start is improved to its local optimum)
                 pool.setdefault(tuple(tour.order), tour)
         best = current = min(pool.values(), key=lambda t: t.length_m)
         rounds = 0
-        while time.perf_counter() < deadline and self.k > 2 and (max_rounds is None or rounds < max_rounds):
+        while self.k > 2 and time.perf_counter() < deadline and not stop(best.length_m):
             rounds += 1
             kind = rounds % 4
             if kind in (0, 2):  # ruin and recreate a region

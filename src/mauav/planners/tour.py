@@ -38,11 +38,27 @@ def _distance_matrix(start: np.ndarray, points: np.ndarray, gaps: np.ndarray | N
     return dist
 
 
+PYVRP_ITERATIONS_PER_S = 2000
+"""PyVRP iterations that stand for one second of its search when a work bound replaces a time limit
+(measured on 2 cores: 1,000 iterations take 0.08 s at 20 points, 0.26 s at 50, 0.4 s at 200)."""
+
+
+def pyvrp_iterations(time_limit_s: float) -> int:
+    """The PyVRP iterations a work-bounded search gives a tour that a time-bounded one gives ``time_limit_s``."""
+    return max(50, round(PYVRP_ITERATIONS_PER_S * time_limit_s))
+
+
 def _pyvrp_order(
-    start: np.ndarray, points: np.ndarray, time_limit_s: float, seed: int, closed: bool, gaps=None
+    start: np.ndarray,
+    points: np.ndarray,
+    time_limit_s: float,
+    seed: int,
+    closed: bool,
+    gaps=None,
+    max_iterations: int | None = None,
 ) -> np.ndarray:
     from pyvrp import Client, Depot, Location, ProblemData, VehicleType, solve
-    from pyvrp.stop import MaxRuntime
+    from pyvrp.stop import MaxIterations, MaxRuntime
 
     dist = np.rint(_distance_matrix(start, points, gaps) * _SCALE).astype(np.int64)
     if not closed:
@@ -56,7 +72,8 @@ def _pyvrp_order(
         distance_matrices=[dist],
         duration_matrices=[np.zeros_like(dist)],
     )
-    result = solve(data, stop=MaxRuntime(time_limit_s), seed=seed, display=False, collect_stats=False)
+    stop = MaxRuntime(time_limit_s) if max_iterations is None else MaxIterations(max_iterations)
+    result = solve(data, stop=stop, seed=seed, display=False, collect_stats=False)
     route = result.best.routes()[0]
     return np.asarray([act.idx for act in route if act.is_client()], dtype=int)
 
@@ -122,9 +139,12 @@ def open_tour(
     seed: int = 0,
     closed: bool = False,
     gaps: np.ndarray | None = None,
+    max_iterations: int | None = None,
 ) -> np.ndarray:
     """Visiting order (indices into ``points``) of a short tour from ``start`` (back to it if ``closed``).
 
+    PyVRP searches for ``time_limit_s`` [s], or for ``max_iterations`` of its
+    iterations when given (a bound by work: the same tour on any machine).
     ``solver``: ``"pyvrp"``, ``"local"`` (built-in) or ``"auto"`` (PyVRP when
     installed). The better of PyVRP's tour and the local search's is kept.
     ``gaps`` [P]: each point is a disc of that radius, and the distance
@@ -143,7 +163,7 @@ def open_tour(
     local = local_search_order(start, points, closed, gaps) if use_local else None
     if solver == "local" or not pyvrp_available():
         return local
-    vrp = _pyvrp_order(start, points, time_limit_s, seed, closed, gaps)
+    vrp = _pyvrp_order(start, points, time_limit_s, seed, closed, gaps, max_iterations)
     if local is not None:
         dist = _distance_matrix(start, points, gaps)
         if _cost(dist, list(local + 1), closed) < _cost(dist, list(vrp + 1), closed):

@@ -21,7 +21,7 @@ from mauav.reports.ablation import ablation_table
 from mauav.reports.plots import plot_trajectories, save_figure
 from mauav.reports.stats import summarize
 from mauav.reports.timing import time_table
-from mauav.runs.jobs import PLANNERS, Job, best_evaluation, load_result, missing_jobs, partial_note
+from mauav.runs.jobs import Job, best_evaluation, load_result, missing_jobs, partial_note
 
 PAPER_FIG5 = {
     "SAC + MA": {"distance_m": 365.01, "mission_time_s": 49.00},
@@ -43,7 +43,7 @@ def method_name(job: Job) -> str:
     whatever the setup. What a figure or table shows is :func:`shown_name`."""
     from mauav.physics.antennas import get_antenna
 
-    kind = PLANNERS[job.planner or "cetsp"] if job.kind == "plan" else get_algorithm(job.algo).label
+    kind = job.method.label.split(" + ")[0] if job.kind == "plan" else get_algorithm(job.algo).label
     return f"{kind} + {get_antenna(job.antenna).label}"
 
 

@@ -25,10 +25,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav import __version__
+from mauav.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mauav.config import Config, ConfigError
 from mauav.env import layout_from_seed, make_env
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
-from mauav.generalist.network import NetConfig
 from mauav.generalist.policy import (
     Generalist,
     GeneralistConfig,
@@ -39,16 +39,15 @@ from mauav.generalist.policy import (
     random_instances,
     train_step,
 )
+from mauav.generalist.weights import export_weights, load_weights
 from mauav.interrupts import stop_requested
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import bd_radii_m
-from mauav.runs.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
 from mauav.runs.progress import Progress
 
 CHECKPOINT = "checkpoint.msgpack"
 WEIGHTS = "weights.msgpack"
 METRICS = "metrics.csv"
-WEIGHTS_KIND = "mauav-generalist-weights"
 VALIDATION_SEED = 900_000
 """Validation layouts are ``layout_from_seed(VALIDATION_SEED + i)`` at K = 20, L = 200 m (no test or benchmark uses them)."""
 METRIC_FIELDS = (
@@ -66,10 +65,6 @@ RESUMABLE = ("iterations", "checkpoint_every_s")
 SILENT_DEFAULTS = {"turning_slope": True, "score_share": GeneralistConfig.score_share}
 """Hyperparameters added after runs were written, left out of a run's spec at the value those runs trained
 with, so that they still resume."""
-
-
-class WeightsError(ValueError):
-    """A weights file is missing, corrupt, or of another antenna or network (one-line message)."""
 
 
 def _radius(config: Config, antenna: str) -> float:
@@ -326,63 +321,3 @@ def read_metrics_csv(path: Path) -> list[dict]:
             {k: (int(v) if k == "iteration" else float(v)) for k, v in row.items()}
             for row in csv.DictReader(handle)
         ]
-
-
-# ------------------------------------------------------------------ weights files
-def export_weights(
-    path: Path, variables: Any, antenna: str, gcfg: GeneralistConfig, iteration: int, curve: list[dict]
-) -> None:
-    """Write the network alone (with what made it) to ``path``, atomically."""
-    meta = {
-        "kind": WEIGHTS_KIND,
-        "version": __version__,
-        "antenna": get_antenna(antenna).name,
-        "net": gcfg.net().to_dict(),
-        "radius_share": gcfg.radius_share,
-        "generalist": dataclasses.asdict(gcfg),
-        "iteration": iteration,
-        "curve": curve[-1:],  # the last evaluation row
-    }
-    save_checkpoint(path, variables, meta)
-
-
-@dataclasses.dataclass(frozen=True)
-class Weights:
-    """A loaded generalist: its network sizes, hover-point share, antenna and parameters."""
-
-    net: NetConfig
-    radius_share: float
-    antenna: str
-    variables: Any
-    meta: dict[str, Any]
-
-
-def load_weights(path: str | Path, antenna: str) -> Weights:
-    """Load a weights file for ``antenna``; any problem is one :class:`WeightsError` line."""
-    name = get_antenna(antenna).name
-    try:
-        meta = read_meta(path)
-    except CheckpointError as err:
-        raise WeightsError(str(err).replace("checkpoint", "weights file", 1)) from None
-    if meta.get("kind") != WEIGHTS_KIND:
-        raise WeightsError(f"{str(path)!r} is not a generalist weights file")
-    if meta.get("antenna") != name:
-        raise WeightsError(
-            f"weights file {str(path)!r} is for the {meta.get('antenna')!r} antenna, not {name!r}"
-        )
-    try:
-        net = NetConfig(**meta["net"])
-        share = float(meta["radius_share"])
-    except (KeyError, TypeError, ValueError):
-        raise WeightsError(f"weights file {str(path)!r} has no valid network description") from None
-    from mauav.env import DataCollectionEnv
-
-    # the parameters' shapes and dtypes, as zeros: initialising the network for real would compile and
-    # run each layer's initialiser (about 200 small programs), only for the file to replace the values
-    shapes = jax.eval_shape(Generalist(net, DataCollectionEnv(4, name), share).init, jax.random.PRNGKey(0))
-    template = jax.tree.map(lambda x: np.zeros(x.shape, x.dtype), shapes)
-    try:
-        variables, _ = load_checkpoint(path, template)
-    except CheckpointError as err:
-        raise WeightsError(str(err).replace("checkpoint", "weights file", 1)) from None
-    return Weights(net, share, name, variables, meta)

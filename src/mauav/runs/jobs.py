@@ -16,6 +16,7 @@ tasks to a cluster at an address or to a local Ray instance.
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import time
 import traceback
@@ -29,10 +30,16 @@ from mauav.fileio import DirectoryLocked, directory_lock, write_json_atomic, wri
 SINGLE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 """XLA on one thread: each job of a pool owns one core."""
 
-PLANNERS = {"cetsp": "planner", "nearest": "nearest neighbour", "policy": "generalist policy"}
-"""Plan jobs' methods and their labels: the close-enough planner, the nearest-neighbour baseline, and the
-pretrained generalist policy (shipped weights, the MA's two networks as one ensemble, best of N with the
-placement post-step; it never saw a planner's mission)."""
+PLAN_JOB_OPTIONS = {"cetsp": {}, "nearest": {}, "cover": {}, "policy": {"place": True}}
+"""Plan jobs' methods (registered in ``mauav.planning``) and the options they run with. The planners run
+under their default work bound (``planners.base.default_rounds``), so a plan job's result is the same on
+any machine and under any load, and plan jobs run side by side, one per core; the policy uses the shipped
+weights (the MA's two networks as one ensemble), best of N with the placement post-step (it never saw a
+planner's mission)."""
+
+
+BOUND_NODES = 4_000
+"""A plan job's lower bound: its branch-and-bound's nodes (a bound by work, about 2 s at K = 20 on one core)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,7 +49,7 @@ class Method:
     kind: str  # "learn" or "plan"
     antenna: str  # a registered antenna's name
     algo: str | None = None  # a registered algorithm's name, for learn
-    planner: str | None = None  # a key of PLANNERS, for plan
+    planner: str | None = None  # a registered planning method (``mauav.planning``), for plan
     setup: str | None = None  # a learning setup shown in the label (None: not shown)
     teacher: bool = False  # the learner learns from the planner's mission (its label says so)
 
@@ -55,7 +62,9 @@ class Method:
             from mauav.runs.spec import learned_label
 
             return learned_label(self.algo, self.antenna, self.setup, self.teacher)
-        return f"{PLANNERS[self.planner or 'cetsp']} + {get_antenna(self.antenna).label}"
+        from mauav.planning import get_method
+
+        return f"{get_method(self.planner or 'cetsp').planner.title} + {get_antenna(self.antenna).label}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,14 +79,16 @@ class Job:
     agent: dict[str, Any] | None = None  # agent hyperparameters
     seeds: int = 1  # seeds trained together (vmapped) in one learn job
     log_interval_steps: int = 5_000
-    planner: str | None = None  # for plan jobs: a key of PLANNERS (None: the close-enough planner)
+    planner: str | None = None  # for plan jobs: a key of PLAN_JOB_OPTIONS (None: the close-enough planner)
     setup: str | None = None  # learn jobs: a learning setup named in the label (None: not named)
 
     def __post_init__(self) -> None:
         if self.kind not in ("learn", "plan"):
             raise ValueError(f"job kind = {self.kind!r} is invalid: allowed is 'learn' or 'plan'")
-        if self.planner is not None and self.planner not in PLANNERS:
-            raise ValueError(f"planner = {self.planner!r} is invalid: allowed is {', '.join(PLANNERS)}")
+        if self.planner is not None and self.planner not in PLAN_JOB_OPTIONS:
+            raise ValueError(
+                f"planner = {self.planner!r} is invalid: allowed is {', '.join(PLAN_JOB_OPTIONS)}"
+            )
 
     def key(self) -> str:
         """Hash of the job's content (fields left at None do not count, so adding one keeps old keys)."""
@@ -185,30 +196,25 @@ def _learn(job: Job, out: Path, progress: bool = False) -> dict[str, Any]:
 
 
 def _plan(job: Job) -> dict[str, Any]:
-    import jax
-
     from mauav.config import Config
-    from mauav.env import make_env
-    from mauav.planners import lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
-    from mauav.policy import PlanPolicy
+    from mauav.env.layout import layout_from_seed
+    from mauav.planners import lower_bound
+    from mauav.planning import get_method
 
     config = Config.from_dict(job.scenario)
-    env, params = make_env(config, job.antenna, layout_seed=job.layout_seed)
-    layout = params.layout
-    if job.planner == "policy":
-        from mauav.runs.generalist_plan import plan_with_policy
-
-        plan = plan_with_policy(config, layout, job.antenna, place=True)
-    else:
-        make = nearest_neighbour_plan if job.planner == "nearest" else plan_mission
-        plan = make(config, layout, job.antenna)
-    policy = PlanPolicy(job.method.label, plan_actions(config, layout, job.antenna, plan))
-    traj, summary = policy.rollout(env, params, jax.random.PRNGKey(0))
-    bound = lower_bound(config, layout, job.antenna, upper_m=summary.distance_m)
+    layout = layout_from_seed(job.layout_seed, config.scenario)
+    name = job.planner or "cetsp"
+    method = get_method(name)
+    plan = method.planner.plan(config, layout, job.antenna, method.make_options(PLAN_JOB_OPTIONS[name]))
+    summary = plan.summary
+    bound = lower_bound(
+        config, layout, job.antenna, math.inf, upper_m=summary.distance_m, max_nodes=BOUND_NODES
+    )
     return {
         "evaluations": [summary.to_dict()],
-        "trajectories": [traj.to_dict()],
+        "trajectories": [plan.trajectory.to_dict()],
         "planning_time_s": plan.planning_time_s,
+        "plan_label": plan.label,
         "lower_bound_s": bound.mission_time_s,
         "lower_bound_distance_m": bound.distance_m,
         "lower_bound": dataclasses.asdict(bound) | {"mission_time_s": bound.mission_time_s},

@@ -17,7 +17,7 @@ import numpy as np
 
 from mauav.config import ConfigError
 from mauav.env import DataCollectionEnv, EnvParams
-from mauav.env.plan import plan_to_actions, plan_transitions
+from mauav.env.plan import plan_transitions
 from mauav.env.rollout import rollout_actions
 from mauav.fileio import read_document, write_json_atomic
 from mauav.physics.link import coverage_radius_m
@@ -25,9 +25,10 @@ from mauav.planners.guide import make_plan_guide, plan_guide_data
 from mauav.planners.robust import robust_actions
 
 PRIOR_FILE = "prior.json"
-PLAN_TIME_FACTOR = 3.0
-"""The prior mission's planner gets this many times its default search time: the learner copies
-the prior, so a tour the time-limited search left worse than usual costs every seed."""
+PLAN_WORK_FACTOR = 3
+"""The prior mission's planner gets this many times its default rounds (``planners.base.default_rounds``):
+the learner copies the prior, so a tour left worse than usual costs every seed. A bound by work, so the
+prior, and every run that learns from it, is the same on any machine and under any load."""
 FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
 
 
@@ -47,6 +48,7 @@ def planner_transitions(
     then moved where misses of up to ``robust_m`` read the same BDs: ``planners.robust``) as agent
     transitions, its guide, and what it achieved."""
     from mauav.planners import PlannerOptions, plan_mission
+    from mauav.planners.base import default_rounds
 
     config = params.config
     radius, _, _ = coverage_radius_m(config, env.antenna)
@@ -55,9 +57,11 @@ def planner_transitions(
             f"no prior data: the {env.antenna.label} can read no BD under this configuration"
         )
     margin = min(margin_m, 0.5 * radius)  # a small disc keeps half its radius
-    limit = PLAN_TIME_FACTOR * PlannerOptions().resolved_time_limit(config.scenario.num_bds)
-    plan = plan_mission(config, params.layout, env.antenna, PlannerOptions(limit, margin_m=margin))
-    actions = robust_actions(env, params, plan_to_actions(env, params, plan.steps()), robust_m)
+    rounds = PLAN_WORK_FACTOR * default_rounds(config.scenario.num_bds)
+    plan = plan_mission(
+        config, params.layout, env.antenna, PlannerOptions(max_rounds=rounds, margin_m=margin)
+    )
+    actions = robust_actions(env, params, plan.actions, robust_m)
     data = plan_transitions(env, params, actions)
     _, teacher = rollout_actions(env, params, actions)
     return {

@@ -8,10 +8,10 @@ import jax
 import numpy as np
 
 from mauav.agents.train import Trainer
+from mauav.checkpoint import CheckpointError, load_checkpoint, read_meta
 from mauav.config import ConfigError
 from mauav.env import Layout, load_layout
 from mauav.fileio import directory_lock
-from mauav.runs.checkpoint import CheckpointError, load_checkpoint, read_meta
 from mauav.runs.spec import RunSpec, load_spec, spec_differences
 
 CHECKPOINT = "checkpoint.msgpack"

@@ -25,11 +25,11 @@ import numpy as np
 
 from mauav import __version__
 from mauav.agents.train import Trainer, make_train, window_plan
+from mauav.checkpoint import CheckpointError, save_checkpoint
 from mauav.config import ConfigError
 from mauav.env import DataCollectionEnv, EnvParams, Layout, layout_from_seed, make_env, save_layout
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.interrupts import stop_requested
-from mauav.runs.checkpoint import CheckpointError, save_checkpoint
 from mauav.runs.metrics import check_finite, metrics_rows, read_metrics, write_metrics
 from mauav.runs.prior_data import PRIOR_FILE, load_or_make_prior, uses_prior
 from mauav.runs.progress import Progress

@@ -18,17 +18,14 @@ far more than the policy (about 0.5 s at K = 20), reported as its own row.
 The order search of the planner never runs.
 
 ``weights`` may name several files of one antenna (an ensemble; the MA ships
-two networks, ``SHIPPED``): every network proposes its own candidates under
+two networks, ``weights.SHIPPED``): every network proposes its own candidates under
 every symmetry (a different key each), and per layout the quickest candidate
 of all is kept, greedy and best of N alike; the post-steps then start from it.
 """
 
 import dataclasses
 import time
-from collections.abc import Sequence
 from functools import partial
-from importlib import resources
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -46,13 +43,13 @@ from mauav.generalist.policy import (
     pointing_at,
     start_state,
 )
+from mauav.generalist.weights import Weights, WeightsArg, get_weights, weights_files
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import readable_radii_m
 from mauav.physics.start_pointing import least_turning_start
 from mauav.planners.cetsp import place_visits
 from mauav.planners.planner import PlanResult, refine_plan
 from mauav.planners.tour import path_length
-from mauav.runs.generalist import Weights, WeightsError, load_weights
 
 DEFAULT_SAMPLES = 16
 """Candidates per symmetry in best of N (8 x 16 = 128 rollouts per layout)."""
@@ -60,59 +57,6 @@ PLACE_ITERATIONS = 600
 """Iterations of the convex placement in the post-step."""
 PAD = 10
 """Layouts are padded to a multiple of this many BDs (a few compiled shapes)."""
-
-
-SHIPPED = {
-    "ma": ("generalist-ma.msgpack", "generalist-ma-mixed.msgpack"),
-    "fpa": ("generalist-fpa.msgpack",),
-}
-"""The shipped weights files of each antenna (``src/mauav/weights/README.md``): the MA's two networks,
-fine-tunings of one base with the pathwise offset gradient and the turning slope, and with the mixed
-(score and pathwise) one without it, are better in different layouts (docs/generalist.md), so planning
-uses both (an ensemble)."""
-
-WeightsArg = str | Path | Sequence[str | Path] | None
-"""A weights file, several (an ensemble of one antenna), or None: the shipped ones."""
-
-
-def shipped_weights_paths(antenna: str) -> list[Path]:
-    """Where the package's trained weights of ``antenna`` are (the first is its main network)."""
-    folder = resources.files("mauav") / "weights"
-    return [Path(str(folder / name)) for name in SHIPPED[get_antenna(antenna).name]]
-
-
-def shipped_weights_path(antenna: str) -> Path:
-    """Where the package's main network of ``antenna`` is (the first of ``shipped_weights_paths``)."""
-    return shipped_weights_paths(antenna)[0]
-
-
-def weights_files(antenna: str, weights: WeightsArg) -> list[Path]:
-    """The files ``weights`` names, in order (None: the shipped ones of ``antenna``)."""
-    if weights is None:
-        return shipped_weights_paths(antenna)
-    if isinstance(weights, (str, Path)):
-        return [Path(weights)]
-    files = [Path(w) for w in weights]
-    if not files:
-        raise WeightsError("no weights file given")
-    return files
-
-
-_LOADED: dict[tuple[str, str], Weights] = {}
-
-
-def get_weights(antenna: str, path: str | Path | None = None) -> Weights:
-    """The weights in ``path`` (default: the shipped main network of ``antenna``), loaded once per process."""
-    shipped = path is None or Path(path) in shipped_weights_paths(antenna)
-    file = Path(path) if path is not None else shipped_weights_path(antenna)
-    if shipped and not file.is_file():
-        raise WeightsError(
-            f"no shipped generalist weights for the {get_antenna(antenna).label} ({file} is missing)"
-        )
-    key = (str(file.resolve()), get_antenna(antenna).name)
-    if key not in _LOADED:
-        _LOADED[key] = load_weights(file, antenna)
-    return _LOADED[key]
 
 
 @dataclasses.dataclass(frozen=True)
