@@ -7,7 +7,7 @@ Usage:
 
 Each instance of ``benchmarks/data/cetsp_best_known.csv`` (folders 2D and RND)
 found under ``--instances`` is solved as a closed tour from its depot by
-``mauav.planners.close_enough.solve_close_enough_tour`` (the mission planner's
+``mauav.planners.cetsp_solver.solve_close_enough_tour`` (the mission planner's
 search), with the solver's default time limit unless ``--time-limit`` is
 given. The table gives our tour, the best known (Lei and Hao 2024), the gap
 ours / best - 1, the time (compilation included: each instance is a fresh
@@ -27,7 +27,7 @@ import numpy as np
 
 import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.planners.bound import close_enough_bound
-from mauav.planners.close_enough import dominated_discs, read_instance, solve_close_enough_tour
+from mauav.planners.cetsp_solver import dominated_discs, read_instance, solve_close_enough_tour
 
 BEST_KNOWN = Path(__file__).parent / "data" / "cetsp_best_known.csv"
 

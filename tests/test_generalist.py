@@ -537,19 +537,19 @@ def test_train_generalist_trains_and_resumes_from_the_command_line(tmp_path):
         (["train-generalist", "--set", "scenario.return_to_start=true"], "return_to_start is not supported"),
         (
             ["plan", "--layout-seed", "0", "--method", "policy", "--time-limit", "3"],
-            "the policy has no search",
+            "--time-limit is not an option of method 'policy'",
         ),
         (
-            ["plan", "--layout-seed", "0", "--weights", "w.msgpack"],
-            "--weights, --nudge and --refine are for --method policy",
+            ["plan", "--layout-seed", "0", "--samples", "4"],
+            "--samples is not an option of method 'cetsp'",
         ),
         (
             ["plan", "--layout-seed", "0", "--refine", "0.5"],
-            "--weights, --nudge and --refine are for --method policy",
+            "--refine is not an option of method 'cetsp'",
         ),
         (
             ["plan", "--layout-seed", "0", "--nudge"],
-            "--weights, --nudge and --refine are for --method policy",
+            "--nudge is not an option of method 'cetsp'",
         ),
     ],
 )

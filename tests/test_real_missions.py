@@ -17,7 +17,7 @@ from mauav.env.plan import plan_to_actions
 from mauav.env.rollout import rollout_actions
 from mauav.physics.link import bd_radii_m, coverage_radius_m
 from mauav.planners import PlannerOptions, lower_bound, plan_mission
-from mauav.planners.close_enough import (
+from mauav.planners.cetsp_solver import (
     InstanceError,
     dominated_discs,
     read_instance,

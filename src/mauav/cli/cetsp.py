@@ -63,7 +63,7 @@ def cetsp_command(instance, depot, open_tour, time_limit, seed, out, as_json) ->
     """
     check_output_file(out, (instance,))
     from mauav.fileio import write_json_atomic
-    from mauav.planners.close_enough import read_instance, solve_close_enough_tour
+    from mauav.planners.cetsp_solver import read_instance, solve_close_enough_tour
 
     inst = read_instance(instance, depot)
     if inst.depot is None:

@@ -1,6 +1,7 @@
 """``mauav plan``: any registered planning method on one layout (with the lower bound) or on many."""
 
 import os
+import sys
 from pathlib import Path
 
 import click
@@ -86,8 +87,8 @@ def _parse_seed_range(text: str | None) -> range | None:
     "--max-rounds",
     type=click.IntRange(1, 10**6),
     default=None,
-    help="Search: rounds of the order search (a bound by work: the same plan on any machine; default 8 + K, "
-    "at most 160, unless --time-limit is given).",
+    help="Search: rounds of the order search (a bound by work: the same plan on any machine; default 30, "
+    "3000 / K above K = 100, unless --time-limit is given).",
 )
 @click.option(
     "--time-limit",
@@ -251,7 +252,7 @@ def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_t
     reason = planner.unavailable(antenna, options)
     if reason:
         raise UserError(reason)
-    if not as_json:
+    if not as_json and sys.stderr.isatty():  # progress for a person; a script's stderr keeps errors alone
         click.echo(f"planning with {planner.label(antenna, options)} ...", err=True)
     plan = planner.plan(config, layout, antenna, options)
     traj, summary = plan.trajectory, plan.summary
@@ -315,7 +316,7 @@ def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out:
     if reason:
         raise UserError(reason)
     label = chosen.planner.label(antenna, options)
-    if not as_json:
+    if not as_json and sys.stderr.isatty():
         how = "in one batch per K" if chosen.batched else f"on {workers} process(es)"
         click.echo(f"planning {len(sources)} layouts with {label} {how} ...", err=True)
     import time
@@ -325,7 +326,7 @@ def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out:
 
     def on_row(row):
         count[0] += 1
-        if not as_json and not chosen.batched and (count[0] % 10 == 0 or count[0] == len(sources)):
+        if not as_json and sys.stderr.isatty() and not chosen.batched and (count[0] % 10 == 0 or count[0] == len(sources)):
             click.echo(f"  {count[0]} planned", err=True)
 
     rows = plan_batch_rows(config, sources, antenna, chosen.name, options, out, workers, on_row)

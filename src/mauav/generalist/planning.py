@@ -6,7 +6,7 @@ in the package (or a file): greedy, or best of N (the greedy rollout and
 every candidate flown in the env and the quickest kept). With ``place`` the
 chosen BDs' order is kept and its hover points are moved to the shortest
 path through those BDs' discs (the convex placement of
-``planners/cetsp.py``, a cheap exact post-step, no order search); the result
+``planners/placement.py``, a cheap exact post-step, no order search); the result
 is the quicker of the two in the env. With ``nudge`` each hover point in turn
 is moved to the best of 8 nearby points (or dropped) while the whole mission
 flown in the vmapped env falls (``_nudged_rollouts``; no order search, bounded
@@ -33,21 +33,19 @@ import numpy as np
 
 from mauav.config import Config
 from mauav.env import DataCollectionEnv, EnvParams, Layout, make_env
-from mauav.env.core import move_to
+from mauav.env.flight import fly_hover_points
 from mauav.generalist.policy import (
     Generalist,
     Instance,
     Rollout,
     instance_from_layout,
     plan_batch,
-    pointing_at,
     start_state,
 )
 from mauav.generalist.weights import Weights, WeightsArg, get_weights, weights_files
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import readable_radii_m
-from mauav.physics.start_pointing import least_turning_start
-from mauav.planners.cetsp import place_visits
+from mauav.planners.placement import place_visits
 from mauav.planners.planner import PlanResult, refine_plan
 from mauav.planners.tour import path_length
 
@@ -178,10 +176,7 @@ def plan_layouts(
         return jax.block_until_ready((greedy, best))
 
     def post(best):
-        after = _placed_rollouts(model, batch, best, params)
-        return jax.block_until_ready(
-            _repointed(model, batch, after, params) if model.env.antenna.steerable else after
-        )
+        return jax.block_until_ready(_placed_rollouts(model, batch, best, params))
 
     (greedy, best), policy_s = _timed(policy, warm_up)
     start = np.array([config.scenario.start_x_m, config.scenario.start_y_m])
@@ -251,17 +246,17 @@ def plan_with_policy(
 @partial(jax.jit, static_argnames=("model",))
 def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: EnvParams) -> Rollout:
     """``rollout``'s hover points flown again with the MA starting, at each, pointed at the BD read there
-    that gives the least turning time (the planner's rule, ``planners/planner.py``), not at the chosen BD
-    (:func:`_fly_hovers`; each of the policy's hover points reads its chosen BD, so none is skipped)."""
+    that gives the least turning time (the planner's rule, ``env.flight``), not at the chosen BD (each of
+    the policy's hover points reads its chosen BD, so none is skipped)."""
 
     def one(inst: Instance, ro: Rollout) -> Rollout:
         used = ro.choice >= 0
         hovers = jnp.where(used[:, None], ro.hover_xy_m, 0.0)
-        final, _, pointing = _fly_hovers(model.env, inst, hovers, used, params)
+        flight = fly_hover_points(model.env, params, start_state(inst), hovers, used)
         return ro._replace(
-            mission_time_s=final.mission_time_s,
-            all_read=jnp.all(final.read),
-            pointing_rad=jnp.where(used[:, None], pointing, jnp.nan),
+            mission_time_s=flight.final.mission_time_s,
+            all_read=jnp.all(flight.final.read),
+            pointing_rad=jnp.where(used[:, None], flight.pointing_rad, jnp.nan),
         )
 
     return jax.vmap(one)(insts, rollout)
@@ -271,9 +266,9 @@ def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: Env
 @partial(jax.jit, static_argnames=("model",))
 def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: EnvParams) -> Rollout:
     """Every BD of ``best`` in its order of reading, the visit points placed on the shortest path through
-    their discs, flown in the env (a visit whose BD is already read is skipped: consecutive visits the
-    placement puts together are one hover point)."""
-    env: DataCollectionEnv = model.env
+    their discs, flown in the env (``env.flight``: a visit whose BD is already read is skipped, so
+    consecutive visits the placement puts together are one hover point; the MA starts at each with the
+    least turning)."""
     share = model.radius_share
 
     def one(inst: Instance, order: jax.Array) -> Rollout:
@@ -289,27 +284,16 @@ def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: 
             iters=PLACE_ITERATIONS,
         )
         q = q[0]
-        state = start_state(inst)
-        altitude = params.config.scenario.altitude_m
-
-        def step(state, visit):
-            j, point, use = visit
-            go = use & ~state.read[j]
-            theta, phi = pointing_at(point, inst.bd_xy_m[j], altitude)
-            _, new_state, _, _, _ = env.step_physical(
-                state, move_to(state.uav_xy_m, point, theta, phi, params.config), params
-            )
-            new_state = jax.tree.map(lambda a, b: jnp.where(go, b, a), state, new_state)
-            record = (
-                jnp.where(go, j, -1),
-                jnp.where(go, point, jnp.nan),
-                jnp.where(go, jnp.stack([theta, phi]), jnp.nan),
-            )
-            return new_state, record
-
-        final, (chosen, hover, pointing) = jax.lax.scan(step, state, (order, q, used))
+        flight = fly_hover_points(model.env, params, start_state(inst), q, used, own=order)
+        went = flight.flown
         return Rollout(
-            final.mission_time_s, jnp.all(final.read), jnp.zeros(()), chosen, hover, pointing, order
+            flight.final.mission_time_s,
+            jnp.all(flight.final.read),
+            jnp.zeros(()),
+            jnp.where(went, order, -1),
+            jnp.where(went[:, None], q, jnp.nan),
+            jnp.where(went[:, None], flight.pointing_rad, jnp.nan),
+            order,
         )
 
     return jax.vmap(one)(insts, best.read_order)
@@ -322,44 +306,18 @@ NUDGE_DIRECTIONS = 8
 """Candidate moves of one hover point per round (unit directions, evenly spaced)."""
 
 
-def _fly_hovers(
-    env: DataCollectionEnv, inst: Instance, hovers: jax.Array, used: jax.Array, params: EnvParams
-):
-    """(final state, [T] whether each hover point read a BD, [T, 2] the MA's start pointing) of flying
-    ``hovers`` [T, 2] where ``used``: a point that would read nothing is skipped, and the MA starts, at
-    each, pointed at the BD read there with the least turning time (the planner's rule)."""
-    cfg = params.config
-
-    def step(state, visit):
-        point, use = visit
-        served = env.link_state(state, point, params)[0]
-        go = use & jnp.any(served)
-        if env.antenna.steerable:
-            theta0, phi0 = least_turning_start(point, served, inst.bd_xy_m, cfg, env.antenna)
-        else:  # no turning: recorded pointed at the first BD read there
-            theta0, phi0 = pointing_at(point, inst.bd_xy_m[jnp.argmax(served)], cfg.scenario.altitude_m)
-        _, new_state, _, _, _ = env.step_physical(
-            state, move_to(state.uav_xy_m, point, theta0, phi0, cfg), params
-        )
-        new_state = jax.tree.map(lambda a, b: jnp.where(go, b, a), state, new_state)
-        return new_state, (go, jnp.stack([theta0, phi0]))
-
-    final, (went, pointing) = jax.lax.scan(step, start_state(inst), (hovers, used))
-    return final, went, pointing
-
-
 @partial(jax.jit, static_argnames=("model",))
 def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: EnvParams) -> Rollout:
     """``plan``'s hover points, in its order, each moved in turn to the best of ``NUDGE_DIRECTIONS`` nearby
     points, or dropped, when that shortens the whole mission flown in the env (every BD still read);
     rounds of ``NUDGE_SCALES`` readable radii. A coordinate search over hover points, no order search: every
-    candidate is the whole plan flown again, so the result is exact (see :func:`_fly_hovers`)."""
+    candidate is the whole plan flown again (``env.flight``), so the result is exact."""
     env: DataCollectionEnv = model.env
     angles = 2.0 * jnp.pi * jnp.arange(NUDGE_DIRECTIONS) / NUDGE_DIRECTIONS
     directions = jnp.stack([jnp.cos(angles), jnp.sin(angles)], axis=1)  # [M, 2]
 
     def mission(inst, hovers, used):
-        final, _, _ = _fly_hovers(env, inst, hovers, used, params)
+        final = fly_hover_points(env, params, start_state(inst), hovers, used).final
         return jnp.where(jnp.all(final.read), final.mission_time_s, jnp.inf)
 
     def one(inst: Instance, ro: Rollout) -> Rollout:
@@ -389,7 +347,7 @@ def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: 
         (hovers, used, best), _ = jax.lax.scan(
             round_at, (hovers, used, best), jnp.asarray(NUDGE_SCALES, jnp.float32)
         )
-        final, went, pointing = _fly_hovers(env, inst, hovers, used, params)
+        final, went, pointing = fly_hover_points(env, params, start_state(inst), hovers, used)
         return ro._replace(
             mission_time_s=final.mission_time_s,
             all_read=jnp.all(final.read),

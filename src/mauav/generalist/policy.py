@@ -45,6 +45,7 @@ import optax
 
 from mauav.config import Config, ConfigError
 from mauav.env.core import DataCollectionEnv, EnvParams, initial_state, move_to
+from mauav.env.flight import pointing_at
 from mauav.env.layout import Layout, generate_layout
 from mauav.generalist.network import (
     CONTEXT_FEATURES,
@@ -55,7 +56,7 @@ from mauav.generalist.network import (
     PointerNet,
 )
 from mauav.physics.geometry import pointing_angles_rad
-from mauav.physics.start_pointing import least_turning_start, start_pointing
+from mauav.physics.start_pointing import least_turning_start
 from mauav.units import BITS_PER_MBIT
 
 SYMMETRIES = 8
@@ -284,11 +285,6 @@ def hover_point(
     length = jnp.sqrt(jnp.sum(z * z))
     w = z * jnp.tanh(length) / jnp.maximum(length, 1e-6)
     return centre + share * radius * (w[0] * e1 + w[1] * e2)
-
-
-def pointing_at(hover: jax.Array, bd: jax.Array, altitude: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """The MA's initial (theta, phi) [rad] pointed at ``bd`` from ``hover`` (straight down if it is below)."""
-    return start_pointing(*pointing_angles_rad(hover, bd, altitude))
 
 
 def _gaussian_log_prob(z: jax.Array, mean: jax.Array, log_std: jax.Array) -> jax.Array:

@@ -31,10 +31,12 @@ class PlannerUnavailable(ConfigError):
 def default_rounds(num_bds: int) -> int:
     """Rounds of the iterated local search when neither a round count nor a time limit is given.
 
-    ``8 + K``, at most 160: measured on one idle core of the 2-core machine, about as much search as the
-    time limit 0.7 (1 + 0.1 K) s (at most 21 s) gave before a work bound was the default
-    (docs/planner.md "Stopping criteria")."""
-    return min(8 + int(num_bds), 160)
+    30 up to K = 100, then 3,000 / K (at least 10): a round costs more as K grows. Measured on the 2-core
+    machine (docs/planner.md "Stopping criteria"): on 4 layouts each, as good as or better than the time
+    limit 1 + 0.1 K s that was the default before, in about the same wall time at K = 20 (1.2 s) and
+    1-2x it at K = 50 and 100.
+    """
+    return max(10, min(30, 3000 // max(int(num_bds), 1)))
 
 
 @dataclasses.dataclass(frozen=True)

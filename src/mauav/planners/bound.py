@@ -9,7 +9,7 @@ closed-form bounds below:
   is at least the shortest open path from the start through all K discs of
   radius r_max, in the best order. A node is an order of a subset of the
   BDs; its bound is the dual certificate of its exact placement
-  (``cetsp.dual_lower_bound``: valid whatever the solver's accuracy), a valid
+  (``placement.dual_lower_bound``: valid whatever the solver's accuracy), a valid
   bound for every complete order that contains it (dropping visits only
   shortens a path). A node is branched on the disc farthest from its path,
   inserted at every position (the children partition the orders). Best
@@ -53,7 +53,7 @@ from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
 from mauav.physics.channel import mean_path_loss_db
 from mauav.physics.geometry import distance_3d_m, elevation_rad
 from mauav.physics.link import coverage_radius_m, xi_groups
-from mauav.planners.cetsp import dual_lower_bound, path_lengths, place_batches, segment_distances
+from mauav.planners.placement import dual_lower_bound, path_lengths, place_batches, segment_distances
 
 
 @dataclasses.dataclass(frozen=True)

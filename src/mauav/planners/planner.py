@@ -7,7 +7,7 @@ around it, r the largest horizontal distance at which C4 and C5 hold
 (docs/planner.md "Method"). Then
 
 1. **Tour search** (``search.py``): an order of the BDs and, for each, the
-   visit point in its disc, placed exactly for that order (``cetsp.py``), the
+   visit point in its disc, placed exactly for that order (``placement.py``), the
    order improved by windowed Or-opt / 2-opt and re-sequencing until the time
    limit. Consecutive visits may share a point: one hover point then serves
    several BDs.
@@ -35,24 +35,24 @@ hover points. The output is a plan in
 
 import math
 import time
+from functools import partial
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
 from mauav.env import DataCollectionEnv, Layout, make_env
+from mauav.env.flight import fly_hover_points
 from mauav.env.plan import plan_to_actions
-from mauav.env.rollout import rollout_actions
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.link import readable_radii_m
-from mauav.physics.start_pointing import least_turning_start
 from mauav.planners.base import (
     MARGIN_M,
     PlannerOptions,
     PlannerUnavailable,
     PlanResult,
     flown_plan,
-    plan_steps,
 )
 from mauav.planners.cover import cover_hover_points
 from mauav.planners.mission import MissionModel
@@ -66,28 +66,31 @@ METHODS = ("cetsp", "cover")
 _MARGIN_M = MARGIN_M
 
 
+@partial(jax.jit, static_argnames=("env",))
+def _fly_padded(env: DataCollectionEnv, params, hovers: jax.Array, used: jax.Array):
+    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+    flight = fly_hover_points(env, params, state, hovers, used)
+    return flight.final.read, flight.flown, flight.pointing_rad
+
+
+def _flight(env: DataCollectionEnv, params, hover: np.ndarray):
+    """([K] read at the end, [H] flown, [H, 2] the MA's start) of ``hover`` [H, 2] in the env's one flight
+    (``env.flight``), padded to K points (a plan has at most K), so one compiled program serves every H."""
+    h = len(hover)
+    padded = np.zeros((max(env.num_bds, h), 2), np.float32)
+    padded[:h] = hover
+    used = np.arange(len(padded)) < h
+    read, flown, pointing = _fly_padded(env, params, jnp.asarray(padded), jnp.asarray(used))
+    return np.asarray(read), np.asarray(flown)[:h], np.asarray(pointing, np.float64)[:h]
+
+
 def _initial_angles(env: DataCollectionEnv, params, hover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each hover point, the starting pointing (at one of its BDs) with the least turning time."""
     if not env.antenna.steerable:
         return np.zeros(len(hover)), np.zeros(len(hover))
-    cfg = params.config
-    bd = params.layout.bd_xy_m
-    read = np.zeros(env.num_bds, bool)
-    readable = readable_matrix(hover, np.asarray(bd), cfg, env.antenna, params.layout.xi_db)
-    thetas, phis = [], []
-    for h, xy in enumerate(hover):
-        mask = readable[h] & ~read
-        if mask.any():
-            theta, phi = least_turning_start(
-                jnp.asarray(xy, jnp.float32), jnp.asarray(mask), bd, cfg, env.antenna
-            )
-            thetas.append(float(theta))
-            phis.append(float(phi))
-        else:
-            thetas.append(0.0)
-            phis.append(0.0)
-        read |= mask
-    return np.asarray(thetas), np.asarray(phis)
+    _, flown, pointing = _flight(env, params, np.asarray(hover))
+    pointing = np.where(flown[:, None], pointing, 0.0)  # a point that reads nothing: any start
+    return pointing[:, 0], pointing[:, 1]
 
 
 def _verified_hover_points(
@@ -106,12 +109,11 @@ def _verified_hover_points(
         # a BD that keeps its own visit counts as readable only there
         kept, _ = model.walk(order, visits, readable & ~keep_own[None] | own_visit & keep_own[None])
         hover = visits[kept]
-        steps = plan_steps(hover, *_initial_angles(env, params, hover))
-        traj, summary = rollout_actions(env, params, plan_to_actions(env, params, steps))
-        if summary.all_read:
+        read, _, _ = _flight(env, params, hover)  # reads depend on where, not on the path: skips change none
+        if read.all():
             return hover
-        missed = ~traj.served.any(axis=0)
-        if not missed.any() or keep_own[missed].all():
+        missed = ~read
+        if keep_own[missed].all():
             return hover
         keep_own |= missed
     return hover

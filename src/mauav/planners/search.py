@@ -3,7 +3,7 @@
 A solution is an order of the K discs (centres, one radius each); its cost is
 the length of the shortest path from the start through the discs in that
 order, open or (``closed``) back to the start
-(:func:`mauav.planners.cetsp.place_visits`, exact for the order). The search
+(:func:`mauav.planners.placement.place_visits`, exact for the order). The search
 (docs/planner.md "Method"):
 
 1. **Starts**, each improved by (2) for at most ``START_SHARE`` of the time:
@@ -37,7 +37,7 @@ import time
 
 import numpy as np
 
-from mauav.planners.cetsp import (
+from mauav.planners.placement import (
     nearest_in_discs,
     path_lengths,
     place_batches,

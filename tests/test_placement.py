@@ -12,8 +12,8 @@ from mauav.env import DataCollectionEnv, Layout
 from mauav.physics.link import coverage_radius_m
 from mauav.planners import PlannerOptions, lower_bound, plan_actions, plan_mission
 from mauav.planners.bound import close_enough_bound
-from mauav.planners.cetsp import dual_lower_bound, path_lengths, place_batches
 from mauav.planners.mission import MissionModel
+from mauav.planners.placement import dual_lower_bound, path_lengths, place_batches
 from mauav.planners.stop import MaxIterations
 from mauav.policy import PlanPolicy, evaluate
 

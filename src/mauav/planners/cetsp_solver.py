@@ -33,7 +33,7 @@ import numpy as np
 
 from mauav.config import ConfigError
 from mauav.fileio import read_text
-from mauav.planners.cetsp import nearest_in_discs
+from mauav.planners.placement import nearest_in_discs
 from mauav.planners.search import TourSearch
 
 _SCALE_M = 200.0
@@ -48,7 +48,7 @@ class InstanceError(ConfigError):
 
 
 @dataclasses.dataclass(frozen=True)
-class Instance:
+class CetspInstance:
     """Discs (centres [N, 2], radii [N]) and a depot [2] (None when the file gives none)."""
 
     centres: np.ndarray
@@ -208,7 +208,7 @@ def _with_dominated(order: np.ndarray, visits: np.ndarray, inner: np.ndarray):
 _DEPOT = re.compile(r"^//\s*depot\s+is\s+(.+)$", re.IGNORECASE)
 
 
-def read_instance(path: str | os.PathLike[str], depot: tuple[float, float] | None = None) -> Instance:
+def read_instance(path: str | os.PathLike[str], depot: tuple[float, float] | None = None) -> CetspInstance:
     """Read a CETSP instance file (module docstring); ``depot`` overrides the file's own.
 
     Any problem is one :class:`InstanceError` line naming the file and line.
@@ -240,7 +240,7 @@ def read_instance(path: str | os.PathLike[str], depot: tuple[float, float] | Non
         raise InstanceError(f"{source}: has no discs (expected lines 'x y z radius demand')")
     arr = np.asarray(rows, np.float64)
     chosen = np.asarray(depot, np.float64) if depot is not None else file_depot
-    return Instance(arr[:, :2], arr[:, 2], chosen, Path(path).stem)
+    return CetspInstance(arr[:, :2], arr[:, 2], chosen, Path(path).stem)
 
 
 def _numbers(text: str, source: str, number: int) -> list[float]:

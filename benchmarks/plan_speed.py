@@ -1,0 +1,89 @@
+"""Wall time of ``mauav plan`` as a user meets it: one layout (first and repeated call), and 1,000 layouts.
+
+Usage: python benchmarks/plan_speed.py [--layouts 1000] [--planner-layouts 1000] [--out runs/bench-plan-speed]
+
+Each figure is a whole command in a fresh process (Python, imports, JAX,
+compiling or loading compiled programs, planning, flying, printing), run
+one after another on an otherwise idle machine:
+
+1. ``mauav plan --layout-seed 7`` (the planner), with an empty compilation cache;
+2. ``mauav plan --layout-seed 7 --method policy``, with an empty cache (a first call), then again (a
+   repeated call: the programs come from JAX's persistent compilation cache);
+3. ``mauav plan --method policy --layout-seeds 0:N`` (K = 20, L = 200 m) in one call, and the planner's
+   ``--layout-seeds 0:M`` (one process per core) beside it.
+
+It prints each wall time and the issue's targets: a repeated policy call <= 3 s, a first policy call no
+slower than the planner's, 1,000 layouts by the policy in one call <= 60 s; and writes them to
+``OUT/plan_speed.json``.
+"""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def timed(args: list[str], cache: str) -> tuple[float, str]:
+    env = dict(os.environ, MAUAV_COMPILATION_CACHE=cache)
+    t0 = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "mauav.cli.main", *args], env=env, capture_output=True, text=True
+    )
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(args)} failed: {done.stderr.strip()[-400:]}")
+    return wall, done.stdout
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--layouts", type=int, default=1000, help="layouts of the policy's batch")
+    parser.add_argument(
+        "--planner-layouts", type=int, default=1000, help="layouts of the planner's batch (0: skip)"
+    )
+    parser.add_argument("--out", default="runs/bench-plan-speed")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cache = tempfile.mkdtemp(prefix="mauav-cache-")
+    results: dict[str, float] = {}
+    try:
+        results["planner_one_s"], _ = timed(["plan", "--layout-seed", "7", "--json"], cache)
+        shutil.rmtree(cache)
+        os.makedirs(cache)
+        policy = ["plan", "--layout-seed", "7", "--method", "policy", "--json"]
+        results["policy_first_s"], first = timed(policy, cache)
+        results["policy_repeated_s"], again = timed(policy, cache)
+        assert json.loads(first)["summary"] == json.loads(again)["summary"], "the cache changed the plan"
+        many = ["plan", "--method", "policy", "--layout-seeds", f"0:{args.layouts}", "--json"]
+        results["policy_batch_s"], text = timed([*many, "--out", str(out / "policy.jsonl")], cache)
+        results["policy_batch_layouts"] = args.layouts
+        results["policy_batch_all_read"] = json.loads(text)["all_read"]
+        if args.planner_layouts:
+            batch = ["plan", "--layout-seeds", f"0:{args.planner_layouts}", "--json"]
+            results["planner_batch_s"], text = timed([*batch, "--out", str(out / "planner.jsonl")], cache)
+            results["planner_batch_layouts"] = args.planner_layouts
+            results["planner_batch_all_read"] = json.loads(text)["all_read"]
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    targets = {
+        "repeated policy call <= 3 s": results["policy_repeated_s"] <= 3.0,
+        "first policy call <= the planner's": results["policy_first_s"] <= results["planner_one_s"],
+        f"{args.layouts} layouts by the policy <= 60 s": results["policy_batch_s"] <= 60.0,
+    }
+    for name, value in results.items():
+        print(f"{name:28s} {value:10.2f}" if isinstance(value, float) else f"{name:28s} {value:10d}")
+    for name, met in targets.items():
+        print(f"target: {name:42s} {'met' if met else 'MISSED'}")
+    path = out / "plan_speed.json"
+    path.write_text(json.dumps({"results": results, "targets": targets, "cpus": os.cpu_count()}, indent=2))
+    print(f"-> {path}")
+
+
+if __name__ == "__main__":
+    main()

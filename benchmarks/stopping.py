@@ -1,0 +1,43 @@
+"""The planner under a work bound against the time limit it replaced: mission time and wall time per layout.
+
+Usage: python benchmarks/stopping.py [--sizes 20,50,100] [--rounds 10,30,60] [--layouts 4]
+
+For each K (L = 200 m) and layout seed 0..N-1, ``plan_mission`` with the time
+limit 1 + 0.1 K s (at most 30 s; the default before 0.11.0) and with each
+round count (``PlannerOptions(max_rounds=R)``), after one call that compiles;
+prints the mission time [s] from the env and the call's wall time [s].
+"""
+
+import argparse
+import time
+
+import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
+from mauav.config import Config
+from mauav.env.layout import layout_from_seed
+from mauav.planners import PlannerOptions, plan_mission
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default="20,50,100")
+    parser.add_argument("--rounds", default="10,30,60")
+    parser.add_argument("--layouts", type=int, default=4)
+    args = parser.parse_args()
+    rounds = [int(r) for r in args.rounds.split(",")]
+    for k in (int(s) for s in args.sizes.split(",")):
+        config = Config().with_overrides({"scenario.num_bds": k})
+        plan_mission(config, layout_from_seed(100, config.scenario), "ma", PlannerOptions(max_rounds=1))
+        for seed in range(args.layouts):
+            layout = layout_from_seed(seed, config.scenario)
+            runs = [("time", PlannerOptions(time_limit_s=min(1 + 0.1 * k, 30)))]
+            runs += [(f"R{r}", PlannerOptions(max_rounds=r)) for r in rounds]
+            row = [f"K={k} seed={seed}"]
+            for name, options in runs:
+                t0 = time.perf_counter()
+                plan = plan_mission(config, layout, "ma", options)
+                row.append(f"{name}: {plan.summary.mission_time_s:.3f} ({time.perf_counter() - t0:.1f}s)")
+            print(" | ".join(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
