@@ -15,21 +15,16 @@ from mauav.cli.main import main
 from mauav.config import preset
 from mauav.env import Layout, layout_from_seed, make_env, save_layout
 from mauav.env.core import initial_state, move_to
+from mauav.env.flight import pointing_at
+from mauav.generalist.config import GeneralistConfig
+from mauav.generalist.decoding import GREEDY, SAMPLING, decode_batch
+from mauav.generalist.features import hover_point
+from mauav.generalist.gradients import MixedGradient, PathwiseGradient, ScoreGradient
+from mauav.generalist.instances import instance_from_layout, random_instances
+from mauav.generalist.model import Generalist, turning_slope
 from mauav.generalist.planning import _repointed, plan_layouts, plan_with_policy
-from mauav.generalist.policy import (
-    SYMMETRIES,
-    Generalist,
-    GeneralistConfig,
-    hover_point,
-    instance_from_layout,
-    plan_batch,
-    pointing_at,
-    random_instances,
-    symmetric,
-    train_step,
-    turning_slope,
-    unsymmetric,
-)
+from mauav.generalist.symmetries import SYMMETRIES, symmetric, unsymmetric
+from mauav.generalist.training import train_step
 from mauav.generalist.weights import (
     WeightsError,
     export_weights,
@@ -112,7 +107,7 @@ def test_permuting_the_bds_leaves_the_greedy_mission_unchanged(tiny_weights):
     permuted = Layout(bd_xy_m=layout.bd_xy_m[perm], data_bits=layout.data_bits[perm])
     model, params = _model(w, config, 10)
     batch = _batch(_instance(layout, config, "ma"), _instance(permuted, config, "ma"))
-    greedy, _ = plan_batch(model, w.variables, batch, jax.random.PRNGKey(0), params, 0)
+    greedy, _ = decode_batch(model, w.variables, batch, jax.random.PRNGKey(0), params, 0)
     t = np.asarray(greedy.mission_time_s)
     assert bool(np.all(greedy.all_read))
     assert t[0] == pytest.approx(t[1], rel=1e-5)
@@ -129,8 +124,8 @@ def test_padded_bds_are_never_chosen_and_change_nothing(tiny_weights):
     big, params_big = _model(w, config, 10)
     small, params_small = _model(w, config, 7)
     key = jax.random.PRNGKey(1)
-    g10, b10 = plan_batch(big, w.variables, _batch(_instance(layout, config, "fpa", 10)), key, params_big, 3)
-    g7, _ = plan_batch(small, w.variables, _batch(_instance(layout, config, "fpa", 7)), key, params_small, 0)
+    g10, b10 = decode_batch(big, w.variables, _batch(_instance(layout, config, "fpa", 10)), key, params_big, 3)
+    g7, _ = decode_batch(small, w.variables, _batch(_instance(layout, config, "fpa", 7)), key, params_small, 0)
     for rollout in (g10, b10):
         chosen = np.asarray(rollout.choice[0])
         assert np.all(chosen[chosen >= 0] < 7) and (chosen >= 0).any()
@@ -152,11 +147,11 @@ def test_multi_start_forces_the_first_bd_and_only_adds_candidates(tiny_weights):
     def forced(firsts):
         encoded = model.encode(w.variables, inst, sym)
         key = jax.random.PRNGKey(0)
-        return jax.vmap(lambda f: model.fly(w.variables, inst, sym, encoded, key, params, True, f))(firsts)
+        return jax.vmap(lambda f: model.fly(w.variables, inst, sym, encoded, key, params, GREEDY, f))(firsts)
 
     ro = forced(jnp.array([0, 3, 6]))
     assert np.asarray(ro.choice[:, 0]).tolist() == [0, 3, 6] and bool(np.all(ro.all_read))
-    greedy, multi = plan_batch(model, w.variables, _batch(inst), jax.random.PRNGKey(2), params, 1, True)
+    greedy, multi = decode_batch(model, w.variables, _batch(inst), jax.random.PRNGKey(2), params, 1, True)
     assert float(multi.mission_time_s[0]) <= float(greedy.mission_time_s[0]) + 1e-6
     chosen = np.asarray(multi.choice[0])
     assert bool(multi.all_read[0]) and np.all(chosen[chosen >= 0] < 7)
@@ -231,8 +226,8 @@ def test_least_turning_training_pointing_is_the_rule_the_plans_fly(tiny_weights)
     key = jax.random.PRNGKey(0)
     chosen = Generalist(w.net, env, w.radius_share, "chosen")
     least = Generalist(w.net, env, w.radius_share, "least-turning")
-    g_chosen, _ = plan_batch(chosen, w.variables, batch, key, params, 0)
-    g_least, _ = plan_batch(least, w.variables, batch, key, params, 0)
+    g_chosen, _ = decode_batch(chosen, w.variables, batch, key, params, 0)
+    g_least, _ = decode_batch(least, w.variables, batch, key, params, 0)
     assert np.array_equal(np.asarray(g_chosen.choice), np.asarray(g_least.choice))
     repointed = _repointed(chosen, batch, g_chosen, params)
     t_chosen, t_least = np.asarray(g_chosen.mission_time_s), np.asarray(g_least.mission_time_s)
@@ -322,7 +317,7 @@ def test_the_turning_slope_can_be_left_out_of_the_pathwise_gradient(tiny_weights
     def mission(variables, slope):
         model = Generalist(w.net, env, w.radius_share, turning_slope=slope)
         encoded = model.encode(variables, inst, sym)
-        return model.fly(variables, inst, sym, encoded, key, params, True, -1, True).mission_time_s
+        return model.fly(variables, inst, sym, encoded, key, params, GREEDY, -1, PathwiseGradient()).mission_time_s
 
     (with_slope, g1), (without, g0) = (jax.value_and_grad(mission)(w.variables, s) for s in (True, False))
     assert float(with_slope) == pytest.approx(float(without))
@@ -340,7 +335,7 @@ def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights):
     pad, lo, hi = run.buckets(0)
     model, params = run.model(pad)
     insts = random_instances(jax.random.PRNGKey(0), 2, pad, lo, hi, run.radius_m, model_config, params.config)
-    after, metrics = train_step(model, 1e-3, 1.0, state, insts, jax.random.PRNGKey(1), params, 2, False, True)
+    after, metrics = train_step(model, 1e-3, 1.0, state, insts, jax.random.PRNGKey(1), params, 2, False, PathwiseGradient())
     assert all(np.isfinite(float(v)) for v in metrics.values()) and float(metrics["grad_norm"]) > 0
     moved = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), after.variables, state.variables)
     assert any(jax.tree.leaves(moved))
@@ -358,7 +353,8 @@ def test_the_mixed_offset_gradient_weights_the_score_and_the_pathwise_terms(tiny
     encoded = model.encode(w.variables, inst, sym)
 
     def fly(pathwise, share):
-        return model.fly(w.variables, inst, sym, encoded, key, params, False, -1, pathwise, share)
+        gradient = (MixedGradient(share) if share else PathwiseGradient()) if pathwise else ScoreGradient()
+        return model.fly(w.variables, inst, sym, encoded, key, params, SAMPLING, -1, gradient)
 
     score, path, mixed = fly(False, 0.0), fly(True, 0.0), fly(True, 0.3)
     assert float(score.mission_time_s) == float(path.mission_time_s)

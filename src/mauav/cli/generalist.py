@@ -16,7 +16,7 @@ from mauav.cli.common import (
 from mauav.interrupts import deferred_interrupts
 
 SECTION = "generalist"
-CONFIG_PATH = "mauav.generalist.policy:GeneralistConfig"
+CONFIG_PATH = "mauav.generalist.config:GeneralistConfig"
 
 
 def _help() -> str:
@@ -31,7 +31,7 @@ def generalist_config(values: dict):
     import dataclasses
 
     from mauav.config import ConfigError, coerce_field
-    from mauav.generalist.policy import GeneralistConfig
+    from mauav.generalist.config import GeneralistConfig
 
     names = {f.name for f in dataclasses.fields(GeneralistConfig)}
     parsed = {}

@@ -12,7 +12,7 @@ import math
 from mauav.config import Config, ConfigError
 from mauav.env import Layout
 from mauav.generalist.planning import DEFAULT_SAMPLES, plan_layouts
-from mauav.generalist.policy import SYMMETRIES
+from mauav.generalist.symmetries import SYMMETRIES
 from mauav.generalist.weights import has_shipped_weights, weights_files
 from mauav.physics.antennas import get_antenna
 from mauav.planners.base import PlannerUnavailable, PlanResult, flown_plan

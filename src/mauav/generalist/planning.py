@@ -34,14 +34,9 @@ import numpy as np
 from mauav.config import Config
 from mauav.env import DataCollectionEnv, EnvParams, Layout, make_env
 from mauav.env.flight import fly_hover_points
-from mauav.generalist.policy import (
-    Generalist,
-    Instance,
-    Rollout,
-    instance_from_layout,
-    plan_batch,
-    start_state,
-)
+from mauav.generalist.decoding import decode_batch
+from mauav.generalist.instances import Instance, Rollout, instance_from_layout, start_state
+from mauav.generalist.model import Generalist
 from mauav.generalist.weights import Weights, WeightsArg, get_weights, weights_files
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import readable_radii_m
@@ -165,7 +160,7 @@ def plan_layouts(
     def policy():
         greedy = best = None
         for i, (m, w) in enumerate(zip(models, members, strict=True)):
-            g, b = plan_batch(
+            g, b = decode_batch(
                 m, w.variables, batch, jax.random.fold_in(key, i) if i else key, params, samples, starts
             )
             if model.env.antenna.steerable:

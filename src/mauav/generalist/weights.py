@@ -19,8 +19,9 @@ import numpy as np
 
 from mauav import __version__
 from mauav.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
+from mauav.generalist.config import GeneralistConfig
+from mauav.generalist.model import Generalist
 from mauav.generalist.network import NetConfig
-from mauav.generalist.policy import Generalist, GeneralistConfig
 from mauav.physics.antennas import get_antenna
 
 WEIGHTS_KIND = "mauav-generalist-weights"

@@ -29,16 +29,11 @@ from mauav.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mauav.config import Config, ConfigError
 from mauav.env import layout_from_seed, make_env
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
-from mauav.generalist.policy import (
-    Generalist,
-    GeneralistConfig,
-    TrainState,
-    instance_from_layout,
-    make_optimizer,
-    plan_batch,
-    random_instances,
-    train_step,
-)
+from mauav.generalist.config import GeneralistConfig
+from mauav.generalist.decoding import decode_batch
+from mauav.generalist.instances import instance_from_layout, random_instances
+from mauav.generalist.model import Generalist
+from mauav.generalist.training import TrainState, make_optimizer, train_step
 from mauav.generalist.weights import export_weights, load_weights
 from mauav.interrupts import stop_requested
 from mauav.physics.antennas import get_antenna
@@ -183,7 +178,7 @@ class GeneralistRun:
     def evaluate(self, variables: Any) -> tuple[float, float]:
         """(mean greedy mission time [s], share of layouts all read) on the validation layouts."""
         model, batch, params = self.validation()
-        greedy, _ = plan_batch(model, variables, batch, jax.random.PRNGKey(0), params, 0)
+        greedy, _ = decode_batch(model, variables, batch, jax.random.PRNGKey(0), params, 0)
         return float(jnp.mean(greedy.mission_time_s)), float(jnp.mean(greedy.all_read))
 
     # -------------------------------------------------------------- the loop
@@ -233,8 +228,7 @@ class GeneralistRun:
                     params,
                     g.samples,
                     g.multistart,
-                    g.offset_gradient != "score",
-                    g.score_share if g.offset_gradient == "mixed" else 0.0,
+                    g.gradient(),
                 )
                 window.append({k: float(v) for k, v in metrics.items()})
                 if not np.isfinite(window[-1]["loss"]):
