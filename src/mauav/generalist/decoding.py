@@ -5,8 +5,10 @@ its hover offset at each step.
 - :data:`SAMPLING`: a BD drawn from the pointer's softmax and an offset from its Gaussian.
 
 Multi-start (POMO) is greedy decoding with the first step's BD forced
-(``Generalist.fly(first=j)``): ``decoding.decode_batch`` adds one such rollout per
-BD under each symmetry with ``starts``.
+(``Generalist.fly(first=j)``): :func:`decode_batch` adds one such rollout per
+BD under each symmetry with ``starts``. In a batch of candidates each rollout's
+strategy is data (:func:`mixed`), so greedy and sampled candidates share one
+compiled rollout.
 """
 
 import dataclasses
@@ -26,22 +28,32 @@ class Decoding:
     """One decoding strategy (a static, hashable choice: one compiled rollout per strategy)."""
 
     name: str
-    sample: bool
-    """True: draw the BD and the offset; False: the argmax and the mean."""
+    sample: "bool | jax.Array"
+    """True: draw the BD and the offset; False: the argmax and the mean. A traced [] bool (:func:`mixed`)
+    lets one compiled rollout serve both, so a batch of greedy and sampled candidates is one program."""
 
     def choose(self, logits: jax.Array, key: jax.Array) -> jax.Array:
         """The BD to serve: [] int from the pointer's ``logits`` [K]."""
-        return jax.random.categorical(key, logits) if self.sample else jnp.argmax(logits)
+        if isinstance(self.sample, bool):
+            return jax.random.categorical(key, logits) if self.sample else jnp.argmax(logits)
+        return jnp.where(self.sample, jax.random.categorical(key, logits), jnp.argmax(logits))
 
     def offset(self, mean: jax.Array, log_std: jax.Array, key: jax.Array) -> jax.Array:
         """The hover offset z [2] from its Gaussian (mean [2], log standard deviation [2])."""
-        return mean + jnp.exp(log_std) * jax.random.normal(key, (2,)) if self.sample else mean
+        if isinstance(self.sample, bool):
+            return mean + jnp.exp(log_std) * jax.random.normal(key, (2,)) if self.sample else mean
+        return jnp.where(self.sample, mean + jnp.exp(log_std) * jax.random.normal(key, (2,)), mean)
 
 
 GREEDY = Decoding("greedy", sample=False)
 SAMPLING = Decoding("sampling", sample=True)
 DECODINGS = {d.name: d for d in (GREEDY, SAMPLING)}
 """The strategies by name."""
+
+
+def mixed(sample: jax.Array) -> Decoding:
+    """Greedy or sampling per rollout, as ``sample`` [] bool says (inside a vmap over rollouts)."""
+    return Decoding("mixed", sample)
 
 
 def get_decoding(name: "str | Decoding") -> Decoding:
@@ -78,16 +90,20 @@ def decode_batch(
         firsts = jnp.where(inst.real, jnp.arange(k), -1)  # padding: a free greedy rollout (a duplicate)
 
         def under(sym, enc, key):
-            greedy = model.fly(variables, inst, sym, enc, key, params, GREEDY)
-            parts = [jax.tree.map(lambda x: x[None], greedy)]
+            # the candidates of one symmetry: greedy, samples - 1 sampled, and with ``starts`` one greedy from
+            # each BD, all in one vmapped rollout (one program to compile, whatever the mix)
+            keys, sample, first = [key[None]], [jnp.zeros(1, bool)], [jnp.full(1, -1)]
             if samples > 1:
-                keys = jax.random.split(key, samples - 1)
-                parts.append(jax.vmap(lambda k: model.fly(variables, inst, sym, enc, k, params, SAMPLING))(keys))
+                keys.append(jax.random.split(key, samples - 1))
+                sample.append(jnp.ones(samples - 1, bool))
+                first.append(jnp.full(samples - 1, -1))
             if starts and samples:
-                parts.append(
-                    jax.vmap(lambda f: model.fly(variables, inst, sym, enc, key, params, GREEDY, f))(firsts)
-                )
-            return jax.tree.map(lambda *x: jnp.concatenate(x), *parts)
+                keys.append(jnp.repeat(key[None], k, axis=0))
+                sample.append(jnp.zeros(k, bool))
+                first.append(firsts)
+            return jax.vmap(lambda kk, s, f: model.fly(variables, inst, sym, enc, kk, params, mixed(s), f))(
+                jnp.concatenate(keys), jnp.concatenate(sample), jnp.concatenate(first)
+            )
 
         cands = jax.vmap(under)(syms, encoded, jax.random.split(key, syms.shape[0]))
         cands = jax.tree.map(lambda x: x.reshape((-1, *x.shape[2:])), cands)  # [8 N, ...]

@@ -7,8 +7,10 @@ grid cell, so it is accurate to about 1e-5 m.
 """
 
 import dataclasses
+import functools
 from typing import Any
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -63,14 +65,24 @@ class LinkBudget:
         return out
 
 
-def _margins_db(
-    horizontal_m: np.ndarray, gain_dbi: float, config: Config, xi_db: float | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    d = jnp.asarray(horizontal_m, dtype=jnp.float32)
+@functools.partial(jax.jit, static_argnames=("config", "xi_db"))
+def _margins(
+    d: jax.Array, gain_dbi: jax.Array, config: Config, xi_db: float | None
+) -> tuple[jax.Array, jax.Array]:
     h = config.scenario.altitude_m
     loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
     c4 = reader_received_power_dbm(loss, config.radio, xi_db) - config.radio.reader_sensitivity_dbm
     c5 = bd_received_power_dbm(loss, config.radio) - config.radio.bd_sensitivity_dbm
+    return c4, c5
+
+
+def _margins_db(
+    horizontal_m: np.ndarray, gain_dbi: float, config: Config, xi_db: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(C4, C5) margins [dB] at horizontal distances [m]: one compiled program (kept by the persistent
+    compilation cache), not a few dozen small ones."""
+    d = jnp.asarray(horizontal_m, dtype=jnp.float32)
+    c4, c5 = _margins(d, jnp.float32(gain_dbi), config, None if xi_db is None else float(xi_db))
     return np.asarray(c4), np.asarray(c5)
 
 
@@ -79,11 +91,19 @@ def coverage_radius_m(
 ) -> tuple[float | None, str, bool]:
     """(radius [m] or None, binding constraint, contiguous) for ``antenna`` (a name or a model).
 
-    ``xi_db``: a BD's own xi [dB] (None or NaN: the radio's, docs/physics.md reading 16).
+    ``xi_db``: a BD's own xi [dB] (None or NaN: the radio's, docs/physics.md reading 16). A pure function
+    of its arguments, computed once per process for each.
     """
     if xi_db is not None and np.isnan(xi_db):
         xi_db = None
-    gain = get_antenna(antenna).gain_dbi(config)
+    return _coverage_radius(config, get_antenna(antenna), None if xi_db is None else float(xi_db))
+
+
+@functools.lru_cache(maxsize=256)
+def _coverage_radius(
+    config: Config, antenna: AntennaModel, xi_db: float | None
+) -> tuple[float | None, str, bool]:
+    gain = antenna.gain_dbi(config)
     grid = np.arange(0.0, _SEARCH_LIMIT_M + _GRID_STEP_M, _GRID_STEP_M)
     c4, c5 = _margins_db(grid, gain, config, xi_db)
     ok = (c4 >= 0) & (c5 >= 0)
