@@ -6,12 +6,13 @@ Usage:
         [--refine-s 0.5] [--starts] [--nudge] [--planner-only] [--speed] [--curves STEM] [--json FILE]
         [--sac-layouts N] [--sac-budget default] [--select DIR]
 
-A cell is (K, L, antenna). Its layouts are ``layout_from_seed(BENCH_SEED + i)``
-drawn with that K and L (training draws its layouts from other keys; the
-validation layouts use seeds from 900,000). On each layout:
+A cell is (K, L, antenna). Its layouts are the first of the ``benchmark`` seed range (``mauav.generalist.seeds``)
+drawn with that K and L (training draws its layouts from other keys; its
+validation layouts are the ``validation`` range). On each layout:
 
-- the planner (``plan_mission`` with its default time limit, the default of
-  ``mauav plan``), flown in the env; its results are cached in
+- the planner (the registered ``cetsp`` method with the time limit 1 + 0.1 K s,
+  at most 30 s, that was ``mauav plan``'s default until 0.11.0: the committed
+  ``benchmarks/data/generalist_planner.csv`` holds its results), flown in the env; its results are cached in
   ``OUT/planner.csv`` (one row per antenna, K, L and seed), so a rerun adds
   layouts and cells without planning again; planner jobs run in a process
   pool, one single-threaded process per core (``--workers``), so each gets
@@ -36,7 +37,7 @@ and evaluation).
 ``--select DIR`` chooses among weights files (the checkpoints of a
 fine-tuning, say) without touching the benchmark's layouts: each
 ``DIR/*.msgpack`` plans 32 layouts of each of four cells drawn from
-``SELECT_SEED`` (a third seed range: neither the benchmark's nor the
+the ``selection`` seed range (neither the benchmark's nor the
 training's validation's), greedy and best of N; the table gives each file's
 mean missions and the geometric mean, over the cells, of its best-of-N mean
 over the first file's.
@@ -58,12 +59,10 @@ from pathlib import Path
 
 import numpy as np
 
-BENCH_SEED = 2_000_000
 DEFAULT_CELLS = [
     (20, 200.0), (10, 100.0), (10, 300.0), (30, 100.0), (30, 300.0), (50, 100.0), (50, 300.0),
     (100, 200.0), (200, 200.0),
 ]  # fmt: skip
-SELECT_SEED = 3_000_000
 SELECT_CELLS = [(20, 200.0), (50, 100.0), (30, 300.0), (10, 100.0)]
 SELECT_LAYOUTS = 32
 FIELDS = ("antenna", "k", "side_m", "seed", "mission_time_s", "all_read", "planning_time_s", "distance_m")
@@ -94,22 +93,23 @@ def weights_of(antenna: str, folder: Path | None, networks: int | None) -> list[
     return files[:networks] if networks else files
 
 
+def planner_time_limit_s(k: int) -> float:
+    """The planner's search time [s] in this benchmark: 1 + 0.1 K, at most 30 (the cached rows' setting)."""
+    return min(1.0 + 0.1 * k, 30.0)
+
+
 def plan_one(task: tuple[str, int, float, int]) -> dict:
     """The planner on one layout, flown in the env (runs in a pool worker)."""
-    import jax
-
-    from mauav.env import layout_from_seed, make_env
-    from mauav.planners import plan_actions, plan_mission
-    from mauav.policy import PlanPolicy
+    from mauav.env import layout_from_seed
+    from mauav.planning import get_method
 
     antenna, k, side, seed = task
     config = _config(k, side)
     layout = layout_from_seed(seed, config.scenario)
-    plan = plan_mission(config, layout, antenna)
-    env, params = make_env(config, antenna, layout)
-    _, summary = PlanPolicy("planner", plan_actions(config, layout, antenna, plan)).rollout(
-        env, params, jax.random.PRNGKey(0)
-    )
+    method = get_method("cetsp")
+    options = method.make_options({"time_limit_s": planner_time_limit_s(k)})
+    plan = method.planner.plan(config, layout, antenna, options)
+    summary = plan.summary
     return {
         "antenna": antenna, "k": k, "side_m": side, "seed": seed, "mission_time_s": summary.mission_time_s,
         "all_read": summary.all_read, "planning_time_s": plan.planning_time_s, "distance_m": summary.distance_m,
@@ -252,6 +252,7 @@ def speed(antennas: list[str], samples: int, weights_dir: Path | None, networks:
     a batch of 100 (K = 20), and both at K = 200 (batches of 100 and 10)."""
     from mauav.env import layout_from_seed
     from mauav.generalist.planning import plan_layouts
+    from mauav.generalist.seeds import layout_seeds
 
     print("| antenna | K | mode | layouts in the batch | wall per mission |")
     print("|---|---|---|---|---|")
@@ -263,17 +264,19 @@ def speed(antennas: list[str], samples: int, weights_dir: Path | None, networks:
         for k, greedy_batch, best_batch in ((20, 1000, 100), (200, 100, 10)):
             config = _config(k, 200.0)
             for mode, n, s in (("greedy", greedy_batch, 0), (of, best_batch, samples)):
-                layouts = [layout_from_seed(BENCH_SEED + i, config.scenario) for i in range(n)]
+                layouts = [layout_from_seed(seed, config.scenario) for seed in layout_seeds("benchmark", n)]
                 planned = plan_layouts(config, layouts, antenna, s, False, weights, warm_up=True)
                 print(f"| {antenna} | {k} | {mode} | {n} | {1e3 * planned.policy_s / n:.2f} ms |", flush=True)
 
 
 def select(antenna: str, folder: Path, samples: int) -> None:
     """Each weights file of ``folder`` on the selection layouts (see the module docstring)."""
+    from mauav.generalist.seeds import layout_seeds
+
     files = sorted(folder.glob("*.msgpack"))
     if not files:
         raise SystemExit(f"--select: no .msgpack file in {folder}")
-    seeds = [SELECT_SEED + i for i in range(SELECT_LAYOUTS)]
+    seeds = layout_seeds("selection", SELECT_LAYOUTS)
     head = " | ".join(f"K={k}, L={side:g}: greedy / best of {8 * samples}" for k, side in SELECT_CELLS)
     print(f"| weights | {head} | best of {8 * samples} / first file's (geometric mean) |")
     print("|---" * (len(SELECT_CELLS) + 2) + "|")
@@ -297,7 +300,7 @@ def curves(stem: Path) -> None:
 
     from mauav.generalist.weights import SHIPPED
     from mauav.reports.plots import plot_generalist_curves
-    from mauav.runs.generalist import read_metrics_csv
+    from mauav.runs.metrics import read_metrics_csv
 
     folder = Path(str(resources.files("mauav") / "weights"))
     rows, fine_tuned_from = {}, {}
@@ -498,9 +501,11 @@ def main() -> None:
         return
     cells = args.cells
 
+    from mauav.generalist.seeds import layout_seeds
+
     def seeds_of(k):
         n = args.layouts_for_large if (args.layouts_for_large and k >= 100) else args.layouts
-        return [BENCH_SEED + i for i in range(n)]
+        return layout_seeds("benchmark", n)
 
     tasks = [(a, k, side, s) for a in antennas for k, side in cells for s in seeds_of(k)]
     cache = plan_missing(tasks, args.out / "planner.csv", args.workers)

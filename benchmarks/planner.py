@@ -2,7 +2,8 @@
 
 Usage: python benchmarks/planner.py [--layouts 10,3,1] [--sizes 20,50,200] [--bound-time 2]
 
-For each K (L scaled to keep the paper's density, L = 200 sqrt(K / 20);
+Every method is called through the planning registry (``mauav.planning``), under its default bound (a
+bound by work: the same tables on any machine). For each K (L scaled to keep the paper's density, L = 200 sqrt(K / 20);
 ``mdp.max_steps`` = max(50, 3 K)) and each antenna, the mean over the first
 layout seeds of: planning time (after compilation, which the first call of a
 process pays once), mission time, tour, hover points of the new planner and
@@ -19,14 +20,18 @@ import numpy as np
 
 import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.config import preset
-from mauav.env import layout_from_seed, make_env
-from mauav.env.rollout import rollout_actions
-from mauav.planners import PlannerOptions, lower_bound, nearest_neighbour_plan, plan_actions, plan_mission
+from mauav.env import layout_from_seed
+from mauav.planners import lower_bound
 from mauav.planners.tour import pyvrp_available
+from mauav.planning import get_method
 
 
-def fly(env, params, config, layout, antenna, plan):
-    return rollout_actions(env, params, plan_actions(config, layout, antenna, plan))[1]
+def plan_with(name: str, config, layout, antenna, **options):
+    """A registered method's plan (flown once: its summary is the env's) and its wall time [s]."""
+    method = get_method(name)
+    t0 = time.perf_counter()
+    plan = method.planner.plan(config, layout, antenna, method.make_options(options))
+    return plan.summary, time.perf_counter() - t0
 
 
 def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, float]:
@@ -35,7 +40,7 @@ def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, floa
         {"scenario.num_bds": k, "scenario.side_m": side, "mdp.max_steps": max(50, 3 * k)}
     )
     warm = layout_from_seed(10_000, config.scenario)
-    plan_mission(config, warm, antenna, PlannerOptions(time_limit_s=0.2))  # compile outside the timing
+    plan_with("cetsp", config, warm, antenna, max_rounds=1)  # compile outside the timing
     keys = (
         "t_plan",
         "plan",
@@ -52,16 +57,11 @@ def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, floa
     out: dict[str, list[float]] = {key: [] for key in keys}
     for seed in range(layouts):
         layout = layout_from_seed(seed, config.scenario)
-        env, params = make_env(config, antenna, layout)
-        t0 = time.perf_counter()
-        plan = plan_mission(config, layout, antenna)
-        out["t_plan"].append(time.perf_counter() - t0)
-        s = fly(env, params, config, layout, antenna, plan)
-        t0 = time.perf_counter()
-        old = plan_mission(config, layout, antenna, PlannerOptions(method="cover"))
-        out["t_cover"].append(time.perf_counter() - t0)
-        c = fly(env, params, config, layout, antenna, old)
-        n = fly(env, params, config, layout, antenna, nearest_neighbour_plan(config, layout, antenna))
+        s, seconds = plan_with("cetsp", config, layout, antenna)
+        out["t_plan"].append(seconds)
+        c, seconds = plan_with("cover", config, layout, antenna)
+        out["t_cover"].append(seconds)
+        n, _ = plan_with("nearest", config, layout, antenna)
         bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=s.distance_m)
         out["plan"].append(s.mission_time_s)
         out["dist"].append(s.distance_m)

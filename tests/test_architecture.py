@@ -56,6 +56,7 @@ def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
         "registration",
         "planning",
         "checkpoint",
+        "hyperparameters",
     ):
         (pkg / f"{name}.py").write_text("")
     (pkg / "physics" / "link.py").write_text("import toy.env\n")  # physics reaching up into env

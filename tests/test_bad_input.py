@@ -76,6 +76,10 @@ def test_bad_hyperparameters(tmp_path, override, needle):
         ('{"side_m": "abc", "bds": []}', "side_m = 'abc' is invalid"),
         ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
         ("{", "not valid JSON"),
+        ('{"side": 300, "bds": []}', "unknown field 'side' (allowed: side_m, bds)"),
+        ('{"bds": [{"x_m": 1, "y_m": 2, "data_mbit": 1, "xi_db": NaN}]}', "xi_db = nan: allowed is a finite"),
+        ('{"bds": [{"x_m": 1, "y_m": 2, "data_mbit": 1e400}]}', "data_mbit = inf: allowed is a finite"),
+        ('{"bds": [{"x_m": 1' + "0" * 400 + ', "y_m": 2, "data_mbit": 1}]}', "x_m = 1000"),
     ],
 )
 def test_bad_layout_files_name_the_file(tmp_path, content, needle):
@@ -331,3 +335,49 @@ def test_usage_errors_answer_before_the_numeric_stack_loads():
         [sys.executable, "-c", script, json.dumps(USAGE_ERRORS)], capture_output=True, text=True, timeout=120
     )
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["train", "--seed-base", "1099511627776"],
+        ["train", "--seed-base", "-1"],
+        ["train-generalist", "--seed-base", "4294967296"],
+        ["train-generalist", "--seed-base", "4294967295", "--seeds", "2"],
+    ],
+)
+def test_seed_bases_beyond_32_bits_are_refused(args):
+    """A JAX key takes 32 bits: a larger seed would train seed 0 under another name."""
+    from mauav.cli.common import MAX_SEED
+    from mauav.env.layout import MAX_SEED as LAYOUT_MAX_SEED
+
+    assert MAX_SEED == LAYOUT_MAX_SEED
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code != 0
+    assert "4294967295" in result.output and "Traceback" not in result.output
+
+
+def test_a_plan_is_flown_only_on_the_layout_it_was_planned_for(tmp_path):
+    from mauav.config import preset
+    from mauav.env import layout_from_seed, save_layout
+    from mauav.env.layout import layout_fingerprint
+
+    plan = tmp_path / "plan7.json"
+    made = CliRunner().invoke(
+        main, ["plan", "--layout-seed", "7", "--method", "nearest", "--save-plan", str(plan), "--json"]
+    )
+    assert made.exit_code == 0, made.output
+    config = preset("paper")
+    assert json.loads(plan.read_text())["layout"] == layout_fingerprint(layout_from_seed(7, config.scenario))
+    one_line_error(["simulate", "--plan", plan, "--layout-seed", "0"], "planned for another layout")
+    # the same layout from its file is the same layout
+    save_layout(layout_from_seed(7, config.scenario), tmp_path / "seven.json", config.scenario.side_m)
+    again = CliRunner().invoke(
+        main, ["simulate", "--plan", str(plan), "--layout", str(tmp_path / "seven.json")]
+    )
+    assert again.exit_code == 0, again.output
+
+
+def test_a_plan_step_beyond_floats_range_is_one_line(tmp_path):
+    path = write(tmp_path / "p.json", '[{"a_f": 1' + "0" * 400 + ', "a_r": 0}]')
+    one_line_error(["simulate", "--plan", path, "--layout-seed", "0"], "'a_f'", "is not finite")

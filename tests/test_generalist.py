@@ -1,6 +1,7 @@
 """The generalist policy: equivariance, padding, the env's missions, resumable training, weights files."""
 
 import dataclasses
+import itertools
 import json
 from pathlib import Path
 
@@ -124,8 +125,12 @@ def test_padded_bds_are_never_chosen_and_change_nothing(tiny_weights):
     big, params_big = _model(w, config, 10)
     small, params_small = _model(w, config, 7)
     key = jax.random.PRNGKey(1)
-    g10, b10 = decode_batch(big, w.variables, _batch(_instance(layout, config, "fpa", 10)), key, params_big, 3)
-    g7, _ = decode_batch(small, w.variables, _batch(_instance(layout, config, "fpa", 7)), key, params_small, 0)
+    g10, b10 = decode_batch(
+        big, w.variables, _batch(_instance(layout, config, "fpa", 10)), key, params_big, 3
+    )
+    g7, _ = decode_batch(
+        small, w.variables, _batch(_instance(layout, config, "fpa", 7)), key, params_small, 0
+    )
     for rollout in (g10, b10):
         chosen = np.asarray(rollout.choice[0])
         assert np.all(chosen[chosen >= 0] < 7) and (chosen >= 0).any()
@@ -317,7 +322,9 @@ def test_the_turning_slope_can_be_left_out_of_the_pathwise_gradient(tiny_weights
     def mission(variables, slope):
         model = Generalist(w.net, env, w.radius_share, turning_slope=slope)
         encoded = model.encode(variables, inst, sym)
-        return model.fly(variables, inst, sym, encoded, key, params, GREEDY, -1, PathwiseGradient()).mission_time_s
+        return model.fly(
+            variables, inst, sym, encoded, key, params, GREEDY, -1, PathwiseGradient()
+        ).mission_time_s
 
     (with_slope, g1), (without, g0) = (jax.value_and_grad(mission)(w.variables, s) for s in (True, False))
     assert float(with_slope) == pytest.approx(float(without))
@@ -335,7 +342,9 @@ def test_a_pathwise_training_step_is_finite_and_moves_the_offsets(tiny_weights):
     pad, lo, hi = run.buckets(0)
     model, params = run.model(pad)
     insts = random_instances(jax.random.PRNGKey(0), 2, pad, lo, hi, run.radius_m, model_config, params.config)
-    after, metrics = train_step(model, 1e-3, 1.0, state, insts, jax.random.PRNGKey(1), params, 2, False, PathwiseGradient())
+    after, metrics = train_step(
+        model, 1e-3, 1.0, state, insts, jax.random.PRNGKey(1), params, 2, False, PathwiseGradient()
+    )
     assert all(np.isfinite(float(v)) for v in metrics.values()) and float(metrics["grad_norm"]) > 0
     moved = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), after.variables, state.variables)
     assert any(jax.tree.leaves(moved))
@@ -403,9 +412,59 @@ def test_a_resumed_training_continues_exactly(tmp_path):
     assert all(np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True))
     rows = (tmp_path / "halves" / "metrics.csv").read_text().splitlines()
     assert [r.split(",")[0] for r in rows[1:]] == ["2", "4"]
-    # another seed is another run: refused
-    with pytest.raises(ValueError, match="another run"):
+    # another seed is another run: refused, naming what differs
+    with pytest.raises(ValueError, match=r"another run .*seed: 0 -> 1"):
         GeneralistRun(tmp_path / "halves", "fpa", four, 1, config).train(resume=True, progress=False)
+    faster = dataclasses.replace(four, learning_rate=1e-3)
+    with pytest.raises(ValueError, match=r"generalist\.learning_rate: 0\.0002 -> 0\.001"):
+        GeneralistRun(tmp_path / "halves", "fpa", faster, 0, config).train(resume=True, progress=False)
+
+
+def test_an_interrupted_training_keeps_a_checkpoint_and_no_final_weights(tmp_path, monkeypatch):
+    import mauav.runs.generalist as generalist_run
+    from mauav.runs.training import Interrupted
+
+    config, out = preset("paper"), tmp_path / "r"
+    monkeypatch.setattr(generalist_run, "stop_requested", lambda: True)  # Ctrl-C during the first step
+    with pytest.raises(Interrupted, match=r"stopped at step 1 of 2.*--resume"):
+        GeneralistRun(out, "fpa", TINY, 0, config).train(progress=False)
+    assert (out / "checkpoint.msgpack").is_file() and (out / "latest-weights.msgpack").is_file()
+    assert not (out / "weights.msgpack").exists()  # a partial network never sits at the final path
+    assert (out / "metrics.jsonl").read_text() == ""  # no evaluation yet (every 2 steps)
+    monkeypatch.setattr(generalist_run, "stop_requested", lambda: False)
+    GeneralistRun(out, "fpa", TINY, 0, config).train(resume=True, progress=False)
+    assert load_weights(out / "weights.msgpack", "fpa").meta["iteration"] == 2
+
+
+def test_every_hyperparameter_has_a_rule_and_configs_validate_themselves():
+    from mauav.generalist.config import _RULES
+
+    assert set(_RULES) == {f.name for f in dataclasses.fields(GeneralistConfig)}
+    with pytest.raises(ValueError, match=r"generalist\.layers = 0 is invalid: allowed is an integer >= 1"):
+        GeneralistConfig(layers=0)
+
+
+def test_the_seed_ranges_are_disjoint_and_bounded():
+    from mauav.generalist.seeds import SEED_RANGES, layout_seeds
+
+    spans = sorted(SEED_RANGES.values())
+    assert all(a[1] <= b[0] for a, b in itertools.pairwise(spans))
+    assert layout_seeds("benchmark", 3) == [2_000_000, 2_000_001, 2_000_002]
+    with pytest.raises(ValueError, match="it holds 100000"):
+        layout_seeds("validation", 100_001)
+
+
+@pytest.mark.parametrize(
+    ("args", "owner"),
+    [
+        (["plan", "--layout-seed", "0", "--set", "generalist.samples=4"], "`mauav train-generalist`"),
+        (["train", "--set", "generalist.samples=4"], "`mauav train-generalist`"),
+        (["train-generalist", "--set", "sac.batch_size=4"], "`mauav train`"),
+    ],
+)
+def test_hyperparameters_are_refused_by_commands_that_do_not_take_them(args, owner):
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code != 0 and owner in result.output and result.output.count("\n") == 1
 
 
 def test_bad_weights_files_are_one_line_errors(tiny_weights, tmp_path):
@@ -511,10 +570,16 @@ def test_train_generalist_refuses_bad_hyperparameters(tmp_path, item, message):
 
 
 def test_train_generalist_trains_and_resumes_from_the_command_line(tmp_path):
-    sets = [f"--set=generalist.{f.name}={getattr(TINY, f.name)}" for f in dataclasses.fields(TINY)
-            if getattr(TINY, f.name) != getattr(GeneralistConfig(), f.name)]  # fmt: skip
+    changed = {f.name: getattr(TINY, f.name) for f in dataclasses.fields(TINY)
+               if getattr(TINY, f.name) != getattr(GeneralistConfig(), f.name)}  # fmt: skip
+    sets = [f"--set=generalist.{name}={value}" for name, value in changed.items()]
+    # the first run takes them from a [generalist] table of a scenario file, as mauav train takes [sac]
+    toml = tmp_path / "tiny.toml"
+    toml.write_text("[generalist]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in changed.items()))
     out = tmp_path / "run"
-    first = CliRunner().invoke(main, ["train-generalist", "--out", str(out), "--quiet", *sets])
+    first = CliRunner().invoke(
+        main, ["train-generalist", "--out", str(out), "--quiet", "--config", str(toml)]
+    )
     assert first.exit_code == 0, first.output
     assert "2 of 2 steps" in first.output
     again = CliRunner().invoke(main, ["train-generalist", "--out", str(out), "--quiet", *sets])

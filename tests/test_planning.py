@@ -134,3 +134,63 @@ def test_the_planner_repeats_under_a_work_bound(monkeypatch):
     again = get_method("cetsp").planner.plan(config, layout, "ma", options)
     np.testing.assert_array_equal(again.hover_xy_m, first.hover_xy_m)
     assert again.summary.mission_time_s == first.summary.mission_time_s
+
+
+def test_many_layouts_in_one_call_write_a_row_each_and_resume(tmp_path):
+    out = tmp_path / "rows.jsonl"
+    args = [
+        "plan",
+        "--method",
+        "nearest",
+        "--layout-seeds",
+        "0:3",
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--json",
+    ]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [r["layout"] for r in rows] == ["seed:0", "seed:1", "seed:2"]
+    assert all(r["all_read"] and r["method"] == "nearest neighbour + MA" for r in rows)
+    summary = json.loads(result.output)
+    assert summary["layouts"] == 3 and summary["all_read"] == 3
+    assert json.loads((tmp_path / "rows.summary.json").read_text())["layouts"] == 3
+    # an interrupted batch: two rows kept in the partial file, the third planned again, the same rows
+    partial = tmp_path / "again.jsonl.partial"
+    partial.write_text("".join(json.dumps(r) + "\n" for r in rows[:2]) + '{"layout": "seed:2", "mis')
+    again = CliRunner().invoke(main, [*args[:-5], "--out", str(tmp_path / "again.jsonl"), "--workers", "1"])
+    assert again.exit_code == 0, again.output
+    redone = [json.loads(line) for line in (tmp_path / "again.jsonl").read_text().splitlines()]
+    assert redone[:2] == rows[:2] and not partial.exists()  # the kept rows, as they were
+    assert {**redone[2], "planning_time_s": 0} == {
+        **rows[2],
+        "planning_time_s": 0,
+    }  # the third, planned again
+
+
+def test_many_layouts_refuse_one_layout_options(tmp_path):
+    result = CliRunner().invoke(main, ["plan", "--layout-seeds", "0:3"])
+    assert result.exit_code != 0 and "give --out FILE.jsonl" in result.output
+    result = CliRunner().invoke(main, ["plan", "--layout-seeds", "3:1", "--out", str(tmp_path / "r.jsonl")])
+    assert result.exit_code != 0 and "--layout-seeds '3:1' is invalid" in result.output
+    result = CliRunner().invoke(main, ["plan", "--layout-seed", "1", "--out", str(tmp_path / "r.jsonl")])
+    assert result.exit_code != 0 and "--out and --workers are for many layouts" in result.output
+
+
+def test_the_main_job_leaves_out_a_policy_without_weights():
+    """An antenna the package ships no weights for gets no policy job (``mauav run`` says so)."""
+    from mauav.experiments.main_job import main_jobs, policy_unavailable
+    from mauav.physics.antennas import register_antenna, unregister_antenna
+    from test_antennas import InstantTurnAntenna
+
+    model = register_antenna(InstantTurnAntenna())
+    try:
+        jobs = main_jobs(Config())
+        assert "no shipped weights for the INSTANT" in policy_unavailable("instant")
+        assert {j.antenna for j in jobs if j.planner == "policy"} == {"ma", "fpa"}
+        assert any(j.antenna == "instant" and j.kind == "plan" and j.planner is None for j in jobs)
+    finally:
+        unregister_antenna(model.name)

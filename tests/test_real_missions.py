@@ -242,7 +242,7 @@ def test_a_layout_file_with_per_bd_parameters_round_trips(tmp_path):
     assert "xi_db" not in layout_to_json(layout, 200.0)["bds"][1]
     for bad, needle in [
         ({"xi_db": 3.0}, "allowed is a number in"),
-        ({"xi_db": "a"}, "non-numeric"),
+        ({"xi_db": "a"}, "xi_db = 'a': allowed is a finite number"),
         ({"gain": 1}, "unknown field 'gain'"),
     ]:
         doc["bds"][1] = {"x_m": 50, "y_m": 20, "data_mbit": 0.2, **bad}

@@ -9,7 +9,7 @@ with string entry points, and JAX starts when an environment, a planner or
 an agent is first used.
 """
 
-__version__ = "0.10.0"
+__version__ = "0.11.0"
 
 from mauav.config import Config, ConfigError, preset
 

@@ -26,16 +26,13 @@ from flax import struct
 from mauav.agents.common import (
     EpisodeStats,
     IterationMetrics,
-    check_hyperparameters,
     episode_stats_init,
-    integer,
     merge,
-    number,
     track_episodes,
-    widths,
 )
 from mauav.agents.networks import MLP, ValueNet
 from mauav.config import ConfigError
+from mauav.hyperparameters import check_hyperparameters, integer, number, widths
 
 
 @dataclasses.dataclass(frozen=True)

@@ -7,12 +7,12 @@ registered here with :func:`register_algorithm`.
 """
 
 import dataclasses
-import difflib
 import importlib
 from collections.abc import Callable
 from typing import Any
 
-from mauav.config import ConfigError, coerce_field
+from mauav.config import ConfigError
+from mauav.hyperparameters import parse_hyperparameters
 
 
 def _resolve(path: str) -> Any:
@@ -47,15 +47,7 @@ class Algorithm:
 
     def make_config(self, values: dict[str, Any] | None = None) -> Any:
         """The hyperparameters of ``values`` (strings are parsed); unknown names give the closest one."""
-        names = [f.name for f in dataclasses.fields(self.config_class)]
-        parsed = {}
-        for key, value in (values or {}).items():
-            if key not in names:
-                close = difflib.get_close_matches(key, names, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else f"; valid: {', '.join(names)}"
-                raise ConfigError(f"unknown key {self.name + '.' + key!r}{hint}")
-            parsed[key] = coerce_field(self.config_class, key, value, f"{self.name}.{key}")
-        return self.config_class(**parsed)
+        return parse_hyperparameters(self.config_class, self.name, values)
 
     def config_dict(self, config: Any) -> dict[str, Any]:
         """``config`` as a JSON/TOML-ready dict (tuples as lists, None left out)."""

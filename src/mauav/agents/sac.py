@@ -35,17 +35,13 @@ from flax import struct
 from mauav.agents.common import (
     EpisodeStats,
     IterationMetrics,
-    check_hyperparameters,
-    choice,
     episode_stats_init,
-    integer,
-    number,
     track_episodes,
-    widths,
 )
 from mauav.agents.networks import GaussianActor, TwinCritic, squashed_sample
 from mauav.agents.replay import PriorData, Replay, replay_add, replay_init, replay_sample
 from mauav.config import ConfigError
+from mauav.hyperparameters import check_hyperparameters, choice, integer, number, widths
 
 
 @dataclasses.dataclass(frozen=True)

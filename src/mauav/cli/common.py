@@ -100,20 +100,37 @@ class Seconds(click.ParamType):
 
 POSITIVE_INT = click.IntRange(min=1)
 """An integer >= 1 (seeds, steps, log intervals), checked when the command line is parsed."""
+MAX_SEED = 2**32 - 1
+"""The largest seed (a JAX key and a layout seed take 32 bits; ``mauav.env.layout.MAX_SEED``)."""
 
 
 # ---------------------------------------------------------------- configuration
+GENERALIST_SECTION = "generalist"
+"""The table and ``--set`` section of the generalist's hyperparameters (``mauav train-generalist``)."""
+
+
+DRAWN_PER_LAYOUT = ("scenario.num_bds", "scenario.side_m")
+"""Scenario fields the generalist draws per layout, refused in its ``--set``."""
+
+
+def _hyperparameter_owner(section: str) -> str:
+    return "`mauav train-generalist`" if section == GENERALIST_SECTION else "`mauav train`"
+
+
 def config_options(
-    agents: bool = False, setup_default: str | None = None
+    agents: bool = False, setup_default: str | None = None, generalist: bool = False
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """--preset, --config and --set, resolved into ``config`` (and ``agent_values`` if ``agents``).
+    """--preset, --config and --set, resolved into ``config`` (and ``agent_values`` if ``agents`` or
+    ``generalist``).
 
     With ``agents`` the same file tables (``[sac]``) and overrides
     (``--set sac.batch_size=512``) carry the algorithms' hyperparameters:
-    ``agent_values`` maps each algorithm to its raw values. Other commands
-    ignore such tables in a shared file and refuse such overrides. With
-    ``setup_default`` there is a ``--setup`` option (a learning setup of
-    ``runs/setups.py``), applied after the file and before ``--set``.
+    ``agent_values`` maps each algorithm to its raw values; with
+    ``generalist`` the ``[generalist]`` table and ``generalist.*`` overrides,
+    as ``agent_values["generalist"]``. Other commands ignore such tables in a
+    shared file and refuse such overrides, naming the command that takes
+    them. With ``setup_default`` there is a ``--setup`` option (a learning
+    setup of ``runs/setups.py``), applied after the file and before ``--set``.
     """
 
     def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -139,6 +156,7 @@ def config_options(
             default=None,
             help="Scenario file (TOML) with [scenario], [radio], [ma], [rotor], [mdp]"
             + (", [sac], [ac]" if agents else "")
+            + (", [generalist]" if generalist else "")
             + " tables.",
         )
         @click.option(
@@ -156,23 +174,62 @@ def config_options(
             overrides: tuple[str, ...],
             **kwargs: Any,
         ) -> Any:
-            if not agents:
-                for item in overrides:
-                    if item.partition(".")[0].strip() in ALGORITHMS:
-                        raise UserError(
-                            f"--set {item!r}: hyperparameters are set in `mauav train` only (this command takes none)"
-                        )
+            for item in overrides if generalist else ():
+                if item.partition("=")[0].strip() in DRAWN_PER_LAYOUT:
+                    raise UserError(
+                        f"--set {item!r}: the generalist draws K and L per layout; set generalist.k_min, "
+                        "k_max, side_min_m or side_max_m instead"
+                    )
+            sections = (*algorithm_names(), GENERALIST_SECTION)
+            taken = (*(algorithm_names() if agents else ()), *((GENERALIST_SECTION,) if generalist else ()))
+            for item in overrides:
+                section = item.partition(".")[0].strip()
+                if section in sections and section not in taken:
+                    raise UserError(
+                        f"--set {item!r}: {section}.* hyperparameters are set in "
+                        f"{_hyperparameter_owner(section)} only (this command takes "
+                        + (", ".join(f"{name}.*" for name in taken) if taken else "none")
+                        + ")"
+                    )
             if setup_default is not None:
                 overrides = SETUPS[kwargs["setup"]].with_user_overrides(overrides)
             try:
-                config, extras = load_scenario(config_file, overrides, preset_name, algorithm_names())
+                config, extras = load_scenario(config_file, overrides, preset_name, sections)
             except ConfigError as err:
                 raise UserError(str(err)) from None
-            if agents:
-                kwargs["agent_values"] = extras
+            if taken:
+                kwargs["agent_values"] = {name: extras[name] for name in taken}
             return func(*args, config=config, **kwargs)
 
         return wrapper
+
+    return decorate
+
+
+def seed_options(how: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """``--seeds N`` and ``--seed-base S`` (seeds S, ..., S + N - 1), the one seed range of every training
+    command; ``how`` says how they are trained (``"trained together (vmapped)"``)."""
+
+    def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(func)
+        def wrapper(*args: Any, seeds: int, seed_base: int, **kwargs: Any) -> Any:
+            if seed_base + seeds - 1 > MAX_SEED:
+                raise UserError(
+                    f"--seed-base {seed_base} with --seeds {seeds} is invalid: the last seed must be "
+                    f"<= {MAX_SEED} (a JAX key takes 32 bits)"
+                )
+            return func(*args, seeds=seeds, seed_base=seed_base, **kwargs)
+
+        wrapper = click.option(
+            "--seed-base",
+            type=click.IntRange(0, MAX_SEED),
+            default=0,
+            show_default=True,
+            help=f"First seed (0-{MAX_SEED}).",
+        )(wrapper)
+        return click.option(
+            "--seeds", type=POSITIVE_INT, default=1, show_default=True, help=f"Seeds, {how}."
+        )(wrapper)
 
     return decorate
 

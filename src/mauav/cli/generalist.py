@@ -5,64 +5,32 @@ from pathlib import Path
 import click
 
 from mauav.cli.common import (
-    POSITIVE_INT,
+    GENERALIST_SECTION,
+    Config,
     NonEmptyPath,
-    UserError,
     antenna_option,
+    config_options,
     friendly_errors,
     quiet_option,
+    seed_options,
     source_fields,
 )
 from mauav.interrupts import deferred_interrupts
 
-SECTION = "generalist"
 CONFIG_PATH = "mauav.generalist.config:GeneralistConfig"
 
 
 def _help() -> str:
-    lines = ["\b", "Hyperparameters (--set generalist.FIELD=VALUE):"]
+    lines = ["\b", "Hyperparameters (--set generalist.FIELD=VALUE, or a [generalist] table in --config):"]
     for name, default, doc in source_fields(CONFIG_PATH):
         lines.append(f"    generalist.{name} = {default}: {doc}")
     return "\n".join(lines)
 
 
-def generalist_config(values: dict):
-    """The :class:`GeneralistConfig` of ``--set generalist.*`` values (each validated)."""
-    import dataclasses
-
-    from mauav.config import ConfigError, coerce_field
-    from mauav.generalist.config import GeneralistConfig
-
-    names = {f.name for f in dataclasses.fields(GeneralistConfig)}
-    parsed = {}
-    for name, value in values.items():
-        if name not in names:
-            raise ConfigError(f"unknown key 'generalist.{name}' (see mauav train-generalist --help)")
-        parsed[name] = coerce_field(GeneralistConfig, name, value, f"generalist.{name}")
-    return GeneralistConfig(**parsed).validate()
-
-
 @click.command("train-generalist", epilog=_help())
 @antenna_option
-@click.option(
-    "--preset",
-    "preset_name",
-    type=str,
-    default=None,
-    help="Named parameter set of the radio and UAV (default: paper).",
-)
-@click.option(
-    "--set",
-    "overrides",
-    multiple=True,
-    metavar="SECTION.FIELD=VALUE",
-    help="A hyperparameter (generalist.iterations=2000) or a radio / UAV field (radio.noise_dbm=-100); "
-    "K and L are drawn per layout (repeatable).",
-)
-@click.option(
-    "--seeds", type=POSITIVE_INT, default=1, show_default=True, help="Seeds, trained one after another."
-)
-@click.option("--seed-base", type=int, default=0, show_default=True, help="First seed.")
+@config_options(generalist=True)
+@seed_options("trained one after another")
 @click.option(
     "--out",
     type=NonEmptyPath(file_okay=False),
@@ -80,8 +48,8 @@ def generalist_config(values: dict):
 @friendly_errors
 def train_generalist_command(
     antenna: str,
-    preset_name: str | None,
-    overrides: tuple[str, ...],
+    config: Config,
+    agent_values: dict[str, dict],
     seeds: int,
     seed_base: int,
     out: str | None,
@@ -89,41 +57,31 @@ def train_generalist_command(
     init_weights: str | None,
     quiet: bool,
 ) -> None:
-    """Train the generalist policy on random layouts (K 10-50, L 100-300 m), with no planner data."""
-    from mauav.config import ConfigError
-    from mauav.runs.generalist import GeneralistRun
-    from mauav.scenario_file import load_scenario
+    """Train the generalist policy on random layouts (K 10-50, L 100-300 m), with no planner data.
 
-    values, scenario = {}, []
-    for item in overrides:
-        key, sep, value = item.partition("=")
-        section, _, name = key.strip().partition(".")
-        if not sep:
-            raise UserError(f"--set {item!r} is invalid: allowed is SECTION.FIELD=VALUE")
-        if section == SECTION:
-            values[name.strip()] = value
-        elif key.strip() in ("scenario.num_bds", "scenario.side_m"):
-            raise UserError(
-                f"--set {item!r}: the generalist draws K and L per layout; set generalist.k_min, k_max, "
-                "side_min_m or side_max_m instead"
-            )
-        else:
-            scenario.append(item)
-    try:
-        gcfg = generalist_config(values)
-        config, _ = load_scenario(None, tuple(scenario), preset_name)
-    except ConfigError as err:
-        raise UserError(str(err)) from None
+    K and L are drawn per layout (generalist.k_min ... side_max_m); the rest of the scenario (radio,
+    UAV, MA) comes from --preset, --config and --set as in every command. With --resume, the
+    hyperparameters and scenario must match the saved run (a larger generalist.iterations extends it).
+    """
+    from mauav.generalist.config import GeneralistConfig
+    from mauav.hyperparameters import parse_hyperparameters
+    from mauav.runs.generalist import GeneralistRun
+    from mauav.runs.training import Interrupted
+
+    gcfg = parse_hyperparameters(GeneralistConfig, GENERALIST_SECTION, agent_values[GENERALIST_SECTION])
     root = Path(out or f"runs/generalist-{antenna}")
-    with deferred_interrupts(
-        "Ctrl-C: stopping after the current step and saving a checkpoint "
-        "(press Ctrl-C again to quit at once, keeping the last checkpoint)",
-        "stopped at once; the last checkpoint is kept: rerun with --resume",
-    ):
-        for seed in range(seed_base, seed_base + seeds):
-            folder = root / f"seed-{seed}"
-            run = GeneralistRun(folder, antenna, gcfg, seed, config, init_weights)  # bad files: one line
-            state = run.train(resume=resume, progress=not quiet)
-            click.echo(
-                f"seed {seed}: {int(state.iteration)} of {gcfg.iterations} steps -> {folder / 'weights.msgpack'}"
-            )
+    try:
+        with deferred_interrupts(
+            "Ctrl-C: stopping after the current step and saving a checkpoint "
+            "(press Ctrl-C again to quit at once, keeping the last checkpoint)",
+            "stopped at once; the last checkpoint is kept: rerun with --resume",
+        ):
+            for seed in range(seed_base, seed_base + seeds):
+                folder = root / f"seed-{seed}"
+                run = GeneralistRun(folder, antenna, gcfg, seed, config, init_weights)  # bad files: one line
+                state = run.train(resume=resume, progress=not quiet)
+                click.echo(
+                    f"seed {seed}: {int(state.iteration)} of {gcfg.iterations} steps -> {folder / 'weights.msgpack'}"
+                )
+    except Interrupted as stop:
+        raise click.ClickException(f"interrupted; {stop.message}") from None

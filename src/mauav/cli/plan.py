@@ -260,7 +260,7 @@ def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_t
         bound_time = 0.0 if chosen.batched else 2.0
     bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=summary.distance_m)
     if save_plan:
-        write_json_atomic(save_plan, plan.to_file(antenna))
+        write_json_atomic(save_plan, plan.to_file(antenna, layout))
     report = {
         "summary": summary.to_dict(),
         "lower_bound_s": bound.mission_time_s,
@@ -326,7 +326,12 @@ def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out:
 
     def on_row(row):
         count[0] += 1
-        if not as_json and sys.stderr.isatty() and not chosen.batched and (count[0] % 10 == 0 or count[0] == len(sources)):
+        if (
+            not as_json
+            and sys.stderr.isatty()
+            and not chosen.batched
+            and (count[0] % 10 == 0 or count[0] == len(sources))
+        ):
             click.echo(f"  {count[0]} planned", err=True)
 
     rows = plan_batch_rows(config, sources, antenna, chosen.name, options, out, workers, on_row)

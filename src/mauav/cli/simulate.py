@@ -43,6 +43,7 @@ def simulate_command(
     import jax
 
     from mauav.env import make_env
+    from mauav.env.layout import layout_fingerprint
     from mauav.env.plan import load_plan, plan_to_actions
     from mauav.env.rollout import rollout_actions
 
@@ -59,6 +60,11 @@ def simulate_command(
             )
     steps = plan.steps
     layout = resolve_layout(config, layout_file, layout_seed)
+    if plan.layout is not None and plan.layout != layout_fingerprint(layout):
+        raise UserError(
+            f"plan file {plan_file!r} was planned for another layout (its BDs differ from this one's): "
+            "give the layout it was planned for with --layout or --layout-seed"
+        )
     env, params = make_env(config, antenna, layout)
     actions = plan_to_actions(env, params, steps)
     traj, summary = rollout_actions(env, params, actions, jax.random.PRNGKey(0))

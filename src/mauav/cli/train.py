@@ -24,6 +24,7 @@ from mauav.cli.common import (
     out_option,
     quiet_option,
     resolve_layout,
+    seed_options,
     trajectory_report,
 )
 from mauav.fileio import write_json_atomic
@@ -43,10 +44,7 @@ if TYPE_CHECKING:
     default=None,
     help="Environment steps per seed (default: the algorithm's total_steps).",
 )
-@click.option(
-    "--seeds", type=POSITIVE_INT, default=1, show_default=True, help="Seeds trained together (vmapped)."
-)
-@click.option("--seed-base", type=int, default=0, show_default=True, help="First seed.")
+@seed_options("trained together (vmapped)")
 @layout_options
 @click.option("--random-layouts", is_flag=True, help="A fresh layout every episode.")
 @out_option("runs/train", "Run directory (metrics, checkpoint, layout).")

@@ -132,6 +132,24 @@ def layout_to_json(layout: Layout, side_m: float) -> dict:
     return {"side_m": float(side_m), "bds": bds}
 
 
+def layout_fingerprint(layout: Layout) -> str:
+    """A short hash of the BDs (positions, data volumes, per-BD xi), recorded in a plan file so that a
+    plan is flown only on the layout it was planned for. Taken over float32 values, so a layout from a
+    seed and the same layout read back from its file agree."""
+    import hashlib
+
+    k = layout.num_bds
+    xi = np.full(k, np.nan) if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
+    parts = (
+        np.asarray(layout.bd_xy_m, np.float32).reshape(k, 2),
+        np.asarray(layout.data_bits, np.float32).reshape(k),
+        np.where(np.isnan(xi), np.float32(0.0), xi).astype(np.float32),
+        np.isnan(xi),
+    )
+    digest = hashlib.sha256(b"".join(np.ascontiguousarray(p).tobytes() for p in parts))
+    return digest.hexdigest()[:16]
+
+
 def save_layout(layout: Layout, path: str | os.PathLike[str], side_m: float) -> None:
     """Write ``layout`` as JSON, atomically."""
     write_json_atomic(path, layout_to_json(layout, side_m))
@@ -143,9 +161,12 @@ def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layou
     doc = read_document(path, "layout file", LayoutError)
     if not isinstance(doc, dict) or not isinstance(doc.get("bds"), list):
         raise LayoutError(f"{source}: missing field 'bds' (a list of {{x_m, y_m, data_mbit}})")
+    unknown = sorted(set(doc) - set(LAYOUT_FIELDS))
+    if unknown:
+        raise LayoutError(f"{source}: unknown field {unknown[0]!r} (allowed: {', '.join(LAYOUT_FIELDS)})")
     side = doc.get("side_m")
-    if side is not None and (isinstance(side, bool) or not isinstance(side, int | float)):
-        raise LayoutError(f"{source}: side_m = {side!r} is invalid: allowed is a number")
+    if side is not None and (not _is_number(side) or not 0 < float(side) < math.inf):
+        raise LayoutError(f"{source}: side_m = {side!r} is invalid: allowed is a finite number > 0")
     if side is not None and not math.isclose(float(side), float(scenario.side_m)):
         raise LayoutError(f"{source}: side_m = {side} but the scenario has side_m = {scenario.side_m}")
     rows = []
@@ -158,10 +179,12 @@ def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layou
             raise LayoutError(
                 f"{source}: BD {i} has unknown field {unknown[0]!r} (allowed: {', '.join(BD_FIELDS)})"
             )
-        values = [bd.get(f, math.nan) for f in BD_FIELDS]
-        if any(isinstance(v, bool) or not isinstance(v, int | float) for v in values):
-            raise LayoutError(f"{source}: BD {i} has a non-numeric field")
-        rows.append([float(v) for v in values])
+        for name in BD_FIELDS:
+            if name in bd and not _is_number(bd[name]):
+                raise LayoutError(
+                    f"{source}: BD {i} has {name} = {_short(bd[name])}: allowed is a finite number"
+                )
+        rows.append([float(bd[f]) if f in bd else math.nan for f in BD_FIELDS])
     arr = np.asarray(rows, dtype=np.float64).reshape(-1, len(BD_FIELDS))
     xi = arr[:, 3] if np.isfinite(arr[:, 3]).any() else None
     layout = Layout(bd_xy_m=arr[:, :2], data_bits=arr[:, 2] * BITS_PER_MBIT, xi_db=xi)
@@ -170,3 +193,21 @@ def load_layout(path: str | os.PathLike[str], scenario: ScenarioParams) -> Layou
 
 BD_FIELDS = ("x_m", "y_m", "data_mbit", "xi_db")
 """The fields of one BD in a layout file (``xi_db`` optional)."""
+LAYOUT_FIELDS = ("side_m", "bds")
+"""The top-level fields of a layout file (``side_m`` optional); any other is refused (a typo such as
+``side`` would otherwise be silently ignored)."""
+
+
+def _is_number(value: object) -> bool:
+    """A finite JSON number (not a bool; an integer beyond float's range is not finite)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."

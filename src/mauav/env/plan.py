@@ -35,15 +35,17 @@ class PlanError(ConfigError):
 _ACTION_KEYS = ("a_f", "a_r", "theta_init", "phi_init")
 
 
-PLAN_KEYS = ("steps", "antenna")
-"""The keys of a plan file's top-level object (as ``mauav plan --save-plan`` writes it)."""
+PLAN_KEYS = ("steps", "antenna", "layout")
+"""The keys of a plan file's top-level object (as ``mauav plan --save-plan`` writes it): ``layout`` is
+the fingerprint of the layout it was planned for (``layout_fingerprint``)."""
 
 
 class PlanFile(NamedTuple):
-    """A plan file as read: its steps and the antenna it names (None: it names none)."""
+    """A plan file as read: its steps, the antenna and layout fingerprint it names (None: none)."""
 
     steps: list[dict[str, float]]
     antenna: str | None
+    layout: str | None = None
 
 
 def load_plan(path: str | os.PathLike[str], max_steps: int | None = None) -> PlanFile:
@@ -63,8 +65,11 @@ def load_plan(path: str | os.PathLike[str], max_steps: int | None = None) -> Pla
         unknown = sorted(set(doc) - set(PLAN_KEYS))
         if unknown:
             raise PlanError(
-                f"{source}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: steps, antenna"
+                f"{source}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(PLAN_KEYS)}"
             )
+        fingerprint = doc.get("layout")
+        if "layout" in doc and not isinstance(fingerprint, str):
+            raise PlanError(f"{source}: layout = {fingerprint!r} is invalid: allowed is a layout fingerprint")
         antenna = doc.get("antenna")
         if "antenna" in doc and (not isinstance(antenna, str) or antenna not in antenna_names()):
             raise PlanError(
@@ -78,7 +83,8 @@ def load_plan(path: str | os.PathLike[str], max_steps: int | None = None) -> Pla
             f"{source} has {len(steps)} steps, more than mdp.max_steps = {max_steps} (an episode's limit; "
             "raise it with --set mdp.max_steps=N, at most 100000)"
         )
-    return PlanFile([_check_step(step, i, source) for i, step in enumerate(steps)], antenna)
+    layout = doc.get("layout") if isinstance(doc, dict) else None
+    return PlanFile([_check_step(step, i, source) for i, step in enumerate(steps)], antenna, layout)
 
 
 def _check_step(step: Any, i: int, source: str) -> dict[str, float]:
@@ -101,9 +107,13 @@ def _check_step(step: Any, i: int, source: str) -> dict[str, float]:
     for key, value in step.items():
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise PlanError(f"{source}: step {i} field {key!r} = {value!r} is not a number")
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond float's range
+            number = math.inf
         if not math.isfinite(number):
-            raise PlanError(f"{source}: step {i} field {key!r} = {value!r} is not finite")
+            shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
+            raise PlanError(f"{source}: step {i} field {key!r} = {shown} is not finite")
         out[key] = number
     if not is_target and not 0.0 <= out["a_f"] <= 1.0:
         raise PlanError(f"{source}: step {i} a_f = {out['a_f']} is outside [0, 1]")

@@ -2,12 +2,11 @@
 
 import dataclasses
 
-import numpy as np
-
 from mauav.config import ConfigError
 from mauav.generalist.gradients import OFFSET_GRADIENTS, OffsetGradient, offset_gradient
 from mauav.generalist.instances import PAD
 from mauav.generalist.network import NetConfig
+from mauav.hyperparameters import check_hyperparameters, choice, flag, integer, number, positive
 
 MA_POINTINGS = ("chosen", "least-turning")
 """The MA's start at each hover point of a rollout (``GeneralistConfig.ma_pointing``)."""
@@ -25,7 +24,10 @@ class GeneralistConfig:
     """N: rollouts sampled per layout; their mean is the shared baseline."""
     multistart: bool = False
     """POMO's multi-start (Kwon et al. 2020): each layout's rollouts instead start from distinct first BDs,
-    one per padded slot (padded K rollouts; a padding slot's rollout chooses its first BD freely)."""
+    one per padded slot (padded K rollouts; a padding slot's rollout chooses its first BD freely).
+    Measured and not kept (fine-tuning the MA with it made its validation mission worse, docs/generalist.md);
+    it stays so that the measurement can be repeated, and multi-start at inference
+    (``decode_batch(starts=True)``, the benchmark's ``--starts``) uses the same forced first BD."""
     learning_rate: float = 2e-4
     """Adam step size."""
     max_grad_norm: float = 1.0
@@ -58,7 +60,8 @@ class GeneralistConfig:
     ma_pointing: str = "chosen"
     """Where the MA starts at each hover point in training: ``chosen`` (at the chosen BD, served first with
     no turn) or ``least-turning`` (at the BD read there whose start gives the least turning time: the rule
-    every plan flies; each step then tries each BD as the start)."""
+    every plan flies; each step then tries each BD as the start). Measured and not kept (``least-turning``
+    changed the validation mission by 0.01%); it stays so that the measurement can be repeated."""
     eval_every: int = 100
     """Gradient steps between greedy evaluations on the fixed validation layouts."""
     eval_layouts: int = 64
@@ -74,6 +77,9 @@ class GeneralistConfig:
     ff_dim: int = NetConfig.ff_dim
     """Hidden width of each encoder layer's feed-forward part."""
 
+    def __post_init__(self) -> None:
+        self.validate()  # a config that exists is a valid one, as the agents' configs are
+
     def gradient(self) -> OffsetGradient:
         """The offset's gradient estimator these hyperparameters name (``gradients.py``)."""
         return offset_gradient(self.offset_gradient, self.score_share)
@@ -82,10 +88,31 @@ class GeneralistConfig:
         return NetConfig(embed_dim=self.embed_dim, heads=self.heads, layers=self.layers, ff_dim=self.ff_dim)
 
     def validate(self) -> "GeneralistConfig":
-        ints = (
+        """Self, checked field by field (:mod:`mauav.hyperparameters`' rules) and across fields."""
+        check_hyperparameters(self, "generalist", _RULES)
+        if self.score_share != GeneralistConfig.score_share and self.offset_gradient != "mixed":
+            raise ConfigError(
+                f"generalist.score_share = {self.score_share!r} has no effect with offset_gradient = "
+                f"{self.offset_gradient!r}: set generalist.offset_gradient=mixed"
+            )
+        for low, high in (("k_min", "k_max"), ("side_min_m", "side_max_m")):
+            if getattr(self, low) > getattr(self, high):
+                raise ConfigError(
+                    f"generalist.{low} = {getattr(self, low)} is invalid: allowed is <= {high} = {getattr(self, high)}"
+                )
+        if self.embed_dim % self.heads:
+            raise ConfigError(
+                f"generalist.embed_dim = {self.embed_dim} is invalid: allowed is a multiple of heads = {self.heads}"
+            )
+        return self
+
+
+_RULES = {
+    **{
+        name: integer(1)
+        for name in (
             "iterations",
             "layouts_per_batch",
-            "samples",
             "k_min",
             "k_max",
             "k_bucket",
@@ -96,61 +123,17 @@ class GeneralistConfig:
             "layers",
             "ff_dim",
         )
-        for name in ints:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"generalist.{name} = {value!r} is invalid: allowed is an integer >= 1")
-        if self.samples < 2:
-            raise ConfigError(
-                f"generalist.samples = {self.samples} is invalid: the shared baseline needs >= 2"
-            )
-        for name in ("multistart", "turning_slope"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(
-                    f"generalist.{name} = {getattr(self, name)!r} is invalid: allowed is true or false"
-                )
-        if not (isinstance(self.score_share, float) and 0.0 < self.score_share < 1.0):
-            raise ConfigError(
-                f"generalist.score_share = {self.score_share!r} is invalid: allowed is a number in (0, 1)"
-            )
-        if self.offset_gradient not in OFFSET_GRADIENTS:
-            raise ConfigError(
-                f"generalist.offset_gradient = {self.offset_gradient!r} is invalid: allowed is one of "
-                + ", ".join(OFFSET_GRADIENTS)
-            )
-        if self.score_share != GeneralistConfig.score_share and self.offset_gradient != "mixed":
-            raise ConfigError(
-                f"generalist.score_share = {self.score_share!r} has no effect with offset_gradient = "
-                f"{self.offset_gradient!r}: set generalist.offset_gradient=mixed"
-            )
-        if self.ma_pointing not in MA_POINTINGS:
-            raise ConfigError(
-                f"generalist.ma_pointing = {self.ma_pointing!r} is invalid: allowed is one of "
-                + ", ".join(MA_POINTINGS)
-            )
-        if self.k_min > self.k_max:
-            raise ConfigError(
-                f"generalist.k_min = {self.k_min} is invalid: allowed is <= k_max = {self.k_max}"
-            )
-        if self.embed_dim % self.heads:
-            raise ConfigError(
-                f"generalist.embed_dim = {self.embed_dim} is invalid: allowed is a multiple of heads = {self.heads}"
-            )
-        for name in ("learning_rate", "max_grad_norm", "side_min_m", "side_max_m", "checkpoint_every_s"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not np.isfinite(value)
-                or value <= 0
-            ):
-                raise ConfigError(f"generalist.{name} = {value!r} is invalid: allowed is a number > 0")
-        if self.side_min_m > self.side_max_m:
-            raise ConfigError(
-                f"generalist.side_min_m = {self.side_min_m} is invalid: allowed is <= side_max_m = {self.side_max_m}"
-            )
-        if not 0.0 < self.radius_share < 1.0:
-            raise ConfigError(
-                f"generalist.radius_share = {self.radius_share} is invalid: allowed is in (0, 1)"
-            )
-        return self
+    },
+    "samples": (integer(2)[0], "an integer >= 2 (the shared baseline needs >= 2)"),
+    "multistart": flag(),
+    "turning_slope": flag(),
+    "score_share": number(0.0, 1.0, low_open=True, high_open=True),
+    "offset_gradient": choice(*OFFSET_GRADIENTS),
+    "ma_pointing": choice(*MA_POINTINGS),
+    "radius_share": number(0.0, 1.0, low_open=True, high_open=True),
+    **{
+        name: positive()
+        for name in ("learning_rate", "max_grad_norm", "side_min_m", "side_max_m", "checkpoint_every_s")
+    },
+}
+"""Each field's rule (every field has one)."""

@@ -51,4 +51,6 @@ def offset_gradient(name: str, score_share: float = 0.5) -> OffsetGradient:
         return PathwiseGradient()
     if name == "mixed":
         return MixedGradient(score_share)
-    raise ValueError(f"offset_gradient = {name!r} is invalid: allowed is one of {', '.join(OFFSET_GRADIENTS)}")
+    raise ValueError(
+        f"offset_gradient = {name!r} is invalid: allowed is one of {', '.join(OFFSET_GRADIENTS)}"
+    )

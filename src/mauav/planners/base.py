@@ -138,9 +138,15 @@ class PlanResult:
         """The plan in ``mauav simulate``'s format (target hover points with MA angles)."""
         return plan_steps(self.hover_xy_m, self.theta_init, self.phi_init)
 
-    def to_file(self, antenna: str) -> dict[str, Any]:
-        """The plan file's content (``mauav simulate --plan``)."""
-        return {"antenna": antenna, "steps": self.steps()}
+    def to_file(self, antenna: str, layout: Layout | None = None) -> dict[str, Any]:
+        """The plan file's content (``mauav simulate --plan``); with ``layout``, its fingerprint, so that
+        ``simulate`` refuses the plan on another layout."""
+        from mauav.env.layout import layout_fingerprint
+
+        out: dict[str, Any] = {"antenna": antenna}
+        if layout is not None:
+            out["layout"] = layout_fingerprint(layout)
+        return {**out, "steps": self.steps()}
 
 
 def plan_steps(hover_xy: np.ndarray, theta: np.ndarray, phi: np.ndarray) -> list[dict[str, float]]:

@@ -275,7 +275,9 @@ def lower_bound(
     )
     bnb, nodes, optimal = 0.0, 0, False
     if time_limit_s > 0:
-        result = close_enough_bound(bd, start, radii, time_limit_s, upper_m, closed=closed, max_nodes=max_nodes)
+        result = close_enough_bound(
+            bd, start, radii, time_limit_s, upper_m, closed=closed, max_nodes=max_nodes
+        )
         bnb, nodes, optimal = result.lower_m, result.nodes, result.proved_optimal
         length = max(length, bnb)
     read = float(np.sum(np.asarray(layout.data_bits, dtype=np.float64) / rates))

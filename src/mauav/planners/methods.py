@@ -36,28 +36,27 @@ class _SearchPlanner:
         return f"{self.title} + {get_antenna(antenna).label}"
 
 
-class CloseEnoughPlanner(_SearchPlanner):
-    """The close-enough planner (``planner.plan_mission``): the mission-time yardstick."""
+class _MissionPlanner(_SearchPlanner):
+    """A method of ``planner.plan_mission`` (``PlannerOptions.method`` is the registered name)."""
+
+    def plan(self, config: Config, layout: Layout, antenna: str, options: PlannerOptions) -> PlanResult:
+        options = dataclasses.replace(options, method=self.name)
+        plan = plan_mission(config, layout, antenna, options)
+        return dataclasses.replace(plan, label=self.label(antenna, options))
+
+
+class CloseEnoughPlanner(_MissionPlanner):
+    """The close-enough planner: the mission-time yardstick."""
 
     name = "cetsp"
     title = "planner"
 
-    def plan(self, config: Config, layout: Layout, antenna: str, options: PlannerOptions) -> PlanResult:
-        options = dataclasses.replace(options, method="cetsp")
-        plan = plan_mission(config, layout, antenna, options)
-        return dataclasses.replace(plan, label=self.label(antenna, options))
 
-
-class CoverPlanner(_SearchPlanner):
+class CoverPlanner(_MissionPlanner):
     """The first planner: the fewest hover points (``cover.py``), then a tour through them."""
 
     name = "cover"
     title = "cover planner"
-
-    def plan(self, config: Config, layout: Layout, antenna: str, options: PlannerOptions) -> PlanResult:
-        options = dataclasses.replace(options, method="cover")
-        plan = plan_mission(config, layout, antenna, options)
-        return dataclasses.replace(plan, label=self.label(antenna, options))
 
 
 class NearestNeighbourPlanner(_SearchPlanner):

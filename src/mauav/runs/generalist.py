@@ -2,19 +2,22 @@
 
 A run directory holds ``run.json`` (antenna, hyperparameters, scenario, seed,
 version), ``checkpoint.msgpack`` (the whole train state, written atomically
-every ``checkpoint_every_s`` and at the end), ``metrics.csv`` (one row per
-evaluation: the training batch's mean and best-of-N mission time and the
-greedy mission time on the fixed validation layouts) and ``weights.msgpack``
-(the network alone, what ``mauav plan --method policy`` loads).
+every ``checkpoint_every_s``, at the end and on Ctrl-C), ``metrics.jsonl`` and
+``metrics.csv`` (one row per evaluation: the training batch's mean and
+best-of-N mission time and the greedy mission time on the fixed validation
+layouts; the files of ``mauav train``, :mod:`mauav.runs.metrics`),
+``latest-weights.msgpack`` (the network at the last checkpoint) and, once the
+run is complete, ``weights.msgpack`` (the final network, what ``mauav plan
+--method policy --weights`` loads).
 
-Every gradient step draws its layouts from ``fold_in(seed, step)``, so a
+A resume is refused, naming each field, when the run's spec differs from the
+checkpoint's (:func:`mauav.runs.spec.dict_differences`, as ``mauav train``
+does). Every gradient step draws its layouts from ``fold_in(seed, step)``, so a
 resumed run continues exactly as an uninterrupted one would.
 """
 
-import csv
 import dataclasses
 import hashlib
-import io
 import json
 import time
 from pathlib import Path
@@ -28,31 +31,27 @@ from mauav import __version__
 from mauav.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from mauav.config import Config, ConfigError
 from mauav.env import layout_from_seed, make_env
-from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
+from mauav.fileio import directory_lock, write_json_atomic
 from mauav.generalist.config import GeneralistConfig
 from mauav.generalist.decoding import decode_batch
 from mauav.generalist.instances import instance_from_layout, random_instances
 from mauav.generalist.model import Generalist
+from mauav.generalist.seeds import layout_seeds
 from mauav.generalist.training import TrainState, make_optimizer, train_step
 from mauav.generalist.weights import export_weights, load_weights
 from mauav.interrupts import stop_requested
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import bd_radii_m
+from mauav.runs.metrics import TrainingDiverged, read_metrics, read_metrics_csv, write_metrics
 from mauav.runs.progress import Progress
+from mauav.runs.spec import dict_differences
+from mauav.runs.training import Interrupted
 
 CHECKPOINT = "checkpoint.msgpack"
 WEIGHTS = "weights.msgpack"
-METRICS = "metrics.csv"
-VALIDATION_SEED = 900_000
-"""Validation layouts are ``layout_from_seed(VALIDATION_SEED + i)`` at K = 20, L = 200 m (no test or benchmark uses them)."""
-METRIC_FIELDS = (
-    "iteration",
-    "wall_s",
-    "train_mission_s",
-    "train_best_of_samples_s",
-    "val_greedy_mission_s",
-    "val_all_read",
-)
+"""The final network, written once the run is complete."""
+LATEST_WEIGHTS = "latest-weights.msgpack"
+"""The network at the last checkpoint (of a run still under way or interrupted)."""
 
 
 RESUMABLE = ("iterations", "checkpoint_every_s")
@@ -167,9 +166,9 @@ class GeneralistRun:
             model = self._generalist(env)
             insts = [
                 instance_from_layout(
-                    layout_from_seed(VALIDATION_SEED + i, config.scenario), np.full(20, self.radius_m), config
+                    layout_from_seed(seed, config.scenario), np.full(20, self.radius_m), config
                 )
-                for i in range(self.gcfg.eval_layouts)
+                for seed in layout_seeds("validation", self.gcfg.eval_layouts)
             ]
             batch = jax.tree.map(lambda *x: jnp.stack(x), *insts)
             self._validation = (model, batch, params)
@@ -218,6 +217,7 @@ class GeneralistRun:
                     k_inst, self.gcfg.layouts_per_batch, pad, lo, hi, self.radius_m, self.gcfg, params.config
                 )
                 g = self.gcfg
+                state_before = state
                 state, metrics = train_step(
                     model,
                     g.learning_rate,
@@ -232,9 +232,11 @@ class GeneralistRun:
                 )
                 window.append({k: float(v) for k, v in metrics.items()})
                 if not np.isfinite(window[-1]["loss"]):
-                    raise FloatingPointError(
-                        f"generalist training diverged at step {it} (loss {window[-1]['loss']}); "
-                        "lower --set generalist.learning_rate=..."
+                    self._save(state_before, rows)
+                    raise TrainingDiverged(
+                        f"training diverged: the loss of generalist seed {self.seed} is not finite at step "
+                        f"{it}; lower --set generalist.learning_rate=... (the checkpoint and metrics up to "
+                        "there are kept)"
                     )
                 done = it + 1
                 if done % self.gcfg.eval_every == 0 or done == total:
@@ -256,8 +258,12 @@ class GeneralistRun:
                         bar.bar.set_postfix_str(f"validation greedy {val:.2f} s")
                 if bar.bar is not None:
                     bar.bar.update(1)
-                if stop_requested():
-                    break  # saved below
+                if stop_requested() and done < total:
+                    self._save(state, rows)
+                    raise Interrupted(
+                        f"generalist seed {self.seed} stopped at step {done} of {total}; its checkpoint "
+                        f"is saved in {str(out)!r} (the network so far: {LATEST_WEIGHTS}): rerun with --resume"
+                    )
                 if time.perf_counter() - last_save > self.gcfg.checkpoint_every_s:
                     self._save(state, rows)
                     last_save = time.perf_counter()
@@ -271,11 +277,13 @@ class GeneralistRun:
         return {"version": __version__, "spec": self.spec(), "iteration": int(state.iteration)}
 
     def _save(self, state: TrainState, rows: list[dict]) -> None:
-        write_metrics_csv(self.out / METRICS, rows)
+        """Metrics, checkpoint and the network so far; the final weights too once the run is complete."""
+        write_metrics(self.out, rows)
         save_checkpoint(self.out / CHECKPOINT, state, self._meta(state))
-        export_weights(
-            self.out / WEIGHTS, state.variables, self.antenna, self.gcfg, int(state.iteration), rows
-        )
+        done = int(state.iteration)
+        export_weights(self.out / LATEST_WEIGHTS, state.variables, self.antenna, self.gcfg, done, rows)
+        if done >= self.gcfg.iterations:
+            export_weights(self.out / WEIGHTS, state.variables, self.antenna, self.gcfg, done, rows)
 
     def _load_for_resume(self) -> tuple[TrainState, list[dict]]:
         path = self.out / CHECKPOINT
@@ -287,31 +295,18 @@ class GeneralistRun:
 
         def check(meta: dict[str, Any]) -> None:
             got = meta.get("spec")
-            if got != want:
-                differ = sorted(k for k in want if not isinstance(got, dict) or got.get(k) != want[k])
+            if not isinstance(got, dict):
+                raise CheckpointError(f"checkpoint {str(path)!r} does not say which run it belongs to")
+            differences = dict_differences(got, want)
+            if differences:
                 raise CheckpointError(
-                    f"checkpoint {str(path)!r} belongs to another run (it differs in: {', '.join(differ) or 'kind'})"
+                    f"checkpoint {str(path)!r} belongs to another run ({'; '.join(differences)})"
                 )
 
         state, _ = load_checkpoint(path, self.initial_state(fine_tune=False), check_meta=check)
-        rows = read_metrics_csv(self.out / METRICS)
+        # metrics.jsonl since 0.11.0; a run written before it has metrics.csv alone
+        rows = read_metrics(self.out)
+        if not rows and (self.out / "metrics.csv").is_file():
+            rows = read_metrics_csv(self.out / "metrics.csv")
         it = int(state.iteration)
         return state, [r for r in rows if r["iteration"] <= it]
-
-
-def write_metrics_csv(path: Path, rows: list[dict]) -> None:
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=METRIC_FIELDS, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    write_text_atomic(path, buffer.getvalue())
-
-
-def read_metrics_csv(path: Path) -> list[dict]:
-    if not Path(path).exists():
-        return []
-    with open(path, newline="") as handle:
-        return [
-            {k: (int(v) if k == "iteration" else float(v)) for k, v in row.items()}
-            for row in csv.DictReader(handle)
-        ]

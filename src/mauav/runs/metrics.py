@@ -99,3 +99,25 @@ def read_metrics(out: Path) -> list[dict]:
         return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ConfigError(f"{str(path)!r} is corrupt: {err}") from None
+
+
+def read_metrics_csv(path: Path) -> list[dict]:
+    """The rows of a metrics CSV file (a shipped network's training log), each value an int where it is
+    written as one, else a float (an empty cell: None)."""
+
+    def value(text: str) -> int | float | None:
+        if text == "":
+            return None
+        try:
+            return int(text)
+        except ValueError:
+            return float(text)
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{str(path)!r} does not exist")
+    try:
+        with open(path, newline="") as handle:
+            return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(handle)]
+    except (ValueError, UnicodeDecodeError, csv.Error) as err:
+        raise ConfigError(f"{str(path)!r} is corrupt: {err}") from None

@@ -107,19 +107,28 @@ def spec_differences(saved: RunSpec, requested: RunSpec, with_total_steps: bool 
         if key == "agent":
             agent_a = {k: v for k, v in a[key].items() if k not in skip}
             agent_b = {k: v for k, v in b[key].items() if k not in skip}
-            for name in sorted(set(agent_a) | set(agent_b)):
-                if agent_a.get(name) != agent_b.get(name):
-                    out.append(f"{saved.algo}.{name}: {agent_a.get(name)!r} -> {agent_b.get(name)!r}")
+            out += dict_differences(agent_a, agent_b, saved.algo)
         elif key == "scenario":
-            for section in sorted(set(a[key]) | set(b[key])):
-                sa, sb = a[key].get(section, {}), b[key].get(section, {})
-                for name in sorted(set(sa) | set(sb)):
-                    if sa.get(name) != sb.get(name):
-                        out.append(f"{section}.{name}: {sa.get(name)!r} -> {sb.get(name)!r}")
+            out += dict_differences(a[key], b[key])
         elif key == "setup":  # a label of the spec: what a setup changes is in agent and scenario
             continue
         elif a[key] != b[key]:
             out.append(f"{key}: {a[key]!r} -> {b[key]!r}")
+    return out
+
+
+def dict_differences(saved: dict[str, Any], requested: dict[str, Any], prefix: str = "") -> list[str]:
+    """``"key.name: saved -> requested"`` for every leaf that differs between two nested dicts (a key
+    missing from one side reads as None), sorted within each level: the one way every run's resume
+    check names what differs."""
+    out = []
+    for name in sorted(set(saved) | set(requested)):
+        a, b = saved.get(name), requested.get(name)
+        key = f"{prefix}.{name}" if prefix else name
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += dict_differences(a, b, key)
+        elif a != b:
+            out.append(f"{key}: {a!r} -> {b!r}")
     return out
 
 

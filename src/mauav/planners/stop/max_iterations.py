@@ -1,9 +1,9 @@
 """Stop after a number of rounds: a bound by work, the same on any machine."""
 
-import math
+from mauav.planners.stop.protocol import WorkBound
 
 
-class MaxIterations:
+class MaxIterations(WorkBound):
     """Stop once ``max_iterations`` rounds have run (0: before the first)."""
 
     def __init__(self, max_iterations: int) -> None:
@@ -17,11 +17,3 @@ class MaxIterations:
             return True
         self.rounds += 1
         return False
-
-    @property
-    def deadline(self) -> float:
-        return math.inf
-
-    @property
-    def bounded_by_work(self) -> bool:
-        return True

@@ -2,8 +2,10 @@
 
 import math
 
+from mauav.planners.stop.protocol import WorkBound
 
-class NoImprovement:
+
+class NoImprovement(WorkBound):
     """Stop once ``max_rounds`` rounds in a row have not lowered the best cost (by more than ``tolerance``)."""
 
     def __init__(self, max_rounds: int, tolerance: float = 1e-9) -> None:
@@ -20,11 +22,3 @@ class NoImprovement:
         else:
             self.stale += 1
         return self.stale > self.max_rounds
-
-    @property
-    def deadline(self) -> float:
-        return math.inf
-
-    @property
-    def bounded_by_work(self) -> bool:
-        return True

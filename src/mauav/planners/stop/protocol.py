@@ -1,5 +1,6 @@
 """What every stopping criterion is: a call per round, and a deadline for the inner loops."""
 
+import math
 from typing import Protocol
 
 
@@ -17,3 +18,15 @@ class StoppingCriterion(Protocol):
     def bounded_by_work(self) -> bool:
         """True when no clock ends the search: it repeats exactly on any machine."""
         ...
+
+
+class WorkBound:
+    """Shared by the criteria without a clock: no deadline, so the search repeats on any machine."""
+
+    @property
+    def deadline(self) -> float:
+        return math.inf
+
+    @property
+    def bounded_by_work(self) -> bool:
+        return True
