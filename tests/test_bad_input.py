@@ -381,3 +381,127 @@ def test_a_plan_is_flown_only_on_the_layout_it_was_planned_for(tmp_path):
 def test_a_plan_step_beyond_floats_range_is_one_line(tmp_path):
     path = write(tmp_path / "p.json", '[{"a_f": 1' + "0" * 400 + ', "a_r": 0}]')
     one_line_error(["simulate", "--plan", path, "--layout-seed", "0"], "'a_f'", "is not finite")
+
+
+# ---------------------------------------------------------------- one rule for every command's paths
+def _commands():
+    import click
+
+    ctx = click.Context(main)
+    return {name: main.get_command(ctx, name) for name in main.list_commands(ctx)}
+
+
+def _path_params(command):
+    import click
+
+    return {p.name: p for p in command.params if isinstance(p.type, click.Path)}
+
+
+def test_every_path_option_of_every_command_has_a_role():
+    for name, command in _commands().items():
+        roles = getattr(command.callback, "path_roles", None)
+        assert roles is not None, f"{name} does not declare its paths (cli.common.checked_paths)"
+        declared = {param for role in roles.values() for param in role}
+        assert declared == set(_path_params(command)), name
+
+
+def _path_pairs():
+    """(command, output parameter, other path parameter, how they meet) for every command."""
+    for name, command in _commands().items():
+        roles = command.callback.path_roles
+        for out in roles["output"]:
+            for other in [*roles["input"], *roles["output"]]:
+                if other != out and getattr(_path_params(command)[other].type, "file_okay", True):
+                    yield name, out, other, "file"
+        for out in roles["output_dir"]:
+            for other in roles["input"]:
+                if getattr(_path_params(command)[other].type, "file_okay", True):
+                    yield name, out, other, "inside"
+
+
+def _argv(command, values):
+    """The command line giving each parameter of ``values`` (and a file for every other required one)."""
+    argv, positional = [], []
+    for param in command.params:
+        if param.name not in values:
+            continue
+        if param.param_type_name == "argument":
+            positional.append(str(values[param.name]))
+        else:
+            argv += [param.opts[0], str(values[param.name])]
+    return positional + argv
+
+
+@pytest.mark.parametrize(("name", "out", "other", "how"), list(_path_pairs()))
+def test_an_output_over_any_other_path_of_a_command_is_refused(tmp_path, name, out, other, how):
+    command = _commands()[name]
+    params = _path_params(command)
+    same = tmp_path / "same.json"
+    same.write_text("{}")
+    values = {}
+    for param in command.params:  # every other required path: a file of its own
+        if param.required and param.name in params:
+            values[param.name] = write(tmp_path / f"{param.name}.json", "{}")
+    if how == "file":
+        values[out] = values[other] = same
+    else:
+        values[out] = tmp_path / "run"
+        values[other] = write((tmp_path / "run").mkdir() or tmp_path / "run" / "input.json", "{}")
+    result = CliRunner().invoke(main, [name, *_argv(command, values)])
+    text = result.output.strip()
+    assert result.exit_code != 0 and len(text.splitlines()) == 1, text
+    assert any(s in text for s in ("name the same file", "is the input", "which this command writes into")), (
+        text
+    )
+    assert same.read_text() == "{}"
+
+
+def test_view_never_writes_over_a_file_of_its_source_folder(tmp_path):
+    run = tmp_path / "run"
+    (run / "seed-0").mkdir(parents=True)
+    for name in ("checkpoint.msgpack", "layout.json", "seed-0/metrics.jsonl"):
+        write(run / name, "kept")
+    for name in ("checkpoint.msgpack", "layout.json", "seed-0/metrics.jsonl"):
+        one_line_error(["view", run, "--out", run / name], "is the input SOURCE's")
+        assert (run / name).read_text() == "kept"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["train", "--log-interval", "9223372036854775808"], "--log-interval"),
+        (["train", "--steps", "8589934592"], "--steps"),
+        (["train", "--random-layouts", "--layout-seed", "3"], "drop --layout / --layout-seed"),
+        (["reproduce", "--quick", "--full"], "give one budget, not --quick and --full"),
+    ],
+)
+def test_conflicting_or_oversized_options_are_refused(tmp_path, args, needle):
+    one_line_error([*args, "--out", tmp_path / "run"], needle)
+    assert not (tmp_path / "run").exists()  # refused before a run folder is made
+
+
+def test_steps_replace_total_steps_before_the_checks_that_involve_it(tmp_path):
+    from mauav.cli.train import _agent_config
+
+    agent = _agent_config("sac", {"num_envs": "3", "buffer_size": "99999"}, 402)
+    assert agent.total_steps == 402 and agent.buffer_size == 99999
+
+
+def test_link_budget_refuses_a_volume_beyond_float32(tmp_path):
+    bds = [{"x_m": 10.0 * i, "y_m": 5.0, "data_mbit": 1e40 if i == 0 else 1.0} for i in range(20)]
+    path = write(tmp_path / "big.json", json.dumps({"bds": bds}))
+    one_line_error(["link-budget", "--layout", path], "BD 0 has data volume 1e+40 Mbit")
+
+
+def test_a_trajectory_whose_method_is_not_a_name_and_a_negative_cetsp_seed(tmp_path):
+    traj = tmp_path / "t.json"
+    made = CliRunner().invoke(
+        main, ["plan", "--layout-seed", "1", "--method", "nearest", "--save-trajectory", str(traj)]
+    )
+    assert made.exit_code == 0, made.output
+    data = json.loads(traj.read_text())
+    data["method"] = 5
+    bad = write(tmp_path / "bad.json", json.dumps(data))
+    one_line_error(["view", bad], "method = 5 is invalid")
+    instance = write(tmp_path / "i.txt", "1 2 0 1\n5 5 0 1\n")
+    one_line_error(["cetsp", instance, "--seed", "-1", "--depot", "0,0"], "'--seed'", "-1")

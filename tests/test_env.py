@@ -253,7 +253,7 @@ def test_layout_json_round_trip(tmp_path):
             },
             "outside the square",
         ),
-        ({"bds": [{"x_m": 1, "y_m": 2, "data_mbit": -0.2}] * 3}, "must be > 0"),
+        ({"bds": [{"x_m": 1, "y_m": 2, "data_mbit": -0.2}] * 3}, "allowed is > 0"),
         ({"bds": [{"x_m": 1, "y_m": 2, "data_mbit": 0.2}] * 2}, "has 2 BDs"),
         ({"side_m": 100, "bds": []}, "side_m = 100"),
     ],

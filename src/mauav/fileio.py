@@ -72,6 +72,67 @@ def check_output_path(path: str | os.PathLike[str], inputs: tuple[str | os.PathL
             raise NotAFile(f"output {str(target)!r} is the input {str(source)!r}: refusing to write over it")
 
 
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether two paths name one file: the same resolved path, or (both existing) a hard or symbolic
+    link to it."""
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return Path(os.path.realpath(path)).is_relative_to(os.path.realpath(folder))
+
+
+def check_paths(
+    outputs: dict[str, Any] | None = None,
+    inputs: dict[str, Any] | None = None,
+    output_dirs: dict[str, Any] | None = None,
+) -> None:
+    """The one rule of every command's paths, checked before any work; each break is one
+    :class:`NotAFile` line naming both options.
+
+    ``outputs``, ``inputs`` and ``output_dirs`` map what names a path (an option, ``"--save-plan"``) to
+    the path (None: not given; a tuple: several, as ``--weights``). An output file is new or a regular
+    file (:func:`check_output_path`); no two outputs are one file; no output is an input (the same
+    path, or a link to it); and no input lies in an output directory (a run folder the command writes
+    into is its own).
+    """
+    out_files = _flatten(outputs)
+    in_files = _flatten(inputs)
+    for _, path in out_files:
+        check_output_path(path)
+    for i, (name, path) in enumerate(out_files):
+        for other, other_path in out_files[i + 1 :]:
+            if _same_file(Path(path), Path(other_path)):
+                raise NotAFile(f"{name} and {other} name the same file {str(path)!r}: give each its own")
+        for source, source_path in in_files:
+            if _same_file(Path(path), Path(source_path)):
+                raise NotAFile(
+                    f"output {name} {str(path)!r} is the input {source} {str(source_path)!r}: refusing "
+                    "to write over it"
+                )
+    for name, folder in _flatten(output_dirs):
+        for source, source_path in in_files:
+            if _inside(Path(source_path), Path(folder)):
+                raise NotAFile(
+                    f"the input {source} {str(source_path)!r} is inside {name} {str(folder)!r}, which this "
+                    "command writes into: give an input from another folder (or copy it out first)"
+                )
+
+
+def _flatten(named: dict[str, Any] | None) -> list[tuple[str, str]]:
+    out = []
+    for name, value in (named or {}).items():
+        for path in value if isinstance(value, list | tuple) else (value,):
+            if path is not None and str(path) != "":
+                out.append((name, str(path)))
+    return out
+
+
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` via a temporary sibling file and ``os.replace``.
 

@@ -6,7 +6,7 @@ from mauav.cli.common import (
     NonEmptyPath,
     Seconds,
     UserError,
-    check_output_file,
+    checked_paths,
     echo_json,
     friendly_errors,
     json_option,
@@ -34,6 +34,7 @@ class Point(click.ParamType):
 
 
 @click.command("cetsp")
+@checked_paths(inputs={"instance": "INSTANCE"}, outputs={"out": "--out"})
 @click.argument("instance", type=NonEmptyPath(dir_okay=False))
 @click.option(
     "--depot", type=Point(), default=None, help="The depot X,Y (default: the file's '//Depot is' line)."
@@ -47,7 +48,9 @@ class Point(click.ParamType):
     default=None,
     help="Search seconds (default: 5 + 0.2 N, at most 50).",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the search.")
+@click.option(
+    "--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the search."
+)
 @click.option(
     "--out", type=NonEmptyPath(dir_okay=False), default=None, help="Write the tour as JSON here too."
 )
@@ -61,7 +64,6 @@ def cetsp_command(instance, depot, open_tour, time_limit, seed, out, as_json) ->
     ignored, '//' starts a comment). The tour is closed (back to the depot)
     unless --open is given; its length is the JSON key 'length'.
     """
-    check_output_file(out, (instance,))
     from mauav.fileio import write_json_atomic
     from mauav.planners.cetsp_solver import read_instance, solve_close_enough_tour
 

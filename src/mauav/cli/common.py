@@ -17,7 +17,7 @@ import click
 
 from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
-from mauav.fileio import check_output_path, ensure_writable_dir, write_json_atomic
+from mauav.fileio import NotAFile, NotWritable, check_paths, ensure_writable_dir, write_json_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
 from mauav.runs.setups import SETUPS
@@ -100,6 +100,8 @@ class Seconds(click.ParamType):
 
 POSITIVE_INT = click.IntRange(min=1)
 """An integer >= 1 (seeds, steps, log intervals), checked when the command line is parsed."""
+INT32_POSITIVE = click.IntRange(1, 2**31 - 1)
+"""An integer in [1, 2^31 - 1]: a count the simulator holds as int32 (env steps, log intervals)."""
 MAX_SEED = 2**32 - 1
 """The largest seed (a JAX key and a layout seed take 32 bits; ``mauav.env.layout.MAX_SEED``)."""
 
@@ -415,12 +417,40 @@ def resolve_layout(
 
 
 # ---------------------------------------------------------------- output
-def check_output_file(path: str | None, inputs: Sequence[str | None] = ()) -> None:
-    """Before the work: an output file is a regular file or new (never a device, a folder or one of
-    ``inputs``) and its folder can be created and written (one line if not)."""
-    if path is not None:
-        check_output_path(path, tuple(i for i in inputs if i))
-        ensure_writable_dir(Path(path).resolve().parent)
+PathRoles = dict[str, str]
+"""A command's path parameters by role: parameter name -> the option a user typed (``"--save-plan"``)."""
+
+
+def checked_paths(
+    inputs: PathRoles | None = None, outputs: PathRoles | None = None, output_dirs: PathRoles | None = None
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Check a command's paths by :func:`mauav.fileio.check_paths`, the one rule of every command,
+    before its body runs (and before JAX loads); each output file's folder must also be writable.
+
+    Put it right below ``@click.command``, so it sees every parameter as typed. The roles are kept on
+    the command (``path_roles``), so a test can walk every command's path options.
+    """
+    roles = {"input": inputs or {}, "output": outputs or {}, "output_dir": output_dirs or {}}
+
+    def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            def named(role: str) -> dict[str, Any]:
+                return {option: kwargs.get(param) for param, option in roles[role].items()}
+
+            try:
+                check_paths(named("output"), named("input"), named("output_dir"))
+                for param in roles["output"]:
+                    if kwargs.get(param):
+                        ensure_writable_dir(Path(kwargs[param]).resolve().parent)
+            except (NotAFile, NotWritable) as err:
+                raise UserError(str(err)) from None
+            return func(*args, **kwargs)
+
+        wrapper.path_roles = roles  # type: ignore[attr-defined]
+        return wrapper
+
+    return decorate
 
 
 def echo_json(data: Any) -> None:
@@ -481,7 +511,7 @@ __all__ = [
     "UserError",
     "algorithm_option",
     "antenna_option",
-    "check_output_file",
+    "checked_paths",
     "config_options",
     "echo_json",
     "format_summary",

@@ -9,6 +9,7 @@ from mauav.cli.common import (
     Config,
     NonEmptyPath,
     antenna_option,
+    checked_paths,
     config_options,
     friendly_errors,
     quiet_option,
@@ -28,6 +29,9 @@ def _help() -> str:
 
 
 @click.command("train-generalist", epilog=_help())
+@checked_paths(
+    inputs={"config_file": "--config", "init_weights": "--init-weights"}, output_dirs={"out": "--out"}
+)
 @antenna_option
 @config_options(generalist=True)
 @seed_options("trained one after another")

@@ -8,6 +8,7 @@ from mauav.cli.common import (
     Config,
     NonEmptyPath,
     antenna_option,
+    checked_paths,
     config_options,
     echo_json,
     friendly_errors,
@@ -75,6 +76,7 @@ def format_bd_radii(radii: "dict[str, list[float | None]]", xi_db, data_mbit) ->
 
 
 @click.command("link-budget")
+@checked_paths(inputs={"config_file": "--config", "layout_file": "--layout"})
 @config_options()
 @antenna_option(extra=("all",), default="all")
 @click.option(

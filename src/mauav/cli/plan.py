@@ -13,7 +13,7 @@ from mauav.cli.common import (
     Seconds,
     UserError,
     antenna_option,
-    check_output_file,
+    checked_paths,
     config_options,
     echo_json,
     format_summary,
@@ -60,6 +60,15 @@ def _parse_seed_range(text: str | None) -> range | None:
 
 
 @click.command("plan")
+@checked_paths(
+    inputs={
+        "config_file": "--config",
+        "layout_file": "--layout",
+        "layout_dir": "--layout-dir",
+        "weights": "--weights",
+    },
+    outputs={"out_file": "--out", "save_plan": "--save-plan", "save_trajectory_file": "--save-trajectory"},
+)
 @config_options()
 @layout_options
 @click.option(
@@ -228,13 +237,10 @@ def plan_command(
             raise UserError("--layout-seeds and --layout-dir write rows: give --out FILE.jsonl")
         if save_plan or save_trajectory_file or bound_time is not None:
             raise UserError("--save-plan, --save-trajectory and --bound-time are for one layout")
-        check_output_file(out_file)
         _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, Path(out_file), as_json)
         return
     if out_file is not None or workers is not None:
         raise UserError("--out and --workers are for many layouts (--layout-seeds or --layout-dir)")
-    check_output_file(save_plan, [layout_file, *weights])
-    check_output_file(save_trajectory_file, [layout_file, save_plan, *weights])
     _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_time, save_plan,
               save_trajectory_file, as_json)  # fmt: skip
 

@@ -7,6 +7,7 @@ from mauav.cli.common import (
     Config,
     NonEmptyPath,
     UserError,
+    checked_paths,
     config_options,
     friendly_errors,
     interruptible,
@@ -18,19 +19,16 @@ from mauav.experiments.paper import ALL_EXPERIMENTS
 
 
 @click.command("reproduce")
+@checked_paths(inputs={"config_file": "--config"}, output_dirs={"out": "--out"})
 @config_options()
 @click.argument("experiments", nargs=-1, type=click.Choice(ALL_EXPERIMENTS))
-@click.option(
-    "--quick", "budget", flag_value="quick", help="Small budgets, 2 seeds (under 15 minutes on 2 cores)."
-)
+@click.option("--quick", is_flag=True, help="Small budgets, 2 seeds (under 15 minutes on 2 cores).")
 @click.option(
     "--full",
-    "budget",
-    flag_value="full",
+    is_flag=True,
     help="Our largest budget: SAC 250k and AC 5M steps, 5 seeds (the paper trained about 3M and 10M).",
 )
-@click.option("--default-budget", "budget", flag_value="default", default=True, hidden=True)
-@click.option("--tiny", "budget", flag_value="tiny", hidden=True, help="Smoke-test budget.")
+@click.option("--tiny", is_flag=True, hidden=True, help="Smoke-test budget.")
 @click.option("--seeds", type=POSITIVE_INT, default=None, help="Seeds per point (overrides the budget's).")
 @setup_option("guided")
 @click.option("--engine", type=click.Choice(["local", "ray"]), default="local", show_default=True)
@@ -44,7 +42,9 @@ from mauav.experiments.paper import ALL_EXPERIMENTS
 def reproduce_command(
     config: Config,
     experiments: tuple[str, ...],
-    budget: str,
+    quick: bool,
+    full: bool,
+    tiny: bool,
     seeds: int | None,
     setup: str,
     engine: str,
@@ -58,6 +58,10 @@ def reproduce_command(
 
     Finished jobs are skipped on rerun; a failed job is reported and does not stop the others.
     """
+    given = [flag for flag, on in (("--quick", quick), ("--full", full), ("--tiny", tiny)) if on]
+    if len(given) > 1:
+        raise UserError(f"give one budget, not {' and '.join(given)}")
+    budget = given[0].removeprefix("--") if given else "default"
     from mauav.experiments.reproduce import reproduce
 
     echo = (lambda *_: None) if quiet else click.echo
@@ -74,6 +78,7 @@ def reproduce_command(
 
 
 @click.command("figures")
+@checked_paths(inputs={"source": "--from"})
 @click.option(
     "--from", "source", required=True, type=NonEmptyPath(file_okay=False), help="A reproduction's --out."
 )

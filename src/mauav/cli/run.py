@@ -7,6 +7,7 @@ import click
 from mauav.cli.common import (
     POSITIVE_INT,
     Config,
+    checked_paths,
     config_options,
     friendly_errors,
     interruptible,
@@ -16,6 +17,7 @@ from mauav.cli.common import (
 
 
 @click.command("run")
+@checked_paths(inputs={"config_file": "--config"}, output_dirs={"out": "--out"})
 @config_options()
 @click.option("--layout-seed", type=int, default=0, show_default=True, help="The fixed layout's seed.")
 @click.option(

@@ -7,7 +7,7 @@ from mauav.cli.common import (
     NonEmptyPath,
     UserError,
     antenna_option,
-    check_output_file,
+    checked_paths,
     config_options,
     echo_json,
     format_summary,
@@ -21,6 +21,10 @@ from mauav.cli.common import (
 
 
 @click.command("simulate")
+@checked_paths(
+    inputs={"config_file": "--config", "plan_file": "--plan", "layout_file": "--layout"},
+    outputs={"save_trajectory_file": "--save-trajectory"},
+)
 @config_options()
 @click.option("--plan", "plan_file", required=True, type=NonEmptyPath(dir_okay=False), help="Plan JSON file.")
 @layout_options
@@ -47,7 +51,6 @@ def simulate_command(
     from mauav.env.plan import load_plan, plan_to_actions
     from mauav.env.rollout import rollout_actions
 
-    check_output_file(save_trajectory_file, [plan_file, layout_file])
     plan = load_plan(plan_file, config.mdp.max_steps)
     planned_for = plan.antenna
     if planned_for is not None and planned_for != antenna:

@@ -8,12 +8,13 @@ import click
 
 from mauav.agents.registry import get_algorithm
 from mauav.cli.common import (
-    POSITIVE_INT,
+    INT32_POSITIVE,
     Config,
     NonEmptyPath,
     UserError,
     algorithm_option,
     antenna_option,
+    checked_paths,
     config_options,
     echo_json,
     format_summary,
@@ -35,12 +36,13 @@ if TYPE_CHECKING:
 
 
 @click.command("train", epilog=hyperparameter_help())
+@checked_paths(inputs={"config_file": "--config", "layout_file": "--layout"}, output_dirs={"out": "--out"})
 @config_options(agents=True, setup_default="paper")
 @algorithm_option
 @antenna_option
 @click.option(
     "--steps",
-    type=POSITIVE_INT,
+    type=INT32_POSITIVE,
     default=None,
     help="Environment steps per seed (default: the algorithm's total_steps).",
 )
@@ -50,7 +52,7 @@ if TYPE_CHECKING:
 @out_option("runs/train", "Run directory (metrics, checkpoint, layout).")
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its last checkpoint.")
 @click.option(
-    "--log-interval", type=POSITIVE_INT, default=5000, show_default=True, help="Env steps per metrics row."
+    "--log-interval", type=INT32_POSITIVE, default=5000, show_default=True, help="Env steps per metrics row."
 )
 @quiet_option
 @click.pass_context
@@ -106,6 +108,11 @@ def _train(
         spec = _resumed_spec(ctx, Path(out), config, agent_values, steps)
     else:
         agent = _agent_config(algo, agent_values.get(algo, {}), steps)
+        if random_layouts and (layout_file is not None or layout_seed is not None):
+            raise UserError(
+                "--random-layouts draws a fresh layout every episode: drop --layout / --layout-seed "
+                "(or --random-layouts)"
+            )
         if not random_layouts:
             layout = resolve_layout(config, layout_file, layout_seed, default_seed=0)
         spec = RunSpec(
@@ -130,12 +137,13 @@ def _train(
 
 
 def _agent_config(algo: str, values: dict, steps: int | None):
-    """The algorithm's config from ``values`` (each validated as given) with ``--steps`` applied after."""
+    """The algorithm's config from ``values`` with ``--steps`` as its total_steps, validated together."""
     algorithm = get_algorithm(algo)
-    agent = algorithm.make_config(dict(values))  # a bad value is refused whatever --steps says
-    if steps is not None:
-        agent = algorithm.make_config({**algorithm.config_dict(agent), "total_steps": steps})
-    return agent
+    if steps is not None and "total_steps" in values:
+        raise UserError(f"give --steps or --set {algo}.total_steps, not both")
+    # --steps replaces total_steps before the checks that involve it (a buffer against the run's
+    # length), and every other value is still checked as given
+    return algorithm.make_config({**values, **({"total_steps": steps} if steps is not None else {})})
 
 
 _RESUME_OPTIONS = {
@@ -182,6 +190,7 @@ def _resumed_spec(
 
 
 @click.command("evaluate")
+@checked_paths(inputs={"run_dir": "--run", "layout_file": "--layout"})
 @click.option("--run", "run_dir", required=True, type=NonEmptyPath(file_okay=False), help="Run directory.")
 @layout_options
 @json_option

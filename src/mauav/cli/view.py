@@ -4,8 +4,19 @@ from pathlib import Path
 
 import click
 
-from mauav.cli.common import NonEmptyPath, check_output_file, friendly_errors
-from mauav.fileio import write_text_atomic
+from mauav.cli.common import NonEmptyPath, checked_paths, friendly_errors
+from mauav.fileio import check_paths, ensure_writable_dir, write_text_atomic
+
+
+def _files_of(folder: Path, most: int = 100_000) -> list[Path]:
+    """The files in ``folder`` and below (at most ``most``: a run folder holds a few hundred)."""
+    out = []
+    for path in folder.rglob("*"):
+        if path.is_file():
+            out.append(path)
+            if len(out) >= most:
+                break
+    return out
 
 
 def default_output(source: Path) -> Path:
@@ -14,6 +25,7 @@ def default_output(source: Path) -> Path:
 
 
 @click.command("view")
+@checked_paths(inputs={"source": "SOURCE"}, outputs={"out": "--out"})
 @click.argument("source", type=NonEmptyPath(path_type=Path))
 @click.option(
     "--out",
@@ -35,18 +47,13 @@ def view_command(source: Path, out: Path | None) -> None:
     from mauav.reports.viewer import render_html
 
     out = out or default_output(source)
-    inputs = (
-        [
-            source,
-            *(
-                source / n
-                for n in ("trajectories.json", "results.json", "evaluation.json", "manifest.json", "run.json")
-            ),
-        ]
-        if source.is_dir()
-        else [source]
+    # the page may go in the source folder, but never over a file of it
+    inside = _files_of(source) if source.is_dir() else []
+    check_paths(
+        {"--out": out},
+        {"SOURCE": source, **{f"SOURCE's {f.relative_to(source)}": f for f in inside if f.suffix != ".html"}},
     )
-    check_output_file(str(out), [str(i) for i in inputs])
+    ensure_writable_dir(Path(out).resolve().parent)
     missions = load_missions(source)
     notes = source_notes(source)
     title = f"mauav: {', '.join(m.method for m in missions)}"

@@ -76,6 +76,10 @@ def layout_from_seed(seed: int, scenario: ScenarioParams) -> Layout:
     return generate_layout(jax.random.PRNGKey(int(seed)), scenario)
 
 
+_MAX_BITS = float(np.finfo(np.float32).max)
+"""The largest data volume [bit] the simulator's float32 arrays hold."""
+
+
 def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "layout") -> Layout:
     """Check shapes, the square and the volumes; return the layout as float32 arrays."""
     xy = np.asarray(layout.bd_xy_m, dtype=np.float64)
@@ -105,11 +109,12 @@ def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "lay
         raise LayoutError(
             f"{source}: BD {i} at ({xy[i, 0]:g}, {xy[i, 1]:g}) m is outside the square [0, {side:g}]^2"
         )
-    bad = np.flatnonzero(bits <= 0)
+    bad = np.flatnonzero((bits <= 0) | (bits > _MAX_BITS))
     if bad.size:
         i = int(bad[0])
         raise LayoutError(
-            f"{source}: BD {i} has data volume {bits[i] / BITS_PER_MBIT:g} Mbit; it must be > 0"
+            f"{source}: BD {i} has data volume {bits[i] / BITS_PER_MBIT:g} Mbit; allowed is > 0 and at most "
+            f"{_MAX_BITS / BITS_PER_MBIT:.3g} Mbit (float32's range in bits)"
         )
     return Layout(
         bd_xy_m=jnp.asarray(xy, jnp.float32),

@@ -67,7 +67,9 @@ def _mission(method: str, antenna: str, trajectory: Any, config: Config, where: 
     needed = ("positions_m", "served", "bd_xy_m", "fly_time_s", "ma_time_s", "read_time_s", "energy_j")
     if not isinstance(trajectory, dict) or any(k not in trajectory for k in needed):
         raise SourceError(f"{where}: {method!r} has no trajectory (expected the fields {', '.join(needed)})")
-    if antenna not in ANTENNAS:
+    if not isinstance(method, str):
+        raise SourceError(f"{where}: method = {method!r} is invalid: allowed is a name (a string)")
+    if not isinstance(antenna, str) or antenna not in ANTENNAS:
         raise SourceError(f"{where}: unknown antenna {antenna!r}")
     return Mission(
         method,
