@@ -136,10 +136,11 @@ def _train(
         raise click.ClickException(f"interrupted; {stop.message}") from None
 
 
-def _agent_config(algo: str, values: dict, steps: int | None):
-    """The algorithm's config from ``values`` with ``--steps`` as its total_steps, validated together."""
+def _agent_config(algo: str, values: dict, steps: int | None, given: dict | None = None):
+    """The algorithm's config from ``values`` with ``--steps`` as its total_steps, validated together
+    (``given``: what the user set, default ``values``; a total_steps there beside --steps is refused)."""
     algorithm = get_algorithm(algo)
-    if steps is not None and "total_steps" in values:
+    if steps is not None and "total_steps" in (values if given is None else given):
         raise UserError(f"give --steps or --set {algo}.total_steps, not both")
     # --steps replaces total_steps before the checks that involve it (a buffer against the run's
     # length), and every other value is still checked as given
@@ -184,7 +185,8 @@ def _resumed_spec(
             f"--resume: the run in {str(out)!r} differs from what was asked (algo: {saved.algo!r} -> {algo!r}); "
             "start a new run with another --out"
         )
-    agent = _agent_config(algo, {**saved.agent, **agent_values.get(algo, {})}, steps)
+    given = agent_values.get(algo, {})
+    agent = _agent_config(algo, {**saved.agent, **given}, steps, given)
     changes["agent"] = get_algorithm(algo).config_dict(agent)
     return dataclasses.replace(saved, **changes)
 
