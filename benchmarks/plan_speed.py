@@ -40,6 +40,23 @@ def timed(args: list[str], cache: str) -> tuple[float, str]:
     return wall, done.stdout
 
 
+def _machine() -> dict:
+    """What the times depend on: the CPU, its cores, and the versions that compiled the programs."""
+    import platform
+
+    import jax
+
+    import mauav
+
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as handle:
+            model = next(line.split(":", 1)[1].strip() for line in handle if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"cpu": model, "cpus": os.cpu_count(), "jax": jax.__version__, "mauav": mauav.__version__}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--layouts", type=int, default=1000, help="layouts of the policy's batch")
@@ -81,7 +98,13 @@ def main() -> None:
     for name, met in targets.items():
         print(f"target: {name:42s} {'met' if met else 'MISSED'}")
     path = out / "plan_speed.json"
-    path.write_text(json.dumps({"results": results, "targets": targets, "cpus": os.cpu_count()}, indent=2))
+    record = {
+        "command": "python benchmarks/plan_speed.py " + " ".join(sys.argv[1:]),
+        "results": results,
+        "targets": targets,
+        "machine": _machine(),
+    }
+    path.write_text(json.dumps(record, indent=2) + "\n")
     print(f"-> {path}")
 
 
