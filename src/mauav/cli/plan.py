@@ -96,7 +96,7 @@ def _parse_seed_range(text: str | None) -> range | None:
     "--max-rounds",
     type=click.IntRange(1, 10**6),
     default=None,
-    help="Search: rounds of the order search (a bound by work: the same plan on any machine; default 30, "
+    help="Search: rounds of the order search (a bound by work: the same plan under any load; default 30, "
     "3000 / K above K = 100, unless --time-limit is given).",
 )
 @click.option(

@@ -135,7 +135,7 @@ def plan_layouts(
     before it is timed, so the times exclude compiling (a benchmark's setting). ``refine_s`` [s]
     > 0 refines each layout's final plan (nudged, else placed, else best) for that long, or for
     ``refine_passes`` passes over its hover points if they end sooner (a bound by work: the same plans
-    on any machine).
+    under any load).
     ``starts`` adds, under each symmetry, a greedy rollout from each BD as the first served (POMO's
     multi-start inference) to best of N's candidates. ``nudge`` then moves the final plan's hover points
     one at a time while the mission flown in the env falls (``_nudged_rollouts``, on the device, batched),

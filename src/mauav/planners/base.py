@@ -43,8 +43,7 @@ def default_rounds(num_bds: int) -> int:
 class PlannerOptions:
     """Settings of the model-based planners (close-enough, cover, nearest neighbour).
 
-    The search stops after ``max_rounds`` rounds (a bound by work: the same plan on any machine, under any
-    load) or after ``time_limit_s`` seconds (a bound by the clock: more time, better plans), whichever
+    The search stops after ``max_rounds`` rounds (a bound by work: the same plan under any load) or after ``time_limit_s`` seconds (a bound by the clock: more time, better plans), whichever
     comes first; with neither, after :func:`default_rounds` rounds.
     """
 
@@ -88,7 +87,7 @@ class PlannerOptions:
 
     @property
     def bounded_by_work(self) -> bool:
-        """True when no clock bounds the planner: its plans repeat exactly on any machine."""
+        """True when no clock bounds the planner: its plans repeat exactly under any load."""
         return self.time_limit_s is None
 
     def rounds(self, num_bds: int) -> int | None:

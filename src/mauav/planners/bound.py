@@ -244,7 +244,7 @@ def lower_bound(
     time_limit_s: branch-and-bound time [s] (0: closed-form bounds only);
     upper_m: the length [m] of any complete mission's path, to prune (optional);
     max_nodes: the branch-and-bound's nodes at most (a bound by work: with ``time_limit_s`` = inf the
-    same bound on any machine).
+    same bound under any load).
     """
     sc = config.scenario
     antenna = get_antenna(antenna)

@@ -484,7 +484,7 @@ class TourSearch:
         search, or for ``exact_nodes`` nodes of a work-bounded one (0: not at
         all); its best complete solution, when it finds one, joins the pool.
         Under a work bound (no clock in ``stop``) the same input gives the
-        same tours on any machine and under any load.
+        same tours under any load.
         """
         from mauav.planners.bound import close_enough_bound
 

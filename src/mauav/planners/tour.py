@@ -144,7 +144,7 @@ def open_tour(
     """Visiting order (indices into ``points``) of a short tour from ``start`` (back to it if ``closed``).
 
     PyVRP searches for ``time_limit_s`` [s], or for ``max_iterations`` of its
-    iterations when given (a bound by work: the same tour on any machine).
+    iterations when given (a bound by work: the same tour under any load).
     ``solver``: ``"pyvrp"``, ``"local"`` (built-in) or ``"auto"`` (PyVRP when
     installed). The better of PyVRP's tour and the local search's is kept.
     ``gaps`` [P]: each point is a disc of that radius, and the distance

@@ -32,8 +32,8 @@ SINGLE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_paralleli
 
 PLAN_JOB_OPTIONS = {"cetsp": {}, "nearest": {}, "cover": {}, "policy": {"place": True}}
 """Plan jobs' methods (registered in ``mauav.planning``) and the options they run with. The planners run
-under their default work bound (``planners.base.default_rounds``), so a plan job's result is the same on
-any machine and under any load, and plan jobs run side by side, one per core; the policy uses the shipped
+under their default work bound (``planners.base.default_rounds``), so a plan job's result is the same
+under any load (on one CPU), and plan jobs run side by side, one per core; the policy uses the shipped
 weights (the MA's two networks as one ensemble), best of N with the placement post-step (it never saw a
 planner's mission)."""
 

@@ -28,7 +28,7 @@ PRIOR_FILE = "prior.json"
 PLAN_WORK_FACTOR = 3
 """The prior mission's planner gets this many times its default rounds (``planners.base.default_rounds``):
 the learner copies the prior, so a tour left worse than usual costs every seed. A bound by work, so the
-prior, and every run that learns from it, is the same on any machine and under any load."""
+prior, and every run that learns from it, is the same under any load."""
 FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
 
 

@@ -5,7 +5,7 @@ and answers whether to stop; its ``deadline`` (a ``time.perf_counter()``
 instant, ``inf`` for a criterion without a clock) also ends the inner loops
 of a round. A criterion without a clock (:class:`MaxIterations`,
 :class:`NoImprovement`) bounds the search by work: the same input then gives
-the same plan on any machine and under any load. :class:`MaxRuntime` bounds
+the same plan under any load. :class:`MaxRuntime` bounds
 it by the clock (more time, better plans, but a plan that depends on the
 load). :class:`MultipleCriteria` stops when any of its criteria does.
 """

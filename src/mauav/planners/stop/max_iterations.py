@@ -1,4 +1,4 @@
-"""Stop after a number of rounds: a bound by work, the same on any machine."""
+"""Stop after a number of rounds: a bound by work, the same under any load."""
 
 from mauav.planners.stop.protocol import WorkBound
 

@@ -16,12 +16,12 @@ class StoppingCriterion(Protocol):
 
     @property
     def bounded_by_work(self) -> bool:
-        """True when no clock ends the search: it repeats exactly on any machine."""
+        """True when no clock ends the search: it repeats exactly under any load."""
         ...
 
 
 class WorkBound:
-    """Shared by the criteria without a clock: no deadline, so the search repeats on any machine."""
+    """Shared by the criteria without a clock: no deadline, so the search repeats under any load."""
 
     @property
     def deadline(self) -> float:
