@@ -325,3 +325,22 @@ def test_one_toml_file_for_scenario_and_agent(tmp_path):
     spec = json.loads((out / "run.json").read_text())
     assert spec["agent"]["hidden"] == [16, 16] and spec["agent"]["learning_starts"] == 300
     assert spec["scenario"]["scenario"]["num_bds"] == 4
+
+
+def test_a_window_with_no_update_reports_the_learners_values_not_zeros():
+    """Before the first update SAC's temperature is its initial value (0.1), and the window says so."""
+    import jax.numpy as jnp
+
+    from mauav.agents.common import IterationMetrics, merge
+
+    zeros = jnp.zeros(3)
+
+    def iteration(learner, learned):
+        return IterationMetrics(
+            zeros, zeros, zeros, zeros, zeros, zeros, jnp.asarray(learner), jnp.asarray(learned)
+        )
+
+    none = merge(iteration([[0.0, 0.1]] * 3, [0.0, 0.0, 0.0]))
+    assert np.allclose(none.learner, [0.0, 0.1])
+    some = merge(iteration([[0.0, 0.1], [2.0, 0.2], [4.0, 0.3]], [0.0, 1.0, 1.0]))
+    assert np.allclose(some.learner, [3.0, 0.25])  # the mean over the iterations that updated

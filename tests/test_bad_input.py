@@ -505,3 +505,31 @@ def test_a_trajectory_whose_method_is_not_a_name_and_a_negative_cetsp_seed(tmp_p
     one_line_error(["view", bad], "method = 5 is invalid")
     instance = write(tmp_path / "i.txt", "1 2 0 1\n5 5 0 1\n")
     one_line_error(["cetsp", instance, "--seed", "-1", "--depot", "0,0"], "'--seed'", "-1")
+
+
+@pytest.mark.parametrize("kind", ["fifo", "loop", "device", "missing"])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["plan", "--layout-seed", "0", "--method", "policy", "--weights"],
+        ["train-generalist", "--init-weights"],
+    ],
+)
+def test_weights_inputs_that_are_not_files_are_one_line(tmp_path, kind, args):
+    path = {
+        "fifo": tmp_path / "fifo",
+        "loop": tmp_path / "loop",
+        "device": "/dev/null",
+        "missing": tmp_path / "no",
+    }[kind]
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "loop":
+        os.symlink(path, path)
+    needle = {
+        "fifo": "is a named pipe",
+        "loop": "symbolic link loop",
+        "device": "character device",
+        "missing": "does not exist",
+    }
+    one_line_error([*args, path], needle[kind])

@@ -55,9 +55,12 @@ def track_episodes(stats: EpisodeStats, reward, terminated, truncated, info):
 
 
 def merge(metrics: IterationMetrics, axis: int = 0) -> IterationMetrics:
-    """Combine a stack of iteration metrics: sums add up, learner metrics are averaged over updates."""
+    """Combine a stack of iteration metrics: sums add up, learner metrics are averaged over updates (over
+    every iteration where none updated, so a window before the first update reports the values the
+    learner holds, e.g. SAC's initial temperature, not zeros)."""
     total = jax.tree.map(lambda x: jnp.sum(x, axis=axis), metrics)
     weights = jnp.expand_dims(metrics.learned, -1)
-    count = jnp.maximum(jnp.sum(metrics.learned, axis=axis), 1.0)
-    learner = jnp.sum(metrics.learner * weights, axis=axis) / count[..., None]
-    return total.replace(learner=learner)
+    updates = jnp.sum(metrics.learned, axis=axis)
+    learned = jnp.sum(metrics.learner * weights, axis=axis) / jnp.maximum(updates, 1.0)[..., None]
+    held = jnp.mean(metrics.learner, axis=axis)
+    return total.replace(learner=jnp.where((updates > 0)[..., None], learned, held))

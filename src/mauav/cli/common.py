@@ -17,7 +17,14 @@ import click
 
 from mauav.agents.registry import ALGORITHMS, algorithm_names
 from mauav.config import PRESETS, Config, ConfigError
-from mauav.fileio import NotAFile, NotWritable, check_paths, ensure_writable_dir, write_json_atomic
+from mauav.fileio import (
+    NotAFile,
+    NotWritable,
+    check_paths,
+    ensure_writable_dir,
+    path_problem,
+    write_json_atomic,
+)
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA, antenna_names
 from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
 from mauav.runs.setups import SETUPS
@@ -69,6 +76,22 @@ class NonEmptyPath(click.Path):
         if isinstance(value, str) and value.strip() == "":
             self.fail("an empty path was given: name a file or folder", param, ctx)
         return super().convert(value, param, ctx)
+
+
+class InputFile(NonEmptyPath):
+    """An input file that must exist as a readable regular file: a device, a pipe, a folder, a link loop
+    or a missing file is one usage line naming what it is (``fileio.path_problem``), never a hang or a
+    traceback."""
+
+    def __init__(self) -> None:
+        super().__init__(dir_okay=False)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        value = super().convert(value, param, ctx)
+        problem = path_problem(value)
+        if problem is not None:
+            self.fail(f"{str(value)!r} {problem}", param, ctx)
+        return value
 
 
 class Seconds(click.ParamType):

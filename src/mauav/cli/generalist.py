@@ -7,6 +7,7 @@ import click
 from mauav.cli.common import (
     GENERALIST_SECTION,
     Config,
+    InputFile,
     NonEmptyPath,
     antenna_option,
     checked_paths,
@@ -44,7 +45,7 @@ def _help() -> str:
 @click.option("--resume", is_flag=True, help="Continue the runs in --out from their checkpoints.")
 @click.option(
     "--init-weights",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(),
     default=None,
     help="Fine-tune: start from this weights file (same antenna and network sizes; fresh optimizer).",
 )

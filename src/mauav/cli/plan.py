@@ -8,6 +8,7 @@ import click
 
 from mauav.cli.common import (
     Config,
+    InputFile,
     NonEmptyPath,
     RegistryChoice,
     Seconds,
@@ -144,7 +145,7 @@ def _parse_seed_range(text: str | None) -> range | None:
 )
 @click.option(
     "--weights",
-    type=NonEmptyPath(dir_okay=False, exists=True),
+    type=InputFile(),
     multiple=True,
     help="policy: a weights file of mauav train-generalist; repeat it for an ensemble, whose networks' "
     "candidates all enter best of N (default: the shipped weights; the MA's are two networks).",
