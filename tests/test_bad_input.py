@@ -311,6 +311,8 @@ def test_viewer_input_that_cannot_be_drawn(tmp_path, changes, needle):
 
 
 USAGE_ERRORS = [
+    ["train-generalist", "--set", "generalist.samples=1"],  # imported flax for the network's sizes
+    ["train-generalist", "--set", "generalist.nope=1"],
     ["plan", "--layout-seed", "0", "--time-limit", "nan"],  # took 12 s: JAX loaded first
     ["plan", "--layout-seed", "0", "--bound-time", "-1"],
     ["train", "--seeds", "0"],

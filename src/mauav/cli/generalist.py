@@ -68,12 +68,13 @@ def train_generalist_command(
     UAV, MA) comes from --preset, --config and --set as in every command. With --resume, the
     hyperparameters and scenario must match the saved run (a larger generalist.iterations extends it).
     """
-    from mauav.generalist.config import GeneralistConfig
+    from mauav.generalist.config import GeneralistConfig  # light: a bad value answers before JAX loads
     from mauav.hyperparameters import parse_hyperparameters
+
+    gcfg = parse_hyperparameters(GeneralistConfig, GENERALIST_SECTION, agent_values[GENERALIST_SECTION])
     from mauav.runs.generalist import GeneralistRun
     from mauav.runs.training import Interrupted
 
-    gcfg = parse_hyperparameters(GeneralistConfig, GENERALIST_SECTION, agent_values[GENERALIST_SECTION])
     root = Path(out or f"runs/generalist-{antenna}")
     try:
         with deferred_interrupts(

@@ -4,8 +4,7 @@ import dataclasses
 
 from mauav.config import ConfigError
 from mauav.generalist.gradients import OFFSET_GRADIENTS, OffsetGradient, offset_gradient
-from mauav.generalist.instances import PAD
-from mauav.generalist.network import NetConfig
+from mauav.generalist.sizes import PAD, NetConfig
 from mauav.hyperparameters import check_hyperparameters, choice, flag, integer, number, positive
 
 MA_POINTINGS = ("chosen", "least-turning")

@@ -15,10 +15,8 @@ import numpy as np
 from mauav.config import Config
 from mauav.env.core import initial_state
 from mauav.env.layout import Layout, generate_layout
+from mauav.generalist.sizes import PAD
 from mauav.units import BITS_PER_MBIT
-
-PAD = 10
-"""Layouts are padded to a multiple of this many BDs (planning and, by default, training)."""
 
 
 def padded_size(k: int, bucket: int = PAD) -> int:

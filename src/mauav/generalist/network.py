@@ -18,12 +18,13 @@ All coordinates are divided by the layout's side L; the readable radius
 enters as r / L, so the network sees the one physical scale that matters.
 """
 
-import dataclasses
 from typing import NamedTuple
 
 import flax.linen as nn
 import jax
 import jax.numpy as jnp
+
+from mauav.generalist.sizes import NetConfig
 
 STATIC_FEATURES = 4
 """Per BD, fixed for the episode: x / L, y / L, r_k / L, S_k [Mbit]."""
@@ -31,22 +32,6 @@ DYNAMIC_FEATURES = 5
 """Per BD, each step: (x - x_u) / L, (y - y_u) / L, d / L, (d - r_k) / r_k (clipped), read flag."""
 CONTEXT_FEATURES = 3
 """Each step: x_u / L, y_u / L, share of BDs read."""
-
-
-@dataclasses.dataclass(frozen=True)
-class NetConfig:
-    """Network sizes (the weights file records them; a file of other sizes does not load)."""
-
-    embed_dim: int = 128  # d: width of the BD embeddings
-    heads: int = 8  # attention heads (encoder and glimpse)
-    layers: int = 3  # encoder layers
-    ff_dim: int = 512  # hidden width of each encoder feed-forward part
-    dynamic_hidden: int = 32  # hidden width of the per-step BD features' score biases
-    logit_clip: float = 10.0  # C of the pointer's C tanh(score / C)
-    init_log_std: float = -1.0  # initial log standard deviation of the hover offset's Gaussian
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
 
 
 class EncoderBlock(nn.Module):
