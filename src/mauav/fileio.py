@@ -53,9 +53,10 @@ def path_problem(path: str | os.PathLike[str]) -> str | None:
     return f"is {_kind(mode)}, not a file"
 
 
-def check_output_path(path: str | os.PathLike[str], inputs: tuple[str | os.PathLike[str], ...] = ()) -> None:
-    """Refuse an output ``path`` that is empty, exists as anything but a regular file (a device such
-    as /dev/full, a folder, a pipe, a link loop), or is one of ``inputs``: :class:`NotAFile`, one line."""
+def check_output_path(path: str | os.PathLike[str]) -> None:
+    """Refuse an output ``path`` that is empty or exists as anything but a regular file (a device such
+    as /dev/full, a folder, a pipe, a link loop): :class:`NotAFile`, one line. (Outputs against inputs:
+    :func:`check_paths`.)"""
     if str(path) == "":
         raise NotAFile("an empty output path was given: name a file")
     target = Path(path)
@@ -67,9 +68,6 @@ def check_output_path(path: str | os.PathLike[str], inputs: tuple[str | os.PathL
         mode = None
     if mode is not None and not stat.S_ISREG(mode):
         raise NotAFile(f"output {str(target)!r} is {_kind(mode)}: refusing to replace it; name a file")
-    for source in inputs:
-        if Path(source).exists() and target.exists() and os.path.samefile(source, target):
-            raise NotAFile(f"output {str(target)!r} is the input {str(source)!r}: refusing to write over it")
 
 
 def _same_file(a: Path, b: Path) -> bool:

@@ -85,7 +85,7 @@ class GeneralistRun:
     ) -> None:
         self.out = Path(out)
         self.antenna = get_antenna(antenna).name
-        self.gcfg = gcfg.validate()
+        self.gcfg = gcfg  # valid: a GeneralistConfig validates itself when it is made
         if config.scenario.return_to_start:
             raise ConfigError(
                 "scenario.return_to_start is not supported in generalist training (its layouts start at "
