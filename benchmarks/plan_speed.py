@@ -42,19 +42,9 @@ def timed(args: list[str], cache: str) -> tuple[float, str]:
 
 def _machine() -> dict:
     """What the times depend on: the CPU, its cores, and the versions that compiled the programs."""
-    import platform
+    from mauav.provenance import compute_environment
 
-    import jax
-
-    import mauav
-
-    model = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as handle:
-            model = next(line.split(":", 1)[1].strip() for line in handle if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return {"cpu": model, "cpus": os.cpu_count(), "jax": jax.__version__, "mauav": mauav.__version__}
+    return compute_environment()
 
 
 def main() -> None:

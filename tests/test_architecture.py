@@ -54,6 +54,7 @@ def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
         "interrupts",
         "jax_setup",
         "registration",
+        "provenance",
         "planning",
         "checkpoint",
         "hyperparameters",

@@ -162,7 +162,7 @@ def test_plan_time_limits_and_step_limit(tmp_path):
 @pytest.mark.parametrize("seed", ["-1", str(2**32), "4294967296"])
 def test_layout_seeds_out_of_range(seed):
     # seed 2^32 used to be seed 0
-    one_line_error(["plan", "--layout-seed", seed], "layout seed", "[0, 4294967295]")
+    one_line_error(["plan", "--layout-seed", seed], "--layout-seed", "4294967295")
 
 
 def test_unknown_viewer_source_and_job_kind(tmp_path):
@@ -319,12 +319,27 @@ USAGE_ERRORS = [
     ["run", "--sac-steps", "0"],
     ["link-budget", "--set", "scenario.side_m=-1"],
     ["view", ""],
+    # issue 36 item 19: each took 3.4-10.7 s
+    ["train", "--set", "sac.batch_size=-1", "--out", "{tmp}/a"],
+    ["train", "--algo", "ac", "--set", "ac.n_steps=0", "--out", "{tmp}/b"],
+    ["train", "--layout-seed", "99999999999", "--out", "{tmp}/c"],
+    ["train", "--layout", "{tmp}/missing.json", "--out", "{tmp}/d"],
+    ["plan", "--layout", "{tmp}/missing.json"],
+    ["plan", "--layout", "{tmp}/missing.json", "--layout-seed", "3"],
+    ["plan", "--layout-seed", "3", "--nudge"],
+    ["simulate", "--plan", "{tmp}/missing.json"],
+    ["train", "--log-interval", "1.5", "--out", "{tmp}/e"],
+    ["link-budget", "--layout", "{tmp}/missing.json"],
+    ["cetsp", "{tmp}/missing.txt"],
+    ["evaluate", "--run", "{tmp}/missing"],
 ]
 
 
-def test_usage_errors_answer_before_the_numeric_stack_loads():
+def test_usage_errors_answer_before_the_numeric_stack_loads(tmp_path):
     import subprocess
     import sys
+
+    cases = [[arg.replace("{tmp}", str(tmp_path)) for arg in args] for args in USAGE_ERRORS]
 
     script = (
         "import sys\nfrom mauav.cli import main\nimport json\n"
@@ -334,7 +349,7 @@ def test_usage_errors_answer_before_the_numeric_stack_loads():
         "print('ok')\n"
     )
     done = subprocess.run(
-        [sys.executable, "-c", script, json.dumps(USAGE_ERRORS)], capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", script, json.dumps(cases)], capture_output=True, text=True, timeout=120
     )
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
 

@@ -194,3 +194,21 @@ def test_the_main_job_leaves_out_a_policy_without_weights():
         assert any(j.antenna == "instant" and j.kind == "plan" and j.planner is None for j in jobs)
     finally:
         unregister_antenna(model.name)
+
+
+def test_each_methods_label_title_is_its_planners_and_needs_no_import():
+    """A report labels plan jobs from the registry alone (no JAX for a label); the title written there is
+    the planner object's own."""
+    import subprocess
+    import sys
+
+    from mauav.planning import METHODS
+
+    for method in METHODS.values():
+        assert method.title == method.planner.title, method.name
+    script = (
+        "import sys\nfrom mauav.runs.jobs import Method\n"
+        "print(Method('plan', 'ma', planner='policy').label, 'jax' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "generalist policy + MA False", done.stderr[-1500:]

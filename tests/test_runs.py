@@ -436,6 +436,44 @@ def test_ctrl_c_is_a_clean_stop_at_any_moment(tmp_path):
             assert "rerun with --resume" in text
 
 
+def test_ctrl_c_stops_a_run_within_seconds_even_in_one_long_log_window(tmp_path):
+    """A run of 2,000,000 steps in one log window: the first Ctrl-C stops it within seconds (the window
+    under way is dropped, and the message says so) instead of after the whole window; two Ctrl-C quit at
+    once with status 130."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    for presses in (1, 2):
+        out = tmp_path / f"long{presses}"
+        cmd = [
+            sys.executable,
+            "-c",
+            AS_IN_A_TERMINAL + "runpy.run_module('mauav.cli.main', run_name='__main__')",
+        ]
+        cmd += ["train", "--out", str(out), *BASE, "--steps", "2000000", "--log-interval", "2000000"]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while not (out / "run.json").exists() and time.monotonic() < deadline:  # the run has begun
+            time.sleep(0.2)
+        time.sleep(2.0)  # compiling or training its one window
+        sent = time.monotonic()
+        for _ in range(presses):
+            proc.send_signal(signal.SIGINT)
+            time.sleep(0.3)
+        stdout, stderr = proc.communicate(timeout=120)
+        waited = time.monotonic() - sent
+        text = stdout + stderr
+        assert waited < 20, (presses, waited, text[-1500:])  # a whole window takes many minutes
+        assert "pure virtual" not in text and "Traceback" not in text, text[-1500:]
+        if presses == 1:
+            assert proc.returncode == 1, text[-1500:]
+            assert "was dropped" in text and "nothing was trained yet" in text, text[-1500:]
+        else:
+            assert proc.returncode == 130, text[-1500:]
+
+
 def test_the_exit_of_a_finished_command_ignores_a_late_ctrl_c():
     import signal
 

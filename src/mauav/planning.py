@@ -30,6 +30,14 @@ class PlanningMethod:
     batched: bool = False
     """True when it plans a batch of layouts in one call (a learned policy on the device); False: one
     layout at a time (``mauav plan`` then runs a batch's layouts one per core)."""
+    title: str = ""
+    """Its name in labels (``"planner"`` in "planner + MA"), known without importing the planner (a
+    report's labels need no JAX); empty: the planner object's ``title``."""
+
+    @property
+    def label_title(self) -> str:
+        """The name in labels: :attr:`title`, else the planner object's (imported)."""
+        return self.title or self.planner.title
 
     @property
     def planner(self) -> Any:
@@ -108,6 +116,7 @@ register_planner(
         "mauav.planners.methods:CloseEnoughPlanner",
         _SEARCH_OPTIONS,
         "close-enough tour for the mission time, then refined (docs/planner.md)",
+        title="planner",
     )
 )
 register_planner(
@@ -116,6 +125,7 @@ register_planner(
         "mauav.planners.methods:CoverPlanner",
         _SEARCH_OPTIONS,
         "the first planner: the fewest hover points, then a tour through them",
+        title="cover planner",
     )
 )
 register_planner(
@@ -124,6 +134,7 @@ register_planner(
         "mauav.planners.methods:NearestNeighbourPlanner",
         _SEARCH_OPTIONS,
         "baseline: fly over the nearest unread BD, repeat",
+        title="nearest neighbour",
     )
 )
 register_planner(
@@ -133,5 +144,6 @@ register_planner(
         ("samples", "place", "nudge", "refine_s", "refine_passes", "weights", "seed"),
         "the pretrained generalist network, no search (docs/generalist.md)",
         batched=True,
+        title="generalist policy",
     )
 )

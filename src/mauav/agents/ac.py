@@ -15,7 +15,6 @@ For a rollout of n steps from s_t (paper Sec. III-A):
 Actions are sampled unbounded; the environment clips them to [-1, 1].
 """
 
-import dataclasses
 from typing import Any
 
 import jax
@@ -23,6 +22,7 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
+from mauav.agents.ac_config import ACConfig
 from mauav.agents.common import (
     EpisodeStats,
     IterationMetrics,
@@ -31,66 +31,6 @@ from mauav.agents.common import (
     track_episodes,
 )
 from mauav.agents.networks import MLP, ValueNet
-from mauav.config import ConfigError
-from mauav.hyperparameters import check_hyperparameters, integer, number, widths
-
-
-@dataclasses.dataclass(frozen=True)
-class ACConfig:
-    """Actor-critic hyperparameters (see docs/agents.md)."""
-
-    total_steps: int = 5_000_000
-    """Environment steps per seed, summed over the parallel environments."""
-    num_envs: int = 16
-    """Parallel environments."""
-    n_steps: int = 5
-    """Rollout length per update (n of the n-step return)."""
-    hidden: tuple[int, ...] = (64, 64)
-    """Hidden widths of the policy and the value networks."""
-    gamma: float = 0.99
-    """Discount factor (paper Table I)."""
-    learning_rate: float = 3e-4
-    """Adam learning rate (policy and value)."""
-    value_coef: float = 0.5
-    """Weight c_V of the value loss."""
-    entropy_coef: float = 0.0
-    """Weight c_H of a fixed entropy bonus (0: plain actor-critic)."""
-    max_grad_norm: float = 0.5
-    """Global gradient-norm clip."""
-    init_log_std: float = -0.5
-    """Initial log standard deviation of the Gaussian policy."""
-    reward_scale: float = 0.01
-    """Rewards are multiplied by this for learning."""
-
-    def __post_init__(self) -> None:
-        check_hyperparameters(
-            self,
-            "ac",
-            {
-                "total_steps": integer(1),
-                "num_envs": integer(1, 4096),
-                "n_steps": integer(1, 10_000),
-                "hidden": widths(),
-                "gamma": number(0, 1),
-                "learning_rate": number(0, 1, low_open=True),
-                "value_coef": number(0, 1e3),
-                "entropy_coef": number(0, 1e3),
-                "max_grad_norm": number(0, 1e6, low_open=True),
-                "init_log_std": number(-20, 5),
-                "reward_scale": number(0, 1e3, low_open=True),
-            },
-        )
-        per = self.num_envs * self.n_steps
-        if self.total_steps % per:
-            raise ConfigError(
-                f"ac.total_steps = {self.total_steps} is invalid: allowed is a multiple of "
-                f"num_envs x n_steps = {per}"
-            )
-
-    @property
-    def steps_per_iteration(self) -> int:
-        """Environment steps (all parallel envs) of one rollout."""
-        return self.num_envs * self.n_steps
 
 
 @struct.dataclass

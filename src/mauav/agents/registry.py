@@ -94,7 +94,7 @@ register_algorithm(
     Algorithm(
         name="sac",
         label="SAC",
-        config_path="mauav.agents.sac:SACConfig",
+        config_path="mauav.agents.sac_config:SACConfig",
         make_path="mauav.agents.sac:make_sac",
         metric_names=("critic_loss", "actor_loss", "alpha_loss", "alpha"),
         description="Soft Actor-Critic (paper Algorithm 1)",
@@ -104,7 +104,7 @@ register_algorithm(
     Algorithm(
         name="ac",
         label="AC",
-        config_path="mauav.agents.ac:ACConfig",
+        config_path="mauav.agents.ac_config:ACConfig",
         make_path="mauav.agents.ac:make_ac",
         metric_names=("policy_loss", "value_loss", "policy_entropy"),
         description="plain advantage actor-critic (the paper's AC baseline)",

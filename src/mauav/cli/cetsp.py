@@ -3,6 +3,7 @@
 import click
 
 from mauav.cli.common import (
+    InputFile,
     NonEmptyPath,
     Seconds,
     UserError,
@@ -35,7 +36,7 @@ class Point(click.ParamType):
 
 @click.command("cetsp")
 @checked_paths(inputs={"instance": "INSTANCE"}, outputs={"out": "--out"})
-@click.argument("instance", type=NonEmptyPath(dir_okay=False))
+@click.argument("instance", type=InputFile())
 @click.option(
     "--depot", type=Point(), default=None, help="The depot X,Y (default: the file's '//Depot is' line)."
 )

@@ -409,17 +409,30 @@ def out_option(
 
 
 def layout_options(func: Callable[..., Any]) -> Callable[..., Any]:
-    """--layout FILE and --layout-seed N (see :func:`resolve_layout`)."""
-    func = click.option("--layout-seed", type=int, default=None, help="Fixed layout drawn from this seed.")(
-        func
-    )
+    """--layout FILE and --layout-seed N (see :func:`resolve_layout`): a missing file, a seed out of range
+    and both options together are refused when the command line is parsed, before JAX loads."""
+
+    command = func
+
+    @functools.wraps(command)
+    def one_layout(*args: Any, **kwargs: Any) -> Any:
+        if kwargs.get("layout_file") is not None and kwargs.get("layout_seed") is not None:
+            raise UserError("give either --layout or --layout-seed, not both")
+        return command(*args, **kwargs)
+
+    with_seed = click.option(
+        "--layout-seed",
+        type=click.IntRange(0, MAX_SEED),
+        default=None,
+        help="Fixed layout drawn from this seed.",
+    )(one_layout)
     return click.option(
         "--layout",
         "layout_file",
-        type=NonEmptyPath(dir_okay=False),
+        type=InputFile(),
         default=None,
         help="Layout JSON file (schema in docs/environment.md).",
-    )(func)
+    )(with_seed)
 
 
 def resolve_layout(

@@ -6,7 +6,7 @@ import click
 
 from mauav.cli.common import (
     Config,
-    NonEmptyPath,
+    InputFile,
     antenna_option,
     checked_paths,
     config_options,
@@ -82,7 +82,7 @@ def format_bd_radii(radii: "dict[str, list[float | None]]", xi_db, data_mbit) ->
 @click.option(
     "--layout",
     "layout_file",
-    type=NonEmptyPath(dir_okay=False),
+    type=InputFile(),
     default=None,
     help="Also give each BD of this layout file its readable radius (BDs may have their own xi_db).",
 )

@@ -10,7 +10,7 @@ import sys
 import click
 
 from mauav import __version__
-from mauav.interrupts import ignore_interrupts
+from mauav.interrupts import exit_now, ignore_interrupts, work_abandoned
 
 COMMANDS = {
     "run": ("mauav.cli.run:run_command", "Train SAC (MA and FPA), run the planner, the generalist policy and baselines on one layout, and report them side by side."),
@@ -55,14 +55,22 @@ class LazyCommands(click.Group):
         except click.UsageError as err:
             where = f" (see {err.ctx.command_path} --help)" if err.ctx is not None else ""
             click.echo(f"Error: {err.format_message()}{where}", err=True)
-            sys.exit(err.exit_code)
+            _exit(err.exit_code)
         except click.ClickException as err:
             err.show()
-            sys.exit(err.exit_code)
+            _exit(err.exit_code)
         except click.Abort:
             click.echo("Aborted!", err=True)
-            sys.exit(1)
-        sys.exit(code if isinstance(code, int) else 0)
+            _exit(1)
+        _exit(code if isinstance(code, int) else 0)
+
+
+def _exit(code: int) -> None:
+    """Exit with ``code``; at once (no exit hooks) when a compiled call was abandoned on Ctrl-C and may
+    still run in XLA's threads (see mauav.interrupts)."""
+    if work_abandoned():
+        exit_now(code)
+    sys.exit(code)
 
 
 @click.group(cls=LazyCommands, context_settings={"help_option_names": ["-h", "--help"]})

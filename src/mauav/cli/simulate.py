@@ -4,7 +4,7 @@ import click
 
 from mauav.cli.common import (
     Config,
-    NonEmptyPath,
+    InputFile,
     UserError,
     antenna_option,
     checked_paths,
@@ -26,7 +26,7 @@ from mauav.cli.common import (
     outputs={"save_trajectory_file": "--save-trajectory"},
 )
 @config_options()
-@click.option("--plan", "plan_file", required=True, type=NonEmptyPath(dir_okay=False), help="Plan JSON file.")
+@click.option("--plan", "plan_file", required=True, type=InputFile(), help="Plan JSON file.")
 @layout_options
 @antenna_option
 @save_trajectory_option

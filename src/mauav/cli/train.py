@@ -100,14 +100,13 @@ def _train(
     setup: str,
 ) -> dict:
     """Build (or resume) the run of ``mauav train``'s options, each documented on its click option."""
-    from mauav.runs.spec import RunSpec, check_spec, run_warnings
-    from mauav.runs.training import Interrupted, train_run
-
     layout = None
     if resume:
         spec = _resumed_spec(ctx, Path(out), config, agent_values, steps)
     else:
-        agent = _agent_config(algo, agent_values.get(algo, {}), steps)
+        from mauav.runs.spec import RunSpec
+
+        agent = _agent_config(algo, agent_values.get(algo, {}), steps)  # (before JAX loads)
         if random_layouts and (layout_file is not None or layout_seed is not None):
             raise UserError(
                 "--random-layouts draws a fresh layout every episode: drop --layout / --layout-seed "
@@ -127,6 +126,9 @@ def _train(
             log_interval_steps=log_interval,
             setup=setup,
         )
+    from mauav.runs.spec import check_spec, run_warnings
+    from mauav.runs.training import Interrupted, train_run
+
     check_spec(spec)  # (train_run checks it too) so that a refused spec prints no warning first
     for warning in run_warnings(spec):
         click.echo(f"warning: {warning}", err=True)
@@ -193,7 +195,9 @@ def _resumed_spec(
 
 @click.command("evaluate")
 @checked_paths(inputs={"run_dir": "--run", "layout_file": "--layout"})
-@click.option("--run", "run_dir", required=True, type=NonEmptyPath(file_okay=False), help="Run directory.")
+@click.option(
+    "--run", "run_dir", required=True, type=NonEmptyPath(exists=True, file_okay=False), help="Run directory."
+)
 @layout_options
 @json_option
 @friendly_errors

@@ -124,36 +124,69 @@ def plan_to_actions(env: DataCollectionEnv, params: EnvParams, steps: list[dict[
     """Resolve steps into physical actions [T, 6], following the state step by step.
 
     A target step reaches its (x, y) exactly (the last two columns); an action step
-    has NaN there and moves by its a_f, a_r.
+    has NaN there and moves by its a_f, a_r. The walk through the states is one
+    compiled ``lax.scan`` (:func:`_walk`), so a plan of 100,000 steps resolves in seconds; a_f and
+    a_r of a target step are then computed in float64 from where the float32 state stood, as
+    ``planners.base.hover_actions`` does.
     """
     sc = params.config.scenario
-    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+    nan = math.nan
+    target = np.array([[s.get("x_m", nan), s.get("y_m", nan)] for s in steps], np.float64).reshape(-1, 2)
+    is_target = np.array(["x_m" in s for s in steps], bool)
+    outside = is_target & ~np.all((target >= 0.0) & (target <= sc.side_m), axis=1)
+    if outside.any():
+        i = int(np.flatnonzero(outside)[0])
+        x, y = target[i]
+        raise PlanError(f"plan step {i}: target ({x:g}, {y:g}) m is outside [0, {sc.side_m:g}]^2")
+    given = [(s.get("theta_init"), s.get("phi_init")) for s in steps]
+    moves = np.array([[s.get("a_f", 0.0), s.get("a_r", 0.0)] for s in steps], np.float32).reshape(-1, 2)
+    angles = np.array([[nan if t is None else t, nan if p is None else p] for t, p in given], np.float32)
+    here, first = _walk(
+        env,
+        params,
+        jnp.asarray(is_target),
+        jnp.asarray(target.astype(np.float32)),
+        jnp.asarray(moves),
+        jnp.asarray(angles.reshape(-1, 2)),
+    )
+    here, first = np.asarray(here, np.float64), np.asarray(first)
     actions = []
     for i, step in enumerate(steps):
-        if "x_m" in step:
+        theta0, phi0 = given[i]
+        if is_target[i]:
             x, y = step["x_m"], step["y_m"]
-            if not (0.0 <= x <= sc.side_m and 0.0 <= y <= sc.side_m):
-                raise PlanError(f"plan step {i}: target ({x:g}, {y:g}) m is outside [0, {sc.side_m:g}]^2")
-            here = np.asarray(state.uav_xy_m, dtype=np.float64)
-            dx, dy = x - here[0], y - here[1]
+            dx, dy = x - here[i, 0], y - here[i, 1]
             a_f = min(math.hypot(dx, dy) / sc.max_move_m, 1.0)
             a_r = math.atan2(dy, dx) % (2 * math.pi)
-            theta0, phi0 = step.get("theta_init"), step.get("phi_init")
-            if theta0 is None or phi0 is None:
-                served, theta, phi, _ = env.link_state(state, jnp.asarray([x, y], jnp.float32), params)
-                served = np.asarray(served)
-                if served.any():
-                    first = int(np.flatnonzero(served)[np.argmin(np.asarray(phi)[served])])
-                    theta0 = float(theta[first]) if theta0 is None else theta0
-                    phi0 = float(phi[first]) if phi0 is None else phi0
-            act = [a_f, a_r, theta0 or 0.0, phi0 or 0.0, x, y]
+            if (theta0 is None or phi0 is None) and np.isfinite(first[i]).all():
+                theta0 = float(first[i, 0]) if theta0 is None else theta0
+                phi0 = float(first[i, 1]) if phi0 is None else phi0
+            actions.append([a_f, a_r, theta0 or 0.0, phi0 or 0.0, x, y])
         else:
-            act = [step["a_f"], step["a_r"], step.get("theta_init", 0.0), step.get("phi_init", 0.0)]
-            act += [math.nan, math.nan]
-        actions.append(act)
-        phys = PhysicalAction(*(jnp.float32(v) for v in act))
-        _, state, _, _terminated, _ = env.jit_step_physical(state, phys, params)
-    return np.asarray(actions, dtype=np.float32)
+            actions.append([step["a_f"], step["a_r"], theta0 or 0.0, phi0 or 0.0, math.nan, math.nan])
+    return np.asarray(actions, dtype=np.float32).reshape(-1, 6)
+
+
+@partial(jax.jit, static_argnames=("env",))
+def _walk(env: DataCollectionEnv, params: EnvParams, is_target, target, moves, angles):
+    """Fly the steps from the reset state: where the UAV is before each step [T, 2] and, at each target,
+    the (theta, phi) of the BD of smallest azimuth read there [T, 2] (NaN where it reads none)."""
+    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+
+    def step(state, row):
+        aim, xy, move, angle = row
+        served, theta, phi, _ = env.link_state(state, xy, params)
+        first = jnp.argmin(jnp.where(served, phi, jnp.inf))
+        default = jnp.where(jnp.any(served), jnp.stack([theta[first], phi[first]]), jnp.nan)
+        start = jnp.where(jnp.isnan(angle), default, angle)
+        start = jnp.where(jnp.isnan(start), 0.0, start)
+        exact = jnp.where(aim, xy, jnp.nan)
+        act = PhysicalAction(move[0], move[1], start[0], start[1], exact[0], exact[1])
+        _, new_state, _, _, _ = env.step_physical(state, act, params)
+        return new_state, (state.uav_xy_m, jnp.where(aim, default, jnp.nan))
+
+    _, (here, first) = jax.lax.scan(step, state, (is_target, target, moves, angles))
+    return here, first
 
 
 def plan_transitions(env: DataCollectionEnv, params: EnvParams, actions: np.ndarray) -> dict[str, np.ndarray]:

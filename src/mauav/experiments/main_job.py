@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from mauav import __version__
+from mauav.provenance import compute_environment, describe_environment
 from mauav.agents.registry import get_algorithm
 from mauav.config import Config
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
@@ -139,6 +140,7 @@ def _run_main_job(out, config, layout_seed, sac_steps, seeds, progress, echo) ->
         m["vs_planner"] = m["mission_time_s"] / planned[m["antenna"]]["mission_time_s"]
     results = {
         "mauav_version": __version__,
+        "environment": compute_environment(),  # what the learned rows depend on (docs/reproducing.md)
         "layout_seed": layout_seed,
         "config": config.to_dict(),
         "sac": jobs[0].agent,  # the default (guided) setup's hyperparameters
@@ -211,6 +213,10 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             "",
             "Play the missions back step by step (hover points, MA turns, time and energy by part) in "
             "[mission.html](mission.html), a self-contained page that opens offline.",
+            "",
+            f"Computed on {describe_environment(results['environment'])}. The planner's rows repeat on any "
+            "machine to about 0.01 s; the learned rows are one training each and move between CPUs "
+            "(docs/reproducing.md, \"What the numbers depend on\").",
             "",
         ]
     )

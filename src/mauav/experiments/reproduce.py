@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from mauav import __version__
+from mauav.provenance import compute_environment
 from mauav.config import Config, ConfigError
 from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
 from mauav.fileio import directory_lock, write_json_atomic
@@ -48,6 +49,7 @@ def _reproduce(
     all_jobs = [job for points in grouped.values() for jobs in points.values() for job in jobs]
     manifest = {
         "mauav_version": __version__,
+        "environment": compute_environment(),
         "budget": dataclasses.asdict(budget),
         "setup": setup,
         "fig5_layout": FIG5_LAYOUT,

@@ -105,8 +105,10 @@ def dominated_discs(centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
     out = np.full(n, -1)
     if n < 2:
         return out
-    scale = max(float(np.ptp(centres, axis=0).max()), float(radii.max()), 1.0)
-    tol = 1e-9 * scale
+    # a tolerance relative to the instance's own size, so that dominance means the same at any scale
+    # (an absolute floor made two discs a nanometre apart one disc)
+    scale = max(float(np.ptp(centres, axis=0).max()), float(radii.max()))
+    tol = 1e-9 * (scale if scale > 0 else 1.0)
     idx = np.arange(n)
     for j in range(n):
         d = np.linalg.norm(centres - centres[j], axis=1)
@@ -132,6 +134,14 @@ def _check_discs(centres, radii, depot) -> tuple[np.ndarray, np.ndarray, np.ndar
     if (radii < 0).any():
         i = int(np.flatnonzero(radii < 0)[0])
         raise InstanceError(f"disc {i} has radius {radii[i]:g}; radii must be >= 0")
+    points = np.vstack([centres + radii[:, None], centres - radii[:, None], depot[None]])
+    extent = float(np.ptp(points, axis=0).max())
+    magnitude = float(np.abs(points).max())
+    if 0 < extent < 1e-9 * magnitude:
+        raise InstanceError(
+            f"the instance spans {extent:g} at coordinates of magnitude {magnitude:g}: too small a span for "
+            "float64 to resolve; shift the coordinates nearer the origin"
+        )
     return centres, radii, depot
 
 

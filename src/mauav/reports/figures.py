@@ -17,6 +17,7 @@ import numpy as np
 from mauav.agents.registry import get_algorithm
 from mauav.config import ConfigError
 from mauav.fileio import read_document, write_json_atomic, write_text_atomic
+from mauav.provenance import describe_environment
 from mauav.reports.ablation import ablation_table
 from mauav.reports.plots import plot_trajectories, save_figure
 from mauav.reports.stats import summarize
@@ -342,6 +343,11 @@ def draw_all(root: str | Path) -> Path:
         "layouts). Learned policies are evaluated deterministically on the layout they trained on. "
         "Statistics: interquartile mean (IQM) with 95% percentile-bootstrap intervals over seeds "
         "(and layouts for the held-out columns).\n"
+        + (
+            f"\nComputed on {describe_environment(manifest['environment'])}.\n"
+            if isinstance(manifest.get("environment"), dict)
+            else ""
+        )
     ]
     missing = missing_jobs(manifest, root)
     note = partial_note(missing)

@@ -64,7 +64,7 @@ class Method:
             return learned_label(self.algo, self.antenna, self.setup, self.teacher)
         from mauav.planning import get_method
 
-        return f"{get_method(self.planner or 'cetsp').planner.title} + {get_antenna(self.antenna).label}"
+        return f"{get_method(self.planner or 'cetsp').label_title} + {get_antenna(self.antenna).label}"
 
 
 @dataclasses.dataclass(frozen=True)

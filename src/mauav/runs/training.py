@@ -29,7 +29,7 @@ from mauav.checkpoint import CheckpointError, save_checkpoint
 from mauav.config import ConfigError
 from mauav.env import DataCollectionEnv, EnvParams, Layout, layout_from_seed, make_env, save_layout
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
-from mauav.interrupts import stop_requested
+from mauav.interrupts import WorkAbandoned, run_interruptibly, stop_requested
 from mauav.runs.metrics import check_finite, metrics_rows, read_metrics, write_metrics
 from mauav.runs.prior_data import PRIOR_FILE, load_or_make_prior, uses_prior
 from mauav.runs.progress import Progress
@@ -286,10 +286,12 @@ def _train_windows(
         if stop_requested():  # Ctrl-C while the run was being built
             raise KeyboardInterrupt
         while done_windows < stop_at:
+            # in a worker thread, so that Ctrl-C is heard during a long window (mauav.interrupts)
             if done_windows < trainer.full_windows:
-                new_state, metrics = run_chunk(state, 1, done_windows)
+                call = lambda s, w: jax.block_until_ready(run_chunk(s, 1, w))  # noqa: E731
             else:
-                new_state, metrics = run_last(state, done_windows)
+                call = lambda s, w: jax.block_until_ready(run_last(s, w))  # noqa: E731
+            new_state, metrics = run_interruptibly(call, state, done_windows)
             wall = wall0 + time.perf_counter() - t0
             new_rows = metrics_rows(metrics, done_windows, trainer, spec, wall)
             check_finite(metrics, done_windows, trainer, spec)
@@ -303,15 +305,20 @@ def _train_windows(
             bar.update(steps_at(done_windows) - steps_at(done_windows - 1), rows[-spec.seeds :])
             if stop_requested():  # Ctrl-C during the window (deferred_interrupts): stop here, cleanly
                 raise KeyboardInterrupt
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as stop:
         if done_windows > saved_windows:
             checkpoint(done_windows)  # the state of the last finished window
             saved_windows = done_windows
+        dropped = ""
+        if isinstance(stop, WorkAbandoned):
+            first, last = steps_at(done_windows), trainer.window_end_steps(done_windows)
+            dropped = f"the log window under way (env steps {first} to {last}) was dropped; "
         if saved_windows:
             raise Interrupted(
-                f"checkpoint at {steps_at(saved_windows)} env steps saved in {str(out)!r}: rerun with --resume"
+                f"{dropped}checkpoint at {steps_at(saved_windows)} env steps saved in {str(out)!r}: "
+                "rerun with --resume"
             ) from None
-        raise Interrupted(f"nothing was trained yet, so nothing was saved in {str(out)!r}") from None
+        raise Interrupted(f"{dropped}nothing was trained yet, so nothing was saved in {str(out)!r}") from None
     finally:
         bar.close()
     return _summary(out, steps_at(done_windows), wall0 + time.perf_counter() - t0, rows, done_windows - 1)
