@@ -16,12 +16,12 @@ from pathlib import Path
 from typing import Any
 
 from mauav import __version__
-from mauav.provenance import compute_environment, describe_environment
 from mauav.agents.registry import get_algorithm
 from mauav.config import Config
 from mauav.fileio import directory_lock, write_json_atomic, write_text_atomic
 from mauav.physics.antennas import ANTENNAS, DEFAULT_ANTENNA
 from mauav.physics.parts import ENERGY_LABELS, ENERGY_PARTS
+from mauav.provenance import compute_environment, describe_environment
 from mauav.reports.figures import PAPER_FIG5
 from mauav.reports.missions import load_missions
 from mauav.reports.plots import plot_trajectories
@@ -216,7 +216,7 @@ def report_markdown(results: dict[str, Any], figures: list[str]) -> str:
             "",
             f"Computed on {describe_environment(results['environment'])}. The planner's rows repeat on any "
             "machine to about 0.01 s; the learned rows are one training each and move between CPUs "
-            "(docs/reproducing.md, \"What the numbers depend on\").",
+            '(docs/reproducing.md, "What the numbers depend on").',
             "",
         ]
     )

@@ -7,10 +7,10 @@ from pathlib import Path
 from typing import Any
 
 from mauav import __version__
-from mauav.provenance import compute_environment
 from mauav.config import Config, ConfigError
 from mauav.experiments.paper import EXPERIMENTS, FIG5_LAYOUT, budget_for, experiment_jobs
 from mauav.fileio import directory_lock, write_json_atomic
+from mauav.provenance import compute_environment
 from mauav.reports.figures import draw_all
 from mauav.runs.jobs import pending_jobs, run_with_progress
 from mauav.runs.setups import DEFAULT_SETUP
