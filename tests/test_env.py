@@ -409,3 +409,23 @@ def test_plan_transitions_replay_the_plan_through_the_agent_actions():
         assert float(np.sum(data["reward"])) == pytest.approx(summary.episode_return, rel=tolerance)
         np.testing.assert_array_equal(data["obs"][1:], data["next_obs"][:-1])
         assert data["action"].shape == (len(acts), 4) and np.all(np.abs(data["action"]) <= 1.0)
+
+
+def test_a_plan_resolves_in_one_compiled_scan_not_a_step_per_call(monkeypatch):
+    """simulate of a 100,000-step plan took 7 minutes through a jitted call per step; the walk is one scan
+    (no per-step call), and gives the same actions and mission as before."""
+    from mauav.env.core import DataCollectionEnv
+
+    env = DataCollectionEnv(3, "ma")
+    params = env.make_params(hand.config(), layout=hand.layout())
+    expected = rollout_actions(env, params, plan_to_actions(env, params, hand.MA_PLAN))[1]
+
+    def no_step(*args, **kwargs):
+        raise AssertionError("plan_to_actions stepped through Python")
+
+    monkeypatch.setattr(DataCollectionEnv, "jit_step_physical", no_step)
+    steps = hand.MA_PLAN + [{"a_f": 0.0, "a_r": 0.0}] * 3000  # hovering in place after the mission
+    actions = plan_to_actions(env, params, steps)
+    assert actions.shape == (len(steps), 6) and np.isnan(actions[len(hand.MA_PLAN) :, 4:]).all()
+    summary = rollout_actions(env, params, actions[: len(hand.MA_PLAN)])[1]
+    assert summary.mission_time_s == expected.mission_time_s and summary.bds_read == expected.bds_read

@@ -67,6 +67,7 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     assert "6 job(s) run" in result.output and "0 failed" in result.output
     report = (out / "REPORT.md").read_text()
     assert "Fig. 5" in report
+    assert "Computed on " in report and "cores, jax " in report  # where the jobs ran (issue 36 item 18)
     assert (out / "figures" / "fig5_trajectories.png").is_file() and (
         out / "figures" / "fig5_trajectories.pdf"
     ).is_file()
@@ -121,6 +122,24 @@ def test_a_failed_job_is_reported_and_does_not_stop_the_others(tmp_path):
     assert outcomes[good.key()]["ok"] and result_path(tmp_path, good).is_file()
     assert not outcomes[bad.key()]["ok"] and "laser" in outcomes[bad.key()]["error"]
     assert (tmp_path / "jobs" / bad.key() / "error.txt").is_file()
+
+
+def test_figures_before_any_job_finished_writes_a_partial_report(tmp_path):
+    """``figures --from`` right after ``reproduce`` wrote its manifest (no job done) was a ZeroDivisionError."""
+    jobs = experiment_jobs("trajectories", BUDGETS["tiny"], setup="paper")
+    manifest = {
+        "mauav_version": "test",
+        "budget": dataclasses.asdict(BUDGETS["tiny"]),
+        "setup": "paper",
+        "fig5_layout": 0,
+        "experiments": {"trajectories": {p: [dataclasses.asdict(j) for j in js] for p, js in jobs.items()}},
+        "failures": [],
+    }
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    result = CliRunner().invoke(main, ["figures", "--from", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    report = (tmp_path / "REPORT.md").read_text()
+    assert "partial results: 6 job(s) have no result yet" in report and "Fig. 5" not in report
 
 
 def test_figures_from_a_missing_directory_is_one_line(tmp_path):

@@ -93,6 +93,30 @@ def _load(manifest: dict[str, Any], root: Path, experiment: str) -> dict[str, di
     return points
 
 
+_UNRECORDED = "a machine not recorded"
+
+
+def _environment_note(manifest: dict[str, Any], root: Path) -> str:
+    """Where the finished jobs ran (each result records its machine; results older than that are counted
+    as not recorded), so that two reports can be compared knowing what differed."""
+    machines: dict[str, int] = {}
+    for experiment in manifest["experiments"]:
+        for jobs in _load(manifest, root, experiment).values():
+            for _, result in jobs.values():
+                if result is not None:
+                    env = result.get("environment")
+                    where = describe_environment(env) if isinstance(env, dict) else _UNRECORDED
+                    machines[where] = machines.get(where, 0) + 1
+    if not machines:
+        return ""
+    if list(machines) == [_UNRECORDED]:
+        return "\nWhere the jobs ran is not recorded (results written before mauav recorded it).\n"
+    if len(machines) == 1:
+        return f"\nComputed on {next(iter(machines))}.\n"
+    listed = "; ".join(f"{where} ({n} jobs)" for where, n in machines.items())
+    return f"\nComputed on {len(machines)} machines: {listed}.\n"
+
+
 def figure_curves(manifest, root: Path, figdir: Path) -> list[str]:
     points = _load(manifest, root, "curves")
     if not points:
@@ -205,6 +229,8 @@ def figure_trajectories(manifest, root: Path, figdir: Path) -> list[str]:
         trajs[job.method.label] = result["trajectories"][best] | {
             "label": f"{job.method.label}: {e['distance_m']:.0f} m, {e['mission_time_s']:.1f} s{status}"
         }
+    if not trajs:  # no job has finished yet: no figure (the report says which results are missing)
+        return []
     paths = plot_trajectories(trajs, side, figdir / "fig5_trajectories", _note(points))
     return [p.name for p in paths]
 
@@ -342,12 +368,7 @@ def draw_all(root: str | Path) -> Path:
         f"{manifest['budget']['seeds']} seeds per point, {manifest['budget']['held_out_layouts']} held-out "
         "layouts). Learned policies are evaluated deterministically on the layout they trained on. "
         "Statistics: interquartile mean (IQM) with 95% percentile-bootstrap intervals over seeds "
-        "(and layouts for the held-out columns).\n"
-        + (
-            f"\nComputed on {describe_environment(manifest['environment'])}.\n"
-            if isinstance(manifest.get("environment"), dict)
-            else ""
-        )
+        "(and layouts for the held-out columns).\n" + _environment_note(manifest, root)
     ]
     missing = missing_jobs(manifest, root)
     note = partial_note(missing)

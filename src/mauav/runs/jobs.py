@@ -26,6 +26,7 @@ from typing import Any
 
 from mauav import __version__
 from mauav.fileio import DirectoryLocked, directory_lock, write_json_atomic, write_text_atomic
+from mauav.provenance import compute_environment
 
 SINGLE_THREAD_XLA_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 """XLA on one thread: each job of a pool owns one core."""
@@ -154,6 +155,7 @@ def run_job(job_dict: dict[str, Any], root: str, progress: bool = False) -> dict
             result |= {
                 "job": dataclasses.asdict(job),
                 "mauav_version": __version__,
+                "environment": compute_environment(),  # the machine that ran it (a Ray cluster has several)
                 "job_wall_s": time.perf_counter() - started,  # the whole job, as reports/timing.py sums it
             }
             write_json_atomic(out / "result.json", result)
