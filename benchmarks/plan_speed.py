@@ -47,6 +47,33 @@ def _machine() -> dict:
     return compute_environment()
 
 
+def compare_rows(out: Path) -> dict:
+    """The policy against the planner on the layouts both planned (``policy.jsonl``, ``planner.jsonl``):
+    the mean of the per-layout ratios policy / planner, its worst, and the mean missions [s]."""
+
+    def rows(name: str) -> dict[str, dict]:
+        path = out / name
+        if not path.is_file():
+            return {}
+        return {r["layout"]: r for r in map(json.loads, path.read_text().splitlines()) if r.get("all_read")}
+
+    policy, planner = rows("policy.jsonl"), rows("planner.jsonl")
+    common = sorted(set(policy) & set(planner))
+    if not common:
+        return {}
+    ratios = [policy[k]["mission_time_s"] / planner[k]["mission_time_s"] for k in common]
+    return {
+        "layouts": len(common),
+        "policy_mean_s": sum(policy[k]["mission_time_s"] for k in common) / len(common),
+        "planner_mean_s": sum(planner[k]["mission_time_s"] for k in common) / len(common),
+        "ratio_mean": sum(ratios) / len(ratios),
+        "ratio_max": max(ratios),
+        "ratio_min": min(ratios),
+        "policy_method": policy[common[0]]["method"],
+        "planner_method": planner[common[0]]["method"],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--layouts", type=int, default=1000, help="layouts of the policy's batch")
@@ -89,8 +116,10 @@ def main() -> None:
         print(f"target: {name:42s} {'met' if met else 'MISSED'}")
     path = out / "plan_speed.json"
     record = {
+        "mauav_version": _machine()["versions"]["mauav"],
         "command": "python benchmarks/plan_speed.py " + " ".join(sys.argv[1:]),
         "results": results,
+        "policy_vs_planner": compare_rows(out),
         "targets": targets,
         "machine": _machine(),
     }

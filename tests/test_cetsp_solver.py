@@ -110,13 +110,26 @@ def test_cetsp_command_writes_the_tour_as_json(tmp_path):
     out = tmp_path / "tour.json"
     result = CliRunner().invoke(
         main,
-        ["cetsp", str(DATA / "concentricCircles1.txt"), "--time-limit", "3", "--json", "--out", str(out)],
+        [
+            "cetsp",
+            str(DATA / "concentricCircles1.txt"),
+            "--time-limit",
+            "3",
+            "--json",
+            "--out",
+            str(out),
+            "--plot",
+            str(tmp_path / "tour.svg"),
+        ],
     )
     assert result.exit_code == 0, result.output
     doc = json.loads(result.output)
     assert doc == json.loads(out.read_text())
     assert doc["length"] == pytest.approx(53.158, rel=1e-3)
     assert doc["closed"] and doc["discs"] == 16 and len(doc["order"]) == 16
+    assert (tmp_path / "tour.svg").read_text().lstrip().startswith("<?xml")  # the tour drawn
+    refused = CliRunner().invoke(main, ["cetsp", str(DATA / "concentricCircles1.txt"), "--plot", "t.jpg"])
+    assert refused.exit_code == 2 and "give a .png or .svg file" in refused.output
 
 
 @pytest.mark.parametrize(

@@ -11,6 +11,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from mauav.env import DataCollectionEnv, EnvParams
@@ -52,6 +53,35 @@ class PlanPolicy:
         self, env: DataCollectionEnv, params: EnvParams, key: jax.Array
     ) -> tuple[Trajectory, MissionSummary]:
         return rollout_actions(env, params, self.actions, key)
+
+
+@dataclasses.dataclass(frozen=True)
+class CallbackPolicy:
+    """A policy that is a Python function of the observation, outside JAX: ``predict(obs) -> action`` on
+    NumPy arrays (the agent's action in [-1, 1]^d), e.g. a Stable-Baselines3 model's
+    ``lambda obs: model.predict(obs, deterministic=True)[0]``. The episode is the package's own rollout
+    (the same ``MissionSummary`` as every other method), calling ``predict`` once per step through
+    ``jax.pure_callback``."""
+
+    name: str
+    predict: Callable[[np.ndarray], np.ndarray]
+
+    def rollout(
+        self, env: DataCollectionEnv, params: EnvParams, key: jax.Array
+    ) -> tuple[Trajectory, MissionSummary]:
+        shape = jax.ShapeDtypeStruct((env.action_dim,), jnp.float32)
+        predict = self.predict
+
+        def host(obs: np.ndarray) -> np.ndarray:
+            action = np.asarray(predict(np.asarray(obs, np.float32)), np.float32).reshape(shape.shape)
+            if not np.isfinite(action).all():
+                raise ValueError(f"{self.name}: the policy returned a non-finite action {action.tolist()}")
+            return action
+
+        def act(_params: Any, obs: jax.Array, _key: jax.Array) -> jax.Array:
+            return jax.pure_callback(host, shape, obs)
+
+        return rollout_policy(env, params, act, None, key)
 
 
 def evaluate(

@@ -11,6 +11,7 @@ from mauav.cli.common import (
     echo_json,
     friendly_errors,
     json_option,
+    quiet_option,
 )
 
 
@@ -35,7 +36,7 @@ class Point(click.ParamType):
 
 
 @click.command("cetsp")
-@checked_paths(inputs={"instance": "INSTANCE"}, outputs={"out": "--out"})
+@checked_paths(inputs={"instance": "INSTANCE"}, outputs={"out": "--out", "plot": "--plot"})
 @click.argument("instance", type=InputFile())
 @click.option(
     "--depot", type=Point(), default=None, help="The depot X,Y (default: the file's '//Depot is' line)."
@@ -55,22 +56,38 @@ class Point(click.ParamType):
 @click.option(
     "--out", type=NonEmptyPath(dir_okay=False), default=None, help="Write the tour as JSON here too."
 )
+@click.option(
+    "--plot",
+    type=NonEmptyPath(dir_okay=False),
+    default=None,
+    help="Draw the tour (discs, depot, visits and path) to this .png or .svg file.",
+)
+@quiet_option
 @json_option
 @friendly_errors
-def cetsp_command(instance, depot, open_tour, time_limit, seed, out, as_json) -> None:
+def cetsp_command(instance, depot, open_tour, time_limit, seed, out, plot, quiet, as_json) -> None:
     """Solve a close-enough TSP instance: a short tour from the depot touching every disc.
 
     INSTANCE is a text file with one disc per line, 'x y z radius demand'
     (the format of Mennell's benchmark instances; z and the demand are
     ignored, '//' starts a comment). The tour is closed (back to the depot)
-    unless --open is given; its length is the JSON key 'length'.
+    unless --open is given; its length is the JSON key 'length'. In the JSON, 'order' lists every disc
+    once, by its 0-based line in the file (comments and blank lines not counted), in the order the tour
+    touches them, and 'visits' the point [x, y] where the tour touches each, in the same (tour) order.
     """
+    import sys
+
+    if plot is not None and not str(plot).lower().endswith((".png", ".svg")):
+        raise UserError(f"--plot {plot!r}: give a .png or .svg file")
     from mauav.fileio import write_json_atomic
-    from mauav.planners.cetsp_solver import read_instance, solve_close_enough_tour
+    from mauav.planners.cetsp_solver import default_time_limit_s, read_instance, solve_close_enough_tour
 
     inst = read_instance(instance, depot)
     if inst.depot is None:
         raise UserError(f"instance file {instance!r} names no depot: give --depot X,Y")
+    if not (quiet or as_json) and sys.stderr.isatty():
+        limit = default_time_limit_s(inst.size) if time_limit is None else time_limit
+        click.echo(f"{inst.name}: {inst.size} discs, compiling, then searching for {limit:g} s ...", err=True)
     tour = solve_close_enough_tour(inst.centres, inst.radii, inst.depot, not open_tour, time_limit, seed)
     result = {
         "instance": inst.name,
@@ -80,6 +97,22 @@ def cetsp_command(instance, depot, open_tour, time_limit, seed, out, as_json) ->
     }
     if out is not None:
         write_json_atomic(out, result)
+    if plot is not None:
+        from pathlib import Path
+
+        from mauav.reports.plots import plot_close_enough_tour
+
+        kind = "closed" if tour.closed else "open"
+        title = f"{inst.name}: {inst.size} discs, {kind} tour of length {tour.length:.3f}"
+        plot_close_enough_tour(
+            inst.centres[tour.order],
+            inst.radii[tour.order],
+            inst.depot,
+            tour.visits_xy,
+            tour.closed,
+            title,
+            Path(plot),
+        )
     if as_json:
         echo_json(result)
         return

@@ -493,28 +493,32 @@ def echo_json(data: Any) -> None:
     click.echo(json.dumps(data, indent=2))
 
 
-def format_summary(summary: "MissionSummary", title: str) -> str:
-    """Human-readable mission breakdown."""
+def format_summary(summary: "MissionSummary", title: str, steerable: bool = True) -> str:
+    """Human-readable mission breakdown (``steerable`` False: an antenna that never turns, so no MA rows)."""
     e = summary.energy_j
-    status = "all BDs read" if summary.all_read else f"only {summary.bds_read} of {summary.num_bds} BDs read"
+    status = (
+        "all BDs read"
+        if summary.all_read
+        else f"INCOMPLETE: only {summary.bds_read} of {summary.num_bds} BDs read"
+    )
     if summary.truncated:
         status += " (step limit reached)"
+    parts = [(p, d) for p, d in zip(ENERGY_PARTS, (1, 1, 3, 2), strict=True) if steerable or p != "ma"]
     lines = [
         title,
         f"  status            {status}",
-        f"  mission time      {summary.mission_time_s:10.2f} s",
+        f"  mission time      {summary.mission_time_s:10.2f} s"
+        + ("" if summary.all_read else "  (not every BD read)"),
         f"    flying          {summary.fly_time_s:10.2f} s",
-        f"    MA turning      {summary.ma_time_s:10.3f} s",
+        *([f"    MA turning      {summary.ma_time_s:10.3f} s"] if steerable else []),
         f"    reading         {summary.read_time_s:10.4f} s",
         f"  energy            {summary.total_energy_j:10.1f} J",
-        *(
-            f"    {ENERGY_LABELS[part]:<15} {e[part]:10.{digits}f} J"
-            for part, digits in zip(ENERGY_PARTS, (1, 1, 3, 2), strict=True)
-        ),
+        *(f"    {ENERGY_LABELS[part]:<15} {e[part]:10.{digits}f} J" for part, digits in parts),
         f"  distance flown    {summary.distance_m:10.2f} m",
         f"  hover points      {summary.hover_points:10d}  (steps that read at least one BD)",
         f"  steps             {summary.steps:10d}",
-        f"  return            {summary.episode_return:10.2f}",
+        f"  return            {summary.episode_return:10.2f}  (the MDP's reward summed: r_bs per BD read,"
+        " r_f at the end, minus the mission time)",
     ]
     return "\n".join(lines)
 

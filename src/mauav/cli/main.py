@@ -27,6 +27,31 @@ COMMANDS = {
 }  # fmt: skip
 """Command name -> ("module:attribute", one line for ``mauav --help``)."""
 
+EXAMPLES = {
+    "run": ["mauav run", "mauav run --sac-steps 20000 --out runs/quick"],
+    "link-budget": ["mauav link-budget", "mauav link-budget --antenna fpa --set radio.xi_db=-3 --json"],
+    "simulate": ["mauav plan --layout-seed 7 --save-plan plan.json && mauav simulate --plan plan.json --layout-seed 7"],
+    "plan": [
+        "mauav plan --layout-seed 7",
+        "mauav plan --layout-seed 7 --method policy --save-trajectory mission.json",
+        "mauav plan --layout-seeds 0:100 --method policy --out rows.jsonl",
+    ],
+    "cetsp": ["mauav cetsp tests/data/cetsp/concentricCircles1.txt --json"],
+    "train": ["mauav train --antenna ma --steps 50000 --out runs/sac-ma", "mauav train --out runs/sac-ma --resume"],
+    "train-generalist": ["mauav train-generalist --antenna ma --set generalist.iterations=200 --out runs/gen"],
+    "evaluate": ["mauav evaluate --run runs/sac-ma"],
+    "reproduce": ["mauav reproduce trajectories --quick --out runs/fig5", "mauav reproduce --engine ray"],
+    "figures": ["mauav figures --from runs/reproduce"],
+    "view": ["mauav view runs/main", "mauav plan --layout-seed 7 --save-trajectory m.json && mauav view m.json"],
+}  # fmt: skip
+"""Command name -> example command lines, shown at the end of its ``--help`` and in docs/commands.md."""
+
+
+def example_epilog(name: str) -> str:
+    """The examples of ``name`` as a help epilog (click keeps a paragraph after ``\\b`` as written)."""
+    lines = EXAMPLES.get(name, [])
+    return "\b\nExamples:\n" + "\n".join(f"  {line}" for line in lines) if lines else ""
+
 
 class LazyCommands(click.Group):
     """The command group: commands load on first use; click's usage errors print on one line."""
@@ -38,7 +63,11 @@ class LazyCommands(click.Group):
         if name not in COMMANDS:
             return None
         module, _, attribute = COMMANDS[name][0].partition(":")
-        return getattr(importlib.import_module(module), attribute)
+        command = getattr(importlib.import_module(module), attribute)
+        examples = example_epilog(name)
+        if examples and examples not in (command.epilog or ""):
+            command.epilog = f"{command.epilog}\n\n{examples}" if command.epilog else examples
+        return command
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         with formatter.section("Commands"):

@@ -21,6 +21,7 @@ from mauav.cli.common import (
     friendly_errors,
     json_option,
     layout_options,
+    quiet_option,
     resolve_layout,
     save_trajectory,
     save_trajectory_option,
@@ -174,6 +175,7 @@ def _parse_seed_range(text: str | None) -> range | None:
     "--save-plan", type=NonEmptyPath(dir_okay=False), default=None, help="Write the plan (simulate's format)."
 )
 @save_trajectory_option
+@quiet_option
 @json_option
 @friendly_errors
 def plan_command(
@@ -197,19 +199,15 @@ def plan_command(
     out_file: str | None,
     save_plan: str | None,
     save_trajectory_file: str | None,
+    quiet: bool,
     as_json: bool,
 ) -> None:
     """Plan hover points and a tour with a registered method; report the mission, the lower bound and the gap.
 
     Many layouts at once with --layout-seeds or --layout-dir (one row per layout to --out).
-
-    \b
-    Examples:
-      mauav plan --layout-seed 7
-      mauav plan --layout-seed 7 --method policy
-      mauav plan --method policy --layout-seeds 0:1000 --out rows.jsonl
     """
     ctx = click.get_current_context()
+    talk = not (quiet or as_json) and sys.stderr.isatty()  # progress lines for a person at a terminal
     chosen = get_method(method)
     given = {
         param: value
@@ -238,16 +236,17 @@ def plan_command(
             raise UserError("--layout-seeds and --layout-dir write rows: give --out FILE.jsonl")
         if save_plan or save_trajectory_file or bound_time is not None:
             raise UserError("--save-plan, --save-trajectory and --bound-time are for one layout")
-        _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, Path(out_file), as_json)
+        _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, Path(out_file), as_json,
+                   talk)  # fmt: skip
         return
     if out_file is not None or workers is not None:
         raise UserError("--out and --workers are for many layouts (--layout-seeds or --layout-dir)")
     _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_time, save_plan,
-              save_trajectory_file, as_json)  # fmt: skip
+              save_trajectory_file, as_json, talk)  # fmt: skip
 
 
 def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_time, save_plan,
-              save_trajectory_file, as_json) -> None:  # fmt: skip
+              save_trajectory_file, as_json, talk) -> None:  # fmt: skip
     from mauav.jax_setup import use_compilation_cache
 
     use_compilation_cache()
@@ -259,12 +258,19 @@ def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_t
     reason = planner.unavailable(antenna, options)
     if reason:
         raise UserError(reason)
-    if not as_json and sys.stderr.isatty():  # progress for a person; a script's stderr keeps errors alone
-        click.echo(f"planning with {planner.label(antenna, options)} ...", err=True)
+    if talk:  # progress for a person; a script's stderr keeps errors alone
+        what = (
+            "compiling the policy's programs (cached for the next call), then planning"
+            if chosen.batched
+            else ("compiling, then searching the order and refining the hover points")
+        )
+        click.echo(f"{planner.label(antenna, options)}: {what} ...", err=True)
     plan = planner.plan(config, layout, antenna, options)
     traj, summary = plan.trajectory, plan.summary
     if bound_time is None:
         bound_time = 0.0 if chosen.batched else 2.0
+    if talk and bound_time > 0:
+        click.echo(f"lower bound: branch-and-bound for up to {bound_time:g} s ...", err=True)
     bound = lower_bound(config, layout, antenna, time_limit_s=bound_time, upper_m=summary.distance_m)
     if save_plan:
         write_json_atomic(save_plan, plan.to_file(antenna, layout))
@@ -285,10 +291,14 @@ def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_t
     if as_json:
         echo_json(report)
         return
-    click.echo(format_summary(summary, f"{plan.label}, planned in {plan.planning_time_s:.2f} s"))
+    from mauav.physics.antennas import get_antenna
+
+    steerable = get_antenna(antenna).steerable
+    click.echo(format_summary(summary, f"{plan.label}, planned in {plan.planning_time_s:.2f} s", steerable))
+    turning = f", MA {bound.ma_time_s:.2f}" if steerable else ""
     click.echo(
         f"  lower bound       {bound.mission_time_s:10.2f} s  (fly {bound.fly_time_s:.2f}, "
-        f"read {bound.read_time_s:.4f}, MA {bound.ma_time_s:.2f})"
+        f"read {bound.read_time_s:.4f}{turning})"
     )
     proved = " (the shortest close-enough tour, proved)" if bound.proved_optimal else ""
     click.echo(f"  bound's tour      {bound.distance_m:10.1f} m{proved}")
@@ -302,7 +312,7 @@ def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_t
         click.echo(f"trajectory -> {save_trajectory_file}")
 
 
-def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out: Path, as_json) -> None:
+def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out: Path, as_json, talk) -> None:
     if seeds is not None:
         sources = [(f"seed:{s}", s) for s in seeds]
     else:
@@ -323,7 +333,7 @@ def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out:
     if reason:
         raise UserError(reason)
     label = chosen.planner.label(antenna, options)
-    if not as_json and sys.stderr.isatty():
+    if talk:
         how = "in one batch per K" if chosen.batched else f"on {workers} process(es)"
         click.echo(f"planning {len(sources)} layouts with {label} {how} ...", err=True)
     import time
@@ -333,12 +343,7 @@ def _plan_many(config, antenna, chosen, values, seeds, layout_dir, workers, out:
 
     def on_row(row):
         count[0] += 1
-        if (
-            not as_json
-            and sys.stderr.isatty()
-            and not chosen.batched
-            and (count[0] % 10 == 0 or count[0] == len(sources))
-        ):
+        if talk and not chosen.batched and (count[0] % 10 == 0 or count[0] == len(sources)):
             click.echo(f"  {count[0]} planned", err=True)
 
     rows = plan_batch_rows(config, sources, antenna, chosen.name, options, out, workers, on_row)

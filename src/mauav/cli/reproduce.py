@@ -22,7 +22,9 @@ from mauav.experiments.paper import ALL_EXPERIMENTS
 @checked_paths(inputs={"config_file": "--config"}, output_dirs={"out": "--out"})
 @config_options()
 @click.argument("experiments", nargs=-1, type=click.Choice(ALL_EXPERIMENTS))
-@click.option("--quick", is_flag=True, help="Small budgets, 2 seeds (under 15 minutes on 2 cores).")
+@click.option(
+    "--quick", is_flag=True, help="Small budgets: SAC 40k and AC 1M steps, 2 seeds, 2 held-out layouts."
+)
 @click.option(
     "--full",
     is_flag=True,
@@ -31,7 +33,14 @@ from mauav.experiments.paper import ALL_EXPERIMENTS
 @click.option("--tiny", is_flag=True, hidden=True, help="Smoke-test budget.")
 @click.option("--seeds", type=POSITIVE_INT, default=None, help="Seeds per point (overrides the budget's).")
 @setup_option("guided")
-@click.option("--engine", type=click.Choice(["local", "ray"]), default="local", show_default=True)
+@click.option(
+    "--engine",
+    type=click.Choice(["local", "ray"]),
+    default="local",
+    show_default=True,
+    help="Where jobs run: local (one process per core of this machine) or ray (a Ray cluster's workers; "
+    "a local Ray instance without --ray-address).",
+)
 @click.option(
     "--ray-address", default=None, help="Address of a running Ray cluster (default: a local instance)."
 )

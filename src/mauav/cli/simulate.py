@@ -75,4 +75,8 @@ def simulate_command(
     if as_json:
         echo_json(summary.to_dict())
     else:
-        click.echo(format_summary(summary, f"Plan {plan_file} ({env.antenna.label}, {len(steps)} steps)"))
+        click.echo(
+            format_summary(
+                summary, f"Plan {plan_file} ({env.antenna.label}, {len(steps)} steps)", env.antenna.steerable
+            )
+        )

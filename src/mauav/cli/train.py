@@ -240,6 +240,12 @@ def evaluate_command(run_dir: str, layout_file: str | None, layout_seed: int | N
     if as_json:
         echo_json({k: v["summary"] for k, v in report.items()})
         return
+    from mauav.physics.antennas import get_antenna
+
     for i, (_, summary) in enumerate(results):
-        click.echo(format_summary(summary, f"{spec.label}, seed {spec.seed_base + i}"))
+        click.echo(
+            format_summary(
+                summary, f"{spec.label}, seed {spec.seed_base + i}", get_antenna(spec.antenna).steerable
+            )
+        )
     click.echo(f"trajectories -> {Path(run_dir) / 'evaluation.json'}")

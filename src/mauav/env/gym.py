@@ -9,6 +9,12 @@ Actions outside [-1, 1] are clipped (as the JAX environment does); a NaN or
 infinite action raises ``ValueError``. There is no auto-reset: call ``reset``
 after ``terminated`` or ``truncated``, as Gymnasium expects.
 
+``reset`` returns the info ``{"bds_read": 0, "all_read": False}``; every ``step``'s info holds the
+step's distance, times, energy by part, the BDs served, the episode's totals so far, ``bds_read`` and
+``all_read``, and at the episode's end (terminated or truncated) ``is_success`` (every BD read), the key
+Stable-Baselines3's evaluation reads. ``render_mode="rgb_array"``: ``render()`` returns the area as an
+RGB image [H, W, 3] uint8 (BDs read and unread, the path flown so far).
+
 Latency: importing ``mauav.env`` switches JAX's CPU dispatch to synchronous
 (see ``mauav.jax_setup``), which cuts a step's latency about fourfold; it takes
 effect only if no JAX computation ran earlier in the process.
@@ -37,13 +43,14 @@ _INFO_KEYS = (
     "episode_distance_m",
     "episode_energy_j",
     "episode_bds_read",
+    "all_read",
 )
 
 
 class GymnasiumEnv(gymnasium.Env):
     """The MA or FPA data-collection environment with Gymnasium's API (see docs/environment.md)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -56,7 +63,12 @@ class GymnasiumEnv(gymnasium.Env):
         max_steps: int | None = None,
         overrides: dict[str, Any] | None = None,
         config: Config | None = None,
+        render_mode: str | None = None,
     ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r} is invalid: allowed is None or 'rgb_array'")
+        self.render_mode = render_mode
+        self._path: list[np.ndarray] = []
         if config is None:
             changes: dict[str, Any] = {"scenario.num_bds": num_bds}
             if side_m is not None:
@@ -98,7 +110,8 @@ class GymnasiumEnv(gymnasium.Env):
         self._key = jax.random.PRNGKey(int(self.np_random.integers(0, 2**31 - 1)))
         self._key, sub = jax.random.split(self._key)
         obs, self._state = self._reset(sub)
-        return np.asarray(obs), {}
+        self._path = [self._uav_xy()] if self.render_mode is not None else []
+        return np.asarray(obs), {"bds_read": 0, "all_read": False}
 
     def step(self, action: Any):
         if self._state is None:
@@ -111,7 +124,41 @@ class GymnasiumEnv(gymnasium.Env):
         self._state, obs, flags, info_vec = self._step(self._state, act)
         obs, flags, info_vec = np.asarray(obs), np.asarray(flags), np.asarray(info_vec)
         info = _unpack_info(info_vec, self.jax_env.num_bds)
-        return obs, float(flags[0]), bool(flags[1]), bool(flags[2]), info
+        info["bds_read"] = int(info["episode_bds_read"])
+        terminated, truncated = bool(flags[1]), bool(flags[2])
+        if terminated or truncated:
+            info["is_success"] = info["all_read"]
+        if self.render_mode is not None:
+            self._path.append(self._uav_xy())
+        return obs, float(flags[0]), terminated, truncated, info
+
+    def _uav_xy(self) -> np.ndarray:
+        return np.asarray(self._packer.unpack(self._state).uav_xy_m, np.float64)
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: the area [0, L]^2 as an RGB image [H, W, 3] (uint8): unread BDs
+        red, read BDs green, the path flown since ``reset`` blue. None without a render mode."""
+        if self.render_mode is None or self._state is None:
+            return None
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        state = self._packer.unpack(self._state)
+        bd, read = np.asarray(state.layout.bd_xy_m), np.asarray(state.read)
+        side = float(self.config.scenario.side_m)
+        fig = Figure(figsize=(4, 4), dpi=80)
+        canvas = FigureCanvasAgg(fig)
+        ax = fig.add_subplot()
+        ax.scatter(bd[~read, 0], bd[~read, 1], c="tab:red", marker="s", s=18, label="unread")
+        ax.scatter(bd[read, 0], bd[read, 1], c="tab:green", marker="s", s=18, label="read")
+        path = np.asarray(self._path)
+        ax.plot(path[:, 0], path[:, 1], "-o", color="tab:blue", ms=3, lw=1)
+        ax.set_xlim(0, side)
+        ax.set_ylim(0, side)
+        ax.set_aspect("equal")
+        ax.set_title(f"{int(read.sum())} of {len(read)} BDs read, {len(path) - 1} steps", fontsize=9)
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 def _info_sizes(k: int) -> dict[str, int]:
@@ -123,7 +170,10 @@ def _unpack_info(vec: np.ndarray, k: int) -> dict[str, Any]:
     i = 0
     for name, size in _info_sizes(k).items():
         part = vec[i : i + size]
-        info[name] = part.astype(bool) if name == "served" else (part if size > 1 else float(part[0]))
+        if name in ("served", "all_read"):
+            info[name] = part.astype(bool) if size > 1 else bool(part[0])
+        else:
+            info[name] = part if size > 1 else float(part[0])
         i += size
     return info
 

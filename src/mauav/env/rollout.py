@@ -42,6 +42,14 @@ class MissionSummary:
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
+    def __str__(self) -> str:
+        """``41.46 s, all 20 BDs read`` or ``20.02 s, INCOMPLETE: 2 of 20 BDs read``: a mission time is
+        never shown without whether every BD was read (an incomplete mission is quick because it stops)."""
+        if self.all_read:
+            return f"{self.mission_time_s:.2f} s, all {self.num_bds} BDs read"
+        limit = " at the step limit" if self.truncated else ""
+        return f"{self.mission_time_s:.2f} s, INCOMPLETE: {self.bds_read} of {self.num_bds} BDs read{limit}"
+
 
 @dataclasses.dataclass(frozen=True)
 class Trajectory:

@@ -130,3 +130,37 @@ def plot_generalist_curves(
         ax.legend(fontsize=7)
     fig.tight_layout()
     return save_figure(fig, path_stem)
+
+
+def plot_close_enough_tour(
+    centres: np.ndarray,
+    radii: np.ndarray,
+    depot: np.ndarray,
+    visits: np.ndarray,
+    closed: bool,
+    title: str,
+    path: Path,
+) -> Path:
+    """Draw a close-enough tour (every disc, the depot, the visits in tour order joined by the path) and
+    write it to ``path``, PNG or SVG by its suffix, atomically."""
+    import io
+
+    fmt = path.suffix.lower().lstrip(".")
+    if fmt not in ("png", "svg"):
+        raise ValueError(f"--plot {str(path)!r}: give a .png or .svg file")
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for (x, y), r in zip(np.asarray(centres), np.asarray(radii), strict=True):
+        ax.add_patch(plt.Circle((x, y), r, fill=True, alpha=0.15, color="tab:blue", lw=0.5))
+    route = np.vstack([depot[None], visits, depot[None]] if closed else [depot[None], visits])
+    ax.plot(route[:, 0], route[:, 1], "-", color="tab:red", lw=1.2)
+    ax.plot(visits[:, 0], visits[:, 1], "o", color="tab:red", ms=2.5)
+    ax.plot(*depot, "k*", ms=10, label="depot")
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_title(title, fontsize=9)
+    ax.legend(loc="upper right", fontsize=8)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=150, bbox_inches="tight")
+    plt.close(fig)
+    write_bytes_atomic(path, buf.getvalue())
+    return path
