@@ -56,7 +56,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=6000)
     parser.add_argument("--results", default=None, help="write the comparison here (JSON)")
     args = parser.parse_args()
-    from mauav.provenance import compute_environment
+    from mauav.provenance import write_results_file
 
     keys = ("mean_return", "mean_mission_time_s", "critic_loss", "alpha")
     rows = {}
@@ -71,18 +71,8 @@ def main() -> None:
         row["same_as_default"] = all(row[k] == base[k] for k in keys)
         print(f"{name:26s} {'identical to the default run' if row['same_as_default'] else 'DIFFERS'}")
     if args.results:
-        environment = compute_environment()
-        doc = {
-            "mauav_version": environment["versions"]["mauav"],
-            "command": "python benchmarks/cpu_dependence.py " + " ".join(sys.argv[1:]),
-            "environment": environment,
-            "steps": args.steps,
-            "runs": rows,
-        }
-        path = Path(args.results)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(doc, indent=2) + "\n")
-        tmp.replace(path)
+        command = "python benchmarks/cpu_dependence.py " + " ".join(sys.argv[1:])
+        write_results_file(args.results, command, steps=args.steps, runs=rows)
 
 
 if __name__ == "__main__":

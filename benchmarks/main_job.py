@@ -28,7 +28,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="runs/bench-main-job", help="the job's folder (emptied first)")
     parser.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "main_job.json"))
+    parser.add_argument(
+        "--markdown", action="store_true", help="print the results file's table (docs/reproducing.md) and stop"
+    )
     args = parser.parse_args()
+    if args.markdown:
+        from mauav.experiments.main_job import results_table
+
+        print(results_table(json.loads(Path(args.results).read_text())["main_job"]))
+        return
     out = Path(args.out)
     shutil.rmtree(out, ignore_errors=True)
     cache = tempfile.mkdtemp(prefix="mauav-cache-")
@@ -44,17 +52,16 @@ def main() -> None:
         sys.exit(f"mauav run failed ({done.returncode}):\n{done.stderr[-3000:]}")
     peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # KiB on Linux
     results = json.loads((out / "results.json").read_text())
-    record = {
-        "mauav_version": results["mauav_version"],
-        "command": "mauav run  (via python benchmarks/main_job.py, an empty cache and output folder)",
-        "wall_s": wall,
-        "peak_rss_gib": peak_kib / 2**20,
-        "main_job": results,
-    }
+    from mauav.provenance import write_results_file
+
     path = Path(args.results)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(record, indent=2) + "\n")
-    tmp.replace(path)
+    write_results_file(
+        path,
+        "mauav run  (via python benchmarks/main_job.py, an empty cache and output folder)",
+        wall_s=wall,
+        peak_rss_gib=peak_kib / 2**20,
+        main_job=results,
+    )
     minutes, seconds = divmod(round(wall), 60)
     print(f"mauav run: {minutes} min {seconds} s, peak {peak_kib / 2**20:.1f} GiB -> {path}")
     for name, m in results["methods"].items():

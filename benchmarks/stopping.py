@@ -11,10 +11,8 @@ the command and the machine).
 """
 
 import argparse
-import json
 import sys
 import time
-from pathlib import Path
 
 import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.config import Config
@@ -57,19 +55,11 @@ def main() -> None:
         ]
         print(f"| {record['num_bds']} | {record['layout_seed']} | " + " | ".join(cells) + " |")
     if args.results:
-        from mauav.provenance import compute_environment
+        from mauav.provenance import write_results_file
 
-        environment = compute_environment()
-        doc = {
-            "mauav_version": environment["versions"]["mauav"],
-            "command": "python benchmarks/stopping.py " + " ".join(sys.argv[1:]),
-            "environment": environment,
-            "rows": table,
-        }
-        path = Path(args.results)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(doc, indent=2) + "\n")
-        tmp.replace(path)
+        write_results_file(
+            args.results, "python benchmarks/stopping.py " + " ".join(sys.argv[1:]), rows=table
+        )
 
 
 if __name__ == "__main__":

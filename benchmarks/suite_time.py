@@ -8,7 +8,6 @@ with nothing else on the machine: the time is the machine's, not a target of the
 """
 
 import argparse
-import json
 import re
 import subprocess
 import sys
@@ -22,7 +21,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "suite_time.json"))
     args = parser.parse_args()
-    from mauav.provenance import compute_environment
+    from mauav.provenance import write_results_file
 
     t0 = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "pytest", "-q"], cwd=ROOT, capture_output=True, text=True)
@@ -31,20 +30,15 @@ def main() -> None:
     counts = {
         word: int(n) for n, word in re.findall(r"(\d+) (passed|failed|skipped|errors?|deselected)", tail)
     }
-    environment = compute_environment()
-    doc = {
-        "mauav_version": environment["versions"]["mauav"],
-        "command": "python -m pytest -q  (via python benchmarks/suite_time.py)",
-        "wall_s": wall,
-        "exit_code": done.returncode,
-        "counts": counts,
-        "summary_line": tail,
-        "environment": environment,
-    }
+    write_results_file(
+        args.results,
+        "python -m pytest -q  (via python benchmarks/suite_time.py)",
+        wall_s=wall,
+        exit_code=done.returncode,
+        counts=counts,
+        summary_line=tail,
+    )
     path = Path(args.results)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(path)
     minutes, seconds = divmod(round(wall), 60)
     print(f"{tail}\n{minutes} min {seconds} s -> {path}")
     sys.exit(done.returncode)

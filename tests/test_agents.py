@@ -70,7 +70,10 @@ def ac_v(config, state, obs):
 
 
 # ---------------------------------------------------------------- probes
-@pytest.mark.parametrize("algo", ["sac", pytest.param("ac", marks=pytest.mark.slow)])  # AC: the delayed probe
+# out of CI: the three probes below imply it (and cost 21 s more on 2 cores)
+@pytest.mark.parametrize(
+    "algo", [pytest.param("sac", marks=pytest.mark.slow), pytest.param("ac", marks=pytest.mark.slow)]
+)
 def test_probe_constant_reward(algo):
     config = SAC_PROBE if algo == "sac" else AC_PROBE
     _, _trainer, states = train_probe("constant", config)

@@ -65,8 +65,10 @@ def reference_optimum(centres, radii, depot, closed):
 
 # ---------------------------------------------------------------- close-enough TSP
 @pytest.mark.parametrize("closed", [True, False])
-# K = 6: the reference's 720 orders took 4 min on a loaded 2-core machine; kept out of CI
-@pytest.mark.parametrize("k", [3, 4, 5, pytest.param(6, marks=pytest.mark.slow)])
+# K = 5 and 6: the reference's 120 and 720 orders took 33 s and 4 min on a 2-core machine; kept out of CI
+@pytest.mark.parametrize(
+    "k", [3, 4, pytest.param(5, marks=pytest.mark.slow), pytest.param(6, marks=pytest.mark.slow)]
+)
 def test_tours_match_every_order_with_unequal_radii(k, closed):
     rng = np.random.default_rng(100 * k + closed)
     centres = rng.uniform(0.0, 100.0, (k, 2))

@@ -311,6 +311,7 @@ def test_the_turning_slope_makes_the_mas_mission_differentiable():
     assert np.abs(turning_only).max() > 1e-3  # the slope carries the turning: without it the check fails
 
 
+@pytest.mark.slow  # 46 s on 2 cores; the pathwise step itself is checked in CI above
 def test_the_turning_slope_can_be_left_out_of_the_pathwise_gradient(tiny_weights):
     """``generalist.turning_slope = false``: the same rollout, a gradient without the MA's turning."""
     config = preset("paper").with_overrides({"scenario.num_bds": 6, "scenario.side_m": 40.0})  # dense: turns

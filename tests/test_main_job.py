@@ -41,6 +41,9 @@ def test_main_job_reports_every_method_and_resumes(tmp_path):
     assert len(sorted(out.glob("jobs/*/run/prior.json"))) == 2  # the guided runs' planner missions
     report = (out / "REPORT.md").read_text()
     assert "| planner + MA | yes |" in report and "lower bound (MA)" in report
+    # what the learned rows depend on: the machine, recorded in the results and named in the report
+    assert results["environment"]["cpu_isa"] is not None and results["environment"]["versions"]["jax"]
+    assert "Computed on " in report and "move between CPUs" in report
     planner = {a: results["methods"][f"planner + {a.upper()}"]["mission_time_s"] for a in ("ma", "fpa")}
     finished = [m for n, m in results["methods"].items() if m["all_read"] and not n.startswith("planner")]
     assert finished  # the nearest-neighbour baseline reads every BD, whatever SAC did

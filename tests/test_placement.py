@@ -130,7 +130,7 @@ def test_bound_is_below_every_plan(seed, k, antenna):
     assert bound.distance_m <= s.distance_m + 1e-6
 
 
-@pytest.mark.parametrize("k", [7, 8])
+@pytest.mark.parametrize("k", [7, pytest.param(8, marks=pytest.mark.slow)])  # K = 8: 42 s on 2 cores
 def test_search_finds_the_exhaustive_shortest_tour(k):
     # above EXHAUSTIVE_MAX the general search runs (local search, re-sequencing, branch-and-bound)
     from mauav.planners.search import TourSearch

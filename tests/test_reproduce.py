@@ -60,6 +60,7 @@ def test_the_default_reproduction_trains_in_the_guided_setup():
 SWEEP = ["reproduce", "trajectories", "--tiny", "--setup", "paper"]
 
 
+@pytest.mark.slow  # 250 s on the 2-core machine: CI runs the plan-job sweep below through the same path
 def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     out = tmp_path / "rep"
     result = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
@@ -107,6 +108,41 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     assert all(m["partial"] == 0 for m in timing["methods"].values())
     report = (out / "REPORT.md").read_text()
     assert "## Where the time went" in report and all(f"| {label} | 1 |" in report for label in walls)
+
+
+def test_a_sweep_runs_resumes_reports_views_and_finishes_on_ray(tmp_path, monkeypatch):
+    """The sweep machinery end to end at CI's budget: ``mauav reproduce`` with the trajectories
+    experiment's plan jobs only (the nearest-neighbour planner: no training compile), through the local
+    engine, a rerun, a partial report, the viewer and Ray finishing a dropped job (the tiny sweep with its
+    learners is the slow twin above)."""
+    import mauav.experiments.reproduce as reproduce_module
+
+    base = experiment_jobs("trajectories", BUDGETS["tiny"], setup="paper")["K=20 L=200"]
+    plans = [dataclasses.replace(j, planner="nearest") for j in base if j.kind == "plan"]
+    assert len(plans) == 2
+    monkeypatch.setattr(reproduce_module, "experiment_jobs", lambda *args, **kwargs: {"K=20 L=200": plans})
+    out = tmp_path / "rep"
+    result = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert "2 job(s) run" in result.output and "0 failed" in result.output
+    report = (out / "REPORT.md").read_text()
+    assert "Fig. 5" in report and (out / "figures" / "fig5_trajectories.png").is_file()
+    assert "Computed on " in report and "cores, jax " in report  # where the jobs ran (issue 36 item 18)
+    again = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
+    assert "0 job(s) run" in again.output
+    result_path(out, plans[-1]).unlink()
+    partial = CliRunner().invoke(main, ["figures", "--from", str(out)])
+    assert partial.exit_code == 0, partial.output
+    assert "partial results: 1 job(s) have no result yet" in (out / "REPORT.md").read_text()
+    viewed = CliRunner().invoke(main, ["view", str(out)])
+    assert viewed.exit_code == 0 and "warning: partial results" in viewed.output, viewed.output
+    ray_run = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet", "--engine", "ray"])
+    assert ray_run.exit_code == 0, ray_run.output
+    assert "1 job(s) run" in ray_run.output and "0 failed" in ray_run.output
+    assert all(result_path(out, j).is_file() for j in plans)
+    viewed = CliRunner().invoke(main, ["view", str(out)])
+    assert viewed.exit_code == 0 and "2 mission(s)" in viewed.output, viewed.output
+    assert "partial results" not in (out / "REPORT.md").read_text()
 
 
 def test_the_time_table_counts_older_results_by_their_training_or_planning_time():

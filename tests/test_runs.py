@@ -445,7 +445,7 @@ def test_ctrl_c_stops_a_run_within_seconds_even_in_one_long_log_window(tmp_path)
     import sys
     import time
 
-    for presses in (1, 2):
+    for presses in (1, 2):  # 22 s on 2 cores: each case compiles a training in its own process
         out = tmp_path / f"long{presses}"
         cmd = [
             sys.executable,

@@ -13,6 +13,10 @@ import os
 import platform
 import sys
 from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from mauav.fileio import write_json_atomic
 
 ISA_FLAGS = (
     "sse4_2",
@@ -89,3 +93,18 @@ def describe_environment(env: dict) -> str:
         f"jax {versions.get('jax')} / jaxlib {versions.get('jaxlib')}, numpy {versions.get('numpy')}, "
         f"Python {env.get('python')}{extra}"
     )
+
+
+def write_results_file(path: "str | os.PathLike[str]", command: str, **data: Any) -> dict:
+    """Write a benchmark's results file (``benchmarks/results/*.json``) atomically: ``data`` with the
+    package version, the ``command`` that made it and :func:`compute_environment`, the fields the docs'
+    number check (``benchmarks/docs_numbers.py``) and a reader of the file need. Returns the document."""
+    environment = compute_environment()
+    doc = {
+        "mauav_version": environment["versions"]["mauav"],
+        "command": command,
+        **data,
+        "environment": environment,
+    }
+    write_json_atomic(Path(path), doc)
+    return doc
