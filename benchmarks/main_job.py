@@ -29,7 +29,9 @@ def main() -> None:
     parser.add_argument("--out", default="runs/bench-main-job", help="the job's folder (emptied first)")
     parser.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "main_job.json"))
     parser.add_argument(
-        "--markdown", action="store_true", help="print the results file's table (docs/reproducing.md) and stop"
+        "--markdown",
+        action="store_true",
+        help="print the results file's table (docs/reproducing.md) and stop",
     )
     args = parser.parse_args()
     if args.markdown:
