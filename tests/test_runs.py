@@ -467,11 +467,41 @@ def test_ctrl_c_stops_a_run_within_seconds_even_in_one_long_log_window(tmp_path)
         text = stdout + stderr
         assert waited < 20, (presses, waited, text[-1500:])  # a whole window takes many minutes
         assert "pure virtual" not in text and "Traceback" not in text, text[-1500:]
-        if presses == 1:
+        if presses == 1:  # stopped at the window (dropped) or, if the press came before it, at a safe point
             assert proc.returncode == 1, text[-1500:]
-            assert "was dropped" in text and "nothing was trained yet" in text, text[-1500:]
+            assert "nothing was trained yet" in text, text[-1500:]
         else:
             assert proc.returncode == 130, text[-1500:]
+
+
+ABANDON_SCRIPT = (
+    AS_IN_A_TERMINAL
+    + """
+import os, signal, threading, time
+from mauav.interrupts import WorkAbandoned, deferred_interrupts, run_interruptibly, work_abandoned
+
+with deferred_interrupts():
+    threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    started = time.monotonic()
+    try:
+        run_interruptibly(time.sleep, 60, grace_s=1.0)  # a call that holds no Python lock, as XLA's
+        print("finished")
+    except WorkAbandoned:
+        print("abandoned", time.monotonic() - started, work_abandoned())
+"""
+)
+
+
+def test_a_long_call_is_abandoned_a_grace_period_after_ctrl_c():
+    """The mechanism behind the long-window stop: Ctrl-C during a call run by ``run_interruptibly``
+    abandons it after the grace period (here 1 s), not when the call ends (60 s)."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", ABANDON_SCRIPT], capture_output=True, text=True, timeout=60)
+    words = done.stdout.split()
+    assert words[:1] == ["abandoned"] and words[2] == "True", done.stdout + done.stderr
+    assert 1.0 <= float(words[1]) < 10.0
 
 
 def test_the_exit_of_a_finished_command_ignores_a_late_ctrl_c():
