@@ -150,6 +150,42 @@ def test_the_page_in_a_real_browser(plan_files, tmp_path):
         assert browser.evaluate("document.getElementById('method-title').textContent").startswith(
             "planner + FPA"
         )
+        # the side-by-side panel: one small map per mission, a click selects that mission on the big map
+        assert browser.evaluate("document.querySelectorAll('#compare .compare-map').length") == 2
+        small = json.loads(
+            browser.evaluate(
+                "JSON.stringify(document.querySelector('.compare-map[data-index=\"0\"]').getBoundingClientRect())"
+            )
+        )
+        browser.click(small["x"] + 20, small["y"] + 20)
+        assert browser.evaluate(visible.format(0)) != "none" and browser.evaluate(visible.format(1)) == "none"
+        # the title names the layout, K and L; the axes have ticks in metres
+        heading = browser.evaluate("document.querySelector('h1').textContent")
+        k, side = summaries[0]["num_bds"], missions[0].side_m
+        assert f"K = {k} BDs" in heading and f"L = {side:g} m" in heading and "layout " in heading
+        ticks = browser.evaluate(
+            "Array.from(document.querySelectorAll('#map .tick-label')).map(t => t.textContent)"
+        )
+        assert "0" in ticks and f"{side:g}" in ticks and len(ticks) >= 6
+        # no two hover-point labels overlap (their boxes in the map's own units)
+        overlaps = browser.evaluate(
+            """(() => { let n = 0; document.querySelectorAll('g.method').forEach(g => {
+              const b = Array.from(g.querySelectorAll('.hover-point text')).map(t => t.getBBox());
+              for (let i = 0; i < b.length; i++) for (let j = i + 1; j < b.length; j++) {
+                const w = Math.min(b[i].x + b[i].width, b[j].x + b[j].width) - Math.max(b[i].x, b[j].x);
+                const h = Math.min(b[i].y + b[i].height, b[j].y + b[j].height) - Math.max(b[i].y, b[j].y);
+                if (w > 0.05 && h > 0.05) n++; } }); return n; })()"""
+        )
+        assert overlaps == 0
+    # the controls are on screen at 1024 x 700 without scrolling
+    with Browser(executable, width=1024, height=700) as small_screen:
+        small_screen.open(page)
+        bottom = small_screen.evaluate(
+            "Math.max(document.getElementById('play').getBoundingClientRect().bottom,"
+            " document.getElementById('step').getBoundingClientRect().bottom)"
+        )
+        assert 0 < bottom <= 700, bottom
+    with Browser(executable) as browser:
         # a deep link opens a given method and step
         browser.open(page, "#method=0&step=3")
         assert browser.evaluate("Number(document.getElementById('step').value)") == 3

@@ -166,12 +166,13 @@ OPTION_VALUES: dict[str, dict[str, tuple[Any, ...]]] = {
     "radio": {
         "los_model": ("al-hourani", "paper-literal"),
         "xi_model": ("given", "db-losses", "linear"),
+        "los_state": ("mean", "drawn"),
     },
     "ma": {
         "azimuth_wrap": (False, True),
         "turn_order": ("greedy", "index", "optimal"),
     },
-    "scenario": {"return_to_start": (False, True)},
+    "scenario": {"return_to_start": (False, True), "position_error_model": ("gaussian", "disc")},
     "rotor": {"p0_includes_solidity": (True, False)},
     "mdp": {
         "move_mode": ("clip", "reject"),
@@ -188,7 +189,7 @@ class ScenarioParams(_Section):
     """Geometry and traffic of the data-collection mission (paper Table I, Sec. IV)."""
 
     _SECTION = "scenario"
-    _META = ("num_bds", "return_to_start")
+    _META = ("num_bds", "return_to_start", "position_error_model")
 
     num_bds: int = 20
     """K [-]: number of backscatter devices (Table I). Static: it fixes array shapes."""
@@ -210,7 +211,14 @@ class ScenarioParams(_Section):
     """E_tot [J] of constraint C6; None = unlimited (the paper gives no value, docs/physics.md reading 13)."""
     return_to_start: bool = False
     """The mission ends back at the start: after the last read the UAV flies straight home, and that
-    flight counts in the mission's time and energy (off: the paper's mission, docs/physics.md reading 17)."""
+    flight counts in the mission's time and energy (off: the paper's mission, docs/physics.md reading 15)."""
+    position_error_m: float = 0.0
+    """sigma [m] of each BD's true position about the layout's (nominal) one, drawn once per mission by a
+    Monte Carlo evaluation (``mauav simulate --draws``); planners and policies see only the nominal
+    positions (0: the paper's known positions, docs/physics.md reading 17)."""
+    position_error_model: str = "gaussian"
+    """How the position error is drawn: 'gaussian' (sigma per axis) or 'disc' (uniform in a disc of
+    radius position_error_m)."""
 
     def _validate(self) -> None:
         if (
@@ -239,6 +247,7 @@ class ScenarioParams(_Section):
         if self.battery_j is not None:
             self._positive("battery_j")
             self._between(0.0, 1e12, "battery_j")
+        self._between(0.0, 1e4, "position_error_m", low_open=False)
 
     @property
     def max_move_m(self) -> Any:
@@ -251,7 +260,7 @@ class RadioParams(_Section):
     """Channel and monostatic backscatter link budget (Sec. II-B, II-C, Table I)."""
 
     _SECTION = "radio"
-    _META = ("los_model", "xi_model")
+    _META = ("los_model", "xi_model", "los_state")
 
     carrier_freq_hz: float = 2.0e9
     """f_c [Hz]: carrier frequency (Table I); lambda = c / f_c."""
@@ -291,6 +300,12 @@ class RadioParams(_Section):
     """LoS probability: 'al-hourani' (elevation in degrees, default) or 'paper-literal'."""
     xi_model: str = "given"
     """How xi is obtained: 'given' (xi_db), 'db-losses' or 'linear' (chi^2 M / Theta^2)."""
+    los_state: str = "mean"
+    """The channel of a Monte Carlo draw: 'mean' (the paper's LoS-probability-weighted loss) or 'drawn'
+    (per BD and step, LoS with the LoS probability, else NLoS; docs/physics.md reading 17). Planning and
+    a single simulation always use the mean."""
+    shadowing_db: float = 0.0
+    """sigma [dB] of a log-normal shadowing term drawn per BD and step in a Monte Carlo draw (0: none)."""
 
     def _validate(self) -> None:
         self._positive("carrier_freq_hz", "reader_power_w", "bandwidth_hz", "los_a", "los_b")
@@ -312,6 +327,7 @@ class RadioParams(_Section):
             "xi_db",
             low_open=False,
         )
+        self._between(0.0, 60.0, "shadowing_db", low_open=False)
         if self.xi_model == "linear":
             self._positive("polarization_mismatch", "modulation_factor", "on_object_penalty")
         else:

@@ -23,7 +23,7 @@ COMMANDS = {
     "evaluate": ("mauav.cli.train:evaluate_command", "Deterministic evaluation of a trained run (each seed)."),
     "reproduce": ("mauav.cli.reproduce:reproduce_command", "Run the paper's experiments as independent jobs and write REPORT.md."),
     "figures": ("mauav.cli.reproduce:figures_command", "Redraw every figure and REPORT.md from saved data (never trains)."),
-    "view": ("mauav.cli.view:view_command", "Write the mission viewer (one self-contained HTML page) of a run or a trajectory."),
+    "view": ("mauav.cli.view:view_command", "Write the mission viewer (one self-contained HTML page) of runs or trajectories, side by side."),
 }  # fmt: skip
 """Command name -> ("module:attribute", one line for ``mauav --help``)."""
 
@@ -42,7 +42,11 @@ EXAMPLES = {
     "evaluate": ["mauav evaluate --run runs/sac-ma"],
     "reproduce": ["mauav reproduce trajectories --quick --out runs/fig5", "mauav reproduce --engine ray"],
     "figures": ["mauav figures --from runs/reproduce"],
-    "view": ["mauav view runs/main", "mauav plan --layout-seed 7 --save-trajectory m.json && mauav view m.json"],
+    "view": [
+        "mauav view runs/main",
+        "mauav plan --layout-seed 7 --save-trajectory m.json && mauav view m.json",
+        "mauav view planner.json policy.json runs/sac-ma --out compare.html",
+    ],
 }  # fmt: skip
 """Command name -> example command lines, shown at the end of its ``--help`` and in docs/commands.md."""
 

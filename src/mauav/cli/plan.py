@@ -39,6 +39,7 @@ _OPTION_FIELDS = {
     "nudge": ("--nudge", "nudge"),
     "refine_s": ("--refine", "refine_s"),
     "weights": ("--weights", "weights"),
+    "margin": ("--margin", "margin_m"),
 }
 
 
@@ -93,6 +94,13 @@ def _parse_seed_range(text: str | None) -> range | None:
     default="cetsp",
     show_default=True,
     help="Planning method (registered): " + _method_help() + ".",
+)
+@click.option(
+    "--margin",
+    type=Seconds(0.0, 1e4),
+    default=None,
+    help="Search: keep every visit this far [m] inside its BD's readable radius (default 0.002): a plan "
+    "robust to a position error of about that size (mauav simulate --draws measures it).",
 )
 @click.option(
     "--max-rounds",
@@ -186,6 +194,7 @@ def plan_command(
     layout_dir: str | None,
     antenna: str,
     method: str,
+    margin: float | None,
     max_rounds: int | None,
     time_limit: float | None,
     bound_time: float | None,
@@ -220,6 +229,7 @@ def plan_command(
             "nudge": nudge,
             "refine_s": refine_s,
             "weights": tuple(weights) or None,
+            "margin": margin,
         }.items()
         if ctx.get_parameter_source(param) is click.core.ParameterSource.COMMANDLINE
     }

@@ -20,6 +20,24 @@ from mauav.cli.common import (
 )
 
 
+def format_monte_carlo(stats: dict, config: Config) -> str:
+    """The Monte Carlo lines of ``simulate --draws`` (open loop: the plan flown as it is in every world)."""
+    sc, radio = config.scenario, config.radio
+    world = (
+        f"position error {sc.position_error_m:g} m ({sc.position_error_model}), LoS state {radio.los_state}, "
+        f"shadowing {radio.shadowing_db:g} dB"
+    )
+    lines = [f"Open loop in {stats['draws']} Monte Carlo worlds ({world}):"]
+    lines.append(f"  every BD read    {stats['complete_share']:10.1%} of the draws")
+    if stats["mission_time_s_mean"] is not None:
+        lines.append(
+            f"  mission time     {stats['mission_time_s_mean']:10.2f} s mean, "
+            f"{stats['mission_time_s_p95']:.2f} s 95th percentile (draws that read every BD)"
+        )
+    lines.append(f"  BDs left unread  {stats['unread_mean']:10.2f} per draw on average")
+    return "\n".join(lines)
+
+
 @click.command("simulate")
 @checked_paths(
     inputs={"config_file": "--config", "plan_file": "--plan", "layout_file": "--layout"},
@@ -30,6 +48,17 @@ from mauav.cli.common import (
 @layout_options
 @antenna_option
 @save_trajectory_option
+@click.option(
+    "--draws",
+    type=click.IntRange(1, 1_000_000),
+    default=None,
+    help="Also fly the plan open loop in this many Monte Carlo worlds of the uncertainty options "
+    "(--set scenario.position_error_m=S, radio.los_state=drawn, radio.shadowing_db=D) and report the "
+    "share that read every BD and their mission time.",
+)
+@click.option(
+    "--draw-seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the draws."
+)
 @json_option
 @click.pass_context
 @friendly_errors
@@ -41,6 +70,8 @@ def simulate_command(
     layout_seed: int | None,
     antenna: str,
     save_trajectory_file: str | None,
+    draws: int | None,
+    draw_seed: int,
     as_json: bool,
 ) -> None:
     """Evaluate a plan (actions or hover points) under the package's physics."""
@@ -72,11 +103,24 @@ def simulate_command(
     actions = plan_to_actions(env, params, steps)
     traj, summary = rollout_actions(env, params, actions, jax.random.PRNGKey(0))
     save_trajectory(save_trajectory_file, traj, summary, antenna, f"plan + {env.antenna.label}", config)
+    uncertainty = None
+    if draws is not None:
+        from mauav.env.uncertainty import check_draws, monte_carlo_plan, summarise_draws, uncertain
+
+        check_draws(draws, config.scenario.num_bds, int(config.mdp.max_steps))
+        if not uncertain(config):
+            click.echo("warning: no uncertainty option is set: every draw is the nominal mission", err=True)
+        results = monte_carlo_plan(env, params, actions, jax.random.PRNGKey(draw_seed), draws)
+        uncertainty = summarise_draws(results)
     if as_json:
-        echo_json(summary.to_dict())
-    else:
-        click.echo(
-            format_summary(
-                summary, f"Plan {plan_file} ({env.antenna.label}, {len(steps)} steps)", env.antenna.steerable
-            )
+        echo_json(
+            summary.to_dict() if uncertainty is None else {**summary.to_dict(), "monte_carlo": uncertainty}
         )
+        return
+    click.echo(
+        format_summary(
+            summary, f"Plan {plan_file} ({env.antenna.label}, {len(steps)} steps)", env.antenna.steerable
+        )
+    )
+    if uncertainty is not None:
+        click.echo(format_monte_carlo(uncertainty, config))

@@ -34,7 +34,7 @@ from mauav.config import Config, preset
 from mauav.env.layout import Layout, generate_layout, layout_from_seed, validate_layout
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.backscatter import data_rate_bps, meets_sensitivity, read_time_s
-from mauav.physics.channel import mean_path_loss_db
+from mauav.physics.channel import drawn_path_loss_db, mean_path_loss_db
 from mauav.physics.energy import mission_energy
 from mauav.physics.geometry import (
     azimuth_rad,
@@ -66,6 +66,10 @@ class EnvParams:
     config: Config
     layout: Layout  # the fixed layout; ignored when random_layouts
     random_layouts: bool = struct.field(pytree_node=False, default=False)
+    channel_draws: jax.Array | None = None
+    """[max_steps, 2, K] one Monte Carlo draw of the channel (``env.uncertainty``): per step and BD a
+    U(0, 1) draw deciding LoS and a standard normal for shadowing (docs/physics.md reading 17). None:
+    the mean channel of the paper, as every plan and training sees it."""
 
 
 @struct.dataclass
@@ -381,7 +385,13 @@ class DataCollectionEnv(Environment[EnvState, EnvParams]):
         theta = elevation_rad(d_h, sc.altitude_m)
         phi = azimuth_rad(xy_m, layout.bd_xy_m)
         gain = self.antenna.gain_dbi(cfg)
-        loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
+        if params.channel_draws is None:
+            loss_db = mean_path_loss_db(distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio)
+        else:  # a Monte Carlo world: this step's drawn link to every BD
+            draw = params.channel_draws[jnp.minimum(state.time, params.channel_draws.shape[0] - 1)]
+            loss_db = drawn_path_loss_db(
+                distance_3d_m(d_h, sc.altitude_m), theta, gain, cfg.radio, draw[0], draw[1]
+            )
         served = meets_sensitivity(loss_db, cfg.radio, layout.xi_db) & ~state.read
         rate = data_rate_bps(loss_db, cfg.radio, layout.xi_db)
         # a BD not read may have no rate at all: divide by 1 there, so S / 0 = inf cannot reach a gradient

@@ -45,6 +45,28 @@ def mean_path_loss_db(
     return base + rho * radio.eta_los_db + (1.0 - rho) * radio.eta_nlos_db
 
 
+def drawn_path_loss_db(
+    distance_m: ArrayLike,
+    elevation: ArrayLike,
+    gain_tr_dbi: ArrayLike,
+    radio: RadioParams,
+    los_draw: ArrayLike,
+    shadowing_draw: ArrayLike,
+) -> jnp.ndarray:
+    """L [dB] of one drawn link (docs/physics.md reading 17): with ``radio.los_state == "drawn"`` the link
+    is LoS when ``los_draw`` (a U(0, 1) draw) is below rho_LoS(theta) and NLoS otherwise (eq. (5) with
+    the state drawn, not averaged), else the mean loss of :func:`mean_path_loss_db`; plus
+    ``radio.shadowing_db`` times ``shadowing_draw`` (a standard normal draw): log-normal shadowing."""
+    if radio.los_state == "drawn":
+        fspl = free_space_loss_db(distance_m, radio.carrier_freq_hz)
+        los = jnp.asarray(los_draw) < los_probability(elevation, radio)
+        eta = jnp.where(los, radio.eta_los_db, radio.eta_nlos_db)
+        loss = fspl - gain_tr_dbi - radio.gain_bd_dbi + eta
+    else:
+        loss = mean_path_loss_db(distance_m, elevation, gain_tr_dbi, radio)
+    return loss + radio.shadowing_db * jnp.asarray(shadowing_draw)
+
+
 def power_gain(path_loss_db: ArrayLike) -> jnp.ndarray:
     """|h|^2 = 10^(-Lbar/10) [-] (docs/physics.md reading 2)."""
     return db_to_linear(-jnp.asarray(path_loss_db))

@@ -251,8 +251,15 @@ def _svg_method(index: int, data: dict[str, Any], side: float) -> str:
                 f'<circle class="bd unread" data-index="{k}" data-read-step="-1" cx="{bx:.2f}" cy="{y(by):.2f}" '
                 f'r="{2.6 * unit:.2f}"><title>BD {k}: never read</title></circle>'
             )
+    font = 6.0 * unit
+    spots = place_labels(
+        [(pos[s][0], y(pos[s][1])) for s in data["hover_steps"]],
+        [str(n) for n in range(1, len(data["hover_steps"]) + 1)],
+        font,
+    )
     for n, s in enumerate(data["hover_steps"], start=1):
         hx, hy = pos[s]
+        lx, ly = spots[n - 1]
         fly, ma, rd = (data["time"][key][s - 1] for key, _ in TIME_PARTS)
         e = data["energy"][s - 1]
         tip = (
@@ -264,10 +271,117 @@ def _svg_method(index: int, data: dict[str, Any], side: float) -> str:
         )
         parts.append(
             f'<g class="hover-point" data-step="{s}" data-order="{n}"><circle cx="{hx:.2f}" cy="{y(hy):.2f}" '
-            f'r="{2.8 * unit:.2f}"/><text x="{hx + 3.2 * unit:.2f}" y="{y(hy) - 3.2 * unit:.2f}">{n}</text>'
+            f'r="{2.8 * unit:.2f}"/><text x="{lx:.2f}" y="{ly:.2f}">{n}</text>'
             f"<title>{html.escape(tip)}</title></g>"
         )
     parts.append("</g>")
+    return "".join(parts)
+
+
+def nice_tick_step(side: float, most: int = 8) -> float:
+    """A round tick spacing [m] (1, 2 or 5 times a power of ten) that puts at most ``most`` ticks on ``side``."""
+    raw = side / most
+    power = 10 ** math.floor(math.log10(raw)) if raw > 0 else 1.0
+    return next(m * power for m in (1, 2, 5, 10) if m * power >= raw)
+
+
+def _ticks_svg(side: float, pad: float, unit: float) -> str:
+    """Tick marks and labels in metres along the bottom and the left edge of the area."""
+    step = nice_tick_step(side)
+    count = math.floor(side / step + 1e-9)
+    digits = 0 if step >= 1 else math.ceil(-math.log10(step))
+    out = ['<g class="ticks">']
+    for i in range(count + 1):
+        v = i * step
+        label = f"{v:.{digits}f}"
+        out.append(
+            f'<line class="tick" x1="{v:.3f}" y1="{side:.3f}" x2="{v:.3f}" y2="{side + 1.8 * unit:.3f}"/>'
+            f'<text class="tick-label" x="{v:.3f}" y="{side + 0.75 * pad:.3f}" text-anchor="middle">{label}</text>'
+            f'<line class="tick" x1="0" y1="{side - v:.3f}" x2="{-1.8 * unit:.3f}" y2="{side - v:.3f}"/>'
+            f'<text class="tick-label" x="{-0.25 * pad:.3f}" y="{side - v + 2 * unit:.3f}" text-anchor="end">{label}</text>'
+        )
+    out.append(
+        f'<text class="axis" x="{side:.3f}" y="{side + 1.6 * pad:.3f}" text-anchor="end">x [m]</text>'
+        f'<text class="axis" x="{-0.95 * pad:.3f}" y="{-0.3 * pad:.3f}">y [m]</text></g>'
+    )
+    return "".join(out)
+
+
+def place_labels(
+    points: list[tuple[float, float]], texts: list[str], size: float
+) -> list[tuple[float, float]]:
+    """Where to write each point's label (SVG coordinates, y down) so that no two labels overlap and no
+    label covers a point: each tries eight spots around its point, nearest first, and takes the first
+    that is free (else the one that overlaps least). ``size`` is the font size; returns the text origins
+    (left baseline)."""
+    width = lambda t: 0.62 * size * max(len(t), 1)  # noqa: E731
+    boxes: list[tuple[float, float, float, float]] = []
+    dots = [(x - 0.5 * size, y - 0.5 * size, x + 0.5 * size, y + 0.5 * size) for x, y in points]
+
+    def overlap(a, b) -> float:
+        dx = min(a[2], b[2]) - max(a[0], b[0])
+        dy = min(a[3], b[3]) - max(a[1], b[1])
+        return dx * dy if dx > 0 and dy > 0 else 0.0
+
+    out = []
+    gap = 0.55 * size
+    for (x, y), text in zip(points, texts, strict=True):
+        w, h = width(text), size
+        spots = [
+            (x + gap, y - gap), (x + gap, y + gap + h), (x - gap - w, y - gap), (x - gap - w, y + gap + h),
+            (x - w / 2, y - gap - 0.2 * size), (x - w / 2, y + gap + h), (x + gap * 1.4, y + h / 3),
+            (x - gap * 1.4 - w, y + h / 3),
+        ]  # fmt: skip
+        best, best_cost = spots[0], math.inf
+        for sx, sy in spots:
+            box = (sx, sy - h, sx + w, sy)
+            cost = sum(overlap(box, b) for b in boxes) + sum(overlap(box, d) for d in dots)
+            if cost < best_cost:
+                best, best_cost = (sx, sy), cost
+            if cost == 0:
+                break
+        boxes.append((best[0], best[1] - h, best[0] + w, best[1]))
+        out.append(best)
+    return out
+
+
+def layout_id(bds: list[list[float]]) -> str:
+    """A short stable name of a layout (its BD positions to the millimetre), so two pages can be seen to
+    show the same layout."""
+    text = json.dumps(np.round(np.asarray(bds, float), 3).tolist())
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
+
+
+def _compare_svg(index: int, data: dict[str, Any], side: float) -> str:
+    """A small static map of one whole mission, for the side-by-side panel (a click selects it)."""
+    pad = side * 0.03
+    unit = side / 200.0
+    y = lambda v: side - v  # noqa: E731
+    pos = data["positions"]
+    steps = max(len(pos) - 1, 1)
+    d = " ".join(f"{'M' if i == 0 else 'L'}{x:.2f},{y(yy):.2f}" for i, (x, yy) in enumerate(pos))
+    parts = [
+        f'<figure class="compare-map" data-index="{index}"><svg viewBox="{-pad:.2f} {-pad:.2f} '
+        f'{side + 2 * pad:.2f} {side + 2 * pad:.2f}" xmlns="http://www.w3.org/2000/svg">'
+        f'<rect class="area" x="0" y="0" width="{side:.2f}" height="{side:.2f}"/>'
+        f'<path class="path-done" d="{d}"/>'
+    ]
+    for (bx, by), r in zip(data["bds"], data["read_step"], strict=True):
+        if r > 0:
+            fill = _colour((r - 1) / max(steps - 1, 1))
+            parts.append(
+                f'<circle class="compare-bd" cx="{bx:.2f}" cy="{y(by):.2f}" r="{2.6 * unit:.2f}" fill="{fill}"/>'
+            )
+        else:
+            parts.append(f'<circle class="compare-bd unread" cx="{bx:.2f}" cy="{y(by):.2f}" r="{3 * unit:.2f}"/>')
+    for s in data["hover_steps"]:
+        hx, hy = pos[s]
+        parts.append(f'<circle class="compare-hover" cx="{hx:.2f}" cy="{y(hy):.2f}" r="{2.4 * unit:.2f}"/>')
+    tot = _totals(data)
+    read = sum(r > 0 for r in data["read_step"])
+    status = "all read" if data["all_read"] else f"INCOMPLETE: {read} of {len(data['read_step'])} read"
+    caption = f"{data['method']}: {tot['mission']:.2f} s, {status}, {tot['hover_points']} hover points"
+    parts.append(f"</svg><figcaption>{html.escape(caption)}</figcaption></figure>")
     return "".join(parts)
 
 
@@ -302,9 +416,20 @@ def render_html(
         raise ValueError("no mission to show")
     datas = [mission_data(m) for m in missions]
     side = max(m.side_m for m in missions)
-    pad = side * 0.04
+    pad = side * 0.07
     unit = side / 200.0
     methods_svg = "".join(_svg_method(i, d, side) for i, d in enumerate(datas))
+    layouts = {layout_id(d["bds"]) for d in datas}
+    first = datas[0]
+    where = (
+        f"layout {layout_id(first['bds'])}, K = {len(first['bds'])} BDs, L = {side:g} m"
+        if len(layouts) == 1
+        else f"{len(layouts)} different layouts, L up to {side:g} m"
+    )
+    if len(layouts) > 1:
+        notes = [*notes, f"these {len(datas)} missions are on {len(layouts)} different layouts: "
+                 "side by side they compare different problems"]  # fmt: skip
+    compare = "".join(_compare_svg(i, d, side) for i, d in enumerate(datas))
     rows = []
     for i, d in enumerate(datas):
         tot = _totals(d)
@@ -329,7 +454,7 @@ def render_html(
 <meta http-equiv="Content-Security-Policy" content="default-src 'none'; style-src 'unsafe-inline'; script-src {script_hash(_JS)}; img-src data:">
 <title>{html.escape(title)}</title><style>{css}</style></head>
 <body>
-<h1>{html.escape(title)}</h1>
+<h1>{html.escape(title)} <span id="layout-line">{html.escape(where)}</span></h1>
 {"".join(f'<p class="warning">{html.escape(n)}</p>' for n in notes)}
 <div id="methods">{buttons}</div>
 <div id="main">
@@ -340,8 +465,7 @@ def render_html(
 <marker id="arrow-pointing" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="#555"/></marker>
 </defs>
 <rect class="area" x="0" y="0" width="{side:.2f}" height="{side:.2f}"/>
-<text class="axis" x="0" y="{side + pad * 0.8:.2f}">0</text>
-<text class="axis" x="{side:.2f}" y="{side + pad * 0.8:.2f}" text-anchor="end">{side:g} m</text>
+{_ticks_svg(side, pad, unit)}
 <circle id="readable" cx="-1000" cy="-1000" r="0"/>
 {methods_svg}
 <circle id="uav" cx="{datas[0]["positions"][0][0]:.2f}" cy="{side - datas[0]["positions"][0][1]:.2f}" r="{3.6 * unit:.2f}"><title>UAV</title></circle>
@@ -358,6 +482,8 @@ def render_html(
 <h3>Energy so far <span id="energy-total"></span></h3><div id="energy-bars"></div>
 <h3>This step</h3><p id="step-detail">the start: nothing flown yet</p>
 </div></div>
+<h2>Side by side</h2>
+<div id="compare">{compare}</div>
 <h2>All methods</h2>
 <table id="totals"><thead><tr><th>method</th><th>all read</th><th>mission time [s]</th><th>flying [s]</th>
 <th>turning [s]</th><th>reading [s]</th><th>energy [J]</th><th>distance [m]</th><th>hover points</th></tr></thead>
@@ -372,13 +498,21 @@ click a hover point to show the antenna's readable region around it. Built by ma
 
 _CSS = """
 body { font: 14px system-ui, sans-serif; margin: 16px; color: #222; }
-h1 { font-size: 18px; margin: 0 0 8px; } h2 { font-size: 16px; margin: 8px 0; } h3 { font-size: 14px; margin: 10px 0 4px; }
+h1 { font-size: 18px; margin: 0 0 6px; } h2 { font-size: 16px; margin: 8px 0; } h3 { font-size: 14px; margin: 10px 0 4px; }
 #main { display: flex; gap: 24px; align-items: flex-start; flex-wrap: wrap; }
-#map-box { flex: 0 0 auto; width: min(640px, 92vw); }
+#map-box { flex: 0 0 auto; width: max(300px, min(640px, 92vw, calc(100vh - 230px))); }
 #map { width: 100%; height: auto; background: #fff; border: 1px solid #ccc; }
 #side { flex: 1 1 300px; min-width: 280px; max-width: 520px; }
 .area { fill: #fafafa; stroke: #999; stroke-width: calc(0.6px * UNIT); }
-.axis { font-size: calc(7px * UNIT); fill: #666; }
+.axis { font-size: calc(6px * UNIT); fill: #666; }
+.tick { stroke: #999; stroke-width: calc(0.5px * UNIT); } .tick-label { font-size: calc(5.5px * UNIT); fill: #666; }
+#layout-line { font-weight: normal; color: #555; font-size: 14px; margin-left: 8px; }
+#compare { display: flex; flex-wrap: wrap; gap: 12px; } .compare-map { margin: 0; width: 240px; cursor: pointer; }
+.compare-map svg { width: 100%; height: auto; border: 1px solid #ccc; background: #fff; }
+.compare-map.active svg { border: 2px solid #1f77b4; } .compare-map figcaption { font-size: 12px; }
+.compare-hover { fill: #fff; stroke: #111; stroke-width: calc(0.6px * UNIT); }
+.compare-bd { stroke: #222; stroke-width: calc(0.3px * UNIT); }
+.compare-bd.unread { fill: none; stroke: #d62728; stroke-width: calc(1px * UNIT); }
 .path { fill: none; stroke: #bbb; stroke-width: calc(0.9px * UNIT); }
 .path-done { fill: none; stroke: #333; stroke-width: calc(1.3px * UNIT); }
 .path-home { fill: none; stroke: #888; stroke-width: calc(0.9px * UNIT); stroke-dasharray: calc(3px * UNIT); }
@@ -510,7 +644,7 @@ _JS = r"""
     document.querySelectorAll("g.method").forEach(function (g) {
       g.style.display = Number(g.getAttribute("data-index")) === current ? "" : "none";
     });
-    document.querySelectorAll(".method-button, #totals tbody tr").forEach(function (el) {
+    document.querySelectorAll(".method-button, #totals tbody tr, .compare-map").forEach(function (el) {
       el.classList.toggle("active", Number(el.getAttribute("data-index")) === current);
     });
     document.getElementById("method-title").textContent = m.method + " (" + m.antenna_label + ")";
@@ -537,7 +671,7 @@ _JS = r"""
 
   slider.addEventListener("input", function () { stop(); setStep(Number(slider.value)); });
   playButton.addEventListener("click", play);
-  document.querySelectorAll(".method-button, #totals tbody tr").forEach(function (el) {
+  document.querySelectorAll(".method-button, #totals tbody tr, .compare-map").forEach(function (el) {
     el.addEventListener("click", function () { showMethod(Number(el.getAttribute("data-index"))); });
   });
   document.querySelectorAll(".hover-point").forEach(function (el) {

@@ -1,0 +1,140 @@
+"""Missions under uncertainty: Monte Carlo worlds around a nominal layout, and an open-loop plan flown in each.
+
+A plan is made for the layout's nominal BD positions and the paper's mean channel. A *world* is one
+Monte Carlo draw of what is really there (docs/physics.md reading 17):
+
+- each BD's true position: the nominal one plus an error drawn once per mission,
+  ``scenario.position_error_m`` (sigma per axis, ``position_error_model = "gaussian"``, or the radius
+  of a disc drawn uniformly, ``"disc"``);
+- the channel: per BD and step, the LoS state drawn with the LoS probability
+  (``radio.los_state = "drawn"``) instead of its average, and/or log-normal shadowing of
+  ``radio.shadowing_db`` dB.
+
+A read happens when C4 and C5 hold for the drawn link at the true position; the UAV learns nothing
+else. :func:`monte_carlo_plan` flies one plan's physical actions (exact hover points and MA
+pointing, as planned) in every world at once (vmapped) and :func:`summarise_draws` gives the share of
+draws that read every BD, the mean and 95th percentile mission time of those, and the BDs left unread.
+With no error and no shadowing every world is the nominal one, and every draw flies the nominal
+mission to the last bit.
+"""
+
+import dataclasses
+from functools import partial
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav.config import Config, ConfigError
+from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
+from mauav.env.layout import Layout
+from mauav.env.rollout import _scan_episode
+
+MAX_DRAWS = 1_000_000
+"""The most Monte Carlo draws of one call (each holds a layout and, with a random channel, 2 x T x K draws)."""
+
+
+def uncertain(config: Config) -> bool:
+    """Whether ``config`` asks for any uncertainty (position error, a drawn LoS state or shadowing)."""
+    return (
+        config.scenario.position_error_m > 0
+        or config.radio.los_state == "drawn"
+        or config.radio.shadowing_db > 0
+    )
+
+
+def check_draws(draws: int, num_bds: int, max_steps: int, budget_bytes: float = 4e9) -> None:
+    """A draw count of at least 1 whose worlds fit in ``budget_bytes``; one :class:`ConfigError` line."""
+    if isinstance(draws, bool) or not isinstance(draws, int) or not 1 <= draws <= MAX_DRAWS:
+        raise ConfigError(f"draws = {draws!r} is invalid: allowed is an integer in [1, {MAX_DRAWS}]")
+    need = draws * num_bds * (4 * 4 + 2 * 4 * max_steps)
+    if need > budget_bytes:
+        fit = max(1, int(budget_bytes // (num_bds * (16 + 8 * max_steps))))
+        raise ConfigError(
+            f"draws = {draws} needs about {need / 2**30:.1f} GiB of worlds (K = {num_bds}, "
+            f"{max_steps} steps): at most about {fit} fit in one call"
+        )
+
+
+def draw_worlds(
+    config: Config, layout: Layout, key: jax.Array, draws: int
+) -> tuple[Layout, jax.Array | None]:
+    """``draws`` worlds around ``layout``: a batch of true layouts (positions with their drawn error; data
+    and xi as the layout's) and the channel draws [draws, max_steps, 2, K] (None with the mean channel)."""
+    check_draws(draws, layout.bd_xy_m.shape[0], int(config.mdp.max_steps))
+    sc, radio = config.scenario, config.radio
+    k_pos, k_channel = jax.random.split(key)
+    nominal = jnp.asarray(layout.bd_xy_m, jnp.float32)
+    shape = (draws, *nominal.shape)
+    if sc.position_error_m > 0 and sc.position_error_model == "gaussian":
+        error = sc.position_error_m * jax.random.normal(k_pos, shape, jnp.float32)
+    elif sc.position_error_m > 0:  # uniform in a disc
+        k_r, k_a = jax.random.split(k_pos)
+        radius = sc.position_error_m * jnp.sqrt(jax.random.uniform(k_r, shape[:-1]))
+        angle = 2 * jnp.pi * jax.random.uniform(k_a, shape[:-1])
+        error = jnp.stack([radius * jnp.cos(angle), radius * jnp.sin(angle)], axis=-1)
+    else:
+        error = jnp.zeros(shape, jnp.float32)
+    batch = jax.tree.map(lambda leaf: jnp.broadcast_to(leaf, (draws, *jnp.shape(leaf))), layout)
+    worlds = dataclasses.replace(batch, bd_xy_m=nominal[None] + error)
+    channel = None
+    if radio.los_state == "drawn" or radio.shadowing_db > 0:
+        k_u, k_z = jax.random.split(k_channel)
+        steps, k = int(config.mdp.max_steps), nominal.shape[0]
+        u = jax.random.uniform(k_u, (draws, steps, k))
+        z = jax.random.normal(k_z, (draws, steps, k))
+        channel = jnp.stack([u, z], axis=2)
+    return worlds, channel
+
+
+@partial(jax.jit, static_argnames=("env",))
+def _fly_worlds(env: DataCollectionEnv, params: EnvParams, actions: PhysicalAction, worlds, channel):
+    def one(layout, draws):
+        world = params.replace(layout=layout, channel_draws=draws)
+        _, state = env.reset_env(jax.random.PRNGKey(0), world)
+        final, outs = _scan_episode(
+            env, world, state, lambda s, a: env.step_physical(s, a, world), actions, None
+        )
+        return final.mission_time_s, final.read, jnp.sum(outs["active"])
+
+    return jax.vmap(one)(worlds, channel)
+
+
+@dataclasses.dataclass(frozen=True)
+class DrawResults:
+    """Per draw: the mission time [s], which BDs were read [draws, K] and the steps flown."""
+
+    mission_time_s: np.ndarray
+    read: np.ndarray
+    steps: np.ndarray
+
+
+def monte_carlo_plan(
+    env: DataCollectionEnv, params: EnvParams, actions: np.ndarray, key: jax.Array, draws: int
+) -> DrawResults:
+    """Fly the physical actions [T, 6] (a plan's, with exact hover points) open loop in ``draws`` worlds
+    drawn around ``params.layout`` by ``params.config``'s uncertainty options (:func:`draw_worlds`)."""
+    acts = np.asarray(actions, np.float32).reshape(-1, 6)[: int(params.config.mdp.max_steps)]
+    if len(acts) == 0:
+        raise ConfigError("a plan needs at least one step")
+    phys = PhysicalAction(*(jnp.asarray(acts[:, i]) for i in range(6)))
+    worlds, channel = draw_worlds(params.config, params.layout, key, draws)
+    times, read, steps = _fly_worlds(env, params, phys, worlds, channel)
+    return DrawResults(np.asarray(times, np.float64), np.asarray(read, bool), np.asarray(steps))
+
+
+def summarise_draws(results: DrawResults) -> dict[str, Any]:
+    """The share of draws that read every BD, the mean and 95th percentile mission time [s] of those,
+    the mean count of BDs left unread, and each BD's share of draws in which it stayed unread."""
+    complete = results.read.all(axis=1)
+    times = results.mission_time_s[complete]
+    unread = (~results.read).sum(axis=1)
+    return {
+        "draws": len(complete),
+        "complete_share": float(complete.mean()),
+        "mission_time_s_mean": float(times.mean()) if times.size else None,
+        "mission_time_s_p95": float(np.percentile(times, 95)) if times.size else None,
+        "unread_mean": float(unread.mean()),
+        "unread_share_per_bd": (~results.read).mean(axis=0).round(6).tolist(),
+    }
