@@ -550,3 +550,15 @@ def test_weights_inputs_that_are_not_files_are_one_line(tmp_path, kind, args):
         "missing": "does not exist",
     }
     one_line_error([*args, path], needle[kind])
+
+
+def test_steps_replace_a_setups_total_steps_but_not_a_users():
+    """``--steps`` with the user's own ``--set sac.total_steps`` is ambiguous and refused; a learning
+    setup's total_steps is only its default, which ``--steps`` replaces (a run refused before training
+    by its seed count shows the configuration was accepted)."""
+    own = CliRunner().invoke(main, ["train", "--steps", "400", "--set", "sac.total_steps=800", "--out", "x"])
+    assert own.exit_code == 2 and "give --steps or --set sac.total_steps, not both" in own.output
+    setup = CliRunner().invoke(
+        main, ["train", "--setup", "guided-bc", "--steps", "400", "--seeds", "100000", "--out", "y"]
+    )
+    assert "not both" not in setup.output and "--seeds = 100000 needs about" in setup.output, setup.output

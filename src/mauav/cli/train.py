@@ -106,7 +106,11 @@ def _train(
     else:
         from mauav.runs.spec import RunSpec
 
-        agent = _agent_config(algo, agent_values.get(algo, {}), steps)  # (before JAX loads)
+        values = agent_values.get(algo, {})
+        # what the user set (--set, --config), not what the learning setup set: a setup's own
+        # total_steps is a default that --steps replaces
+        given = {"total_steps": True} if _user_set(ctx, algo, "total_steps") else {}
+        agent = _agent_config(algo, values, steps, given)  # (before JAX loads)
         if random_layouts and (layout_file is not None or layout_seed is not None):
             raise UserError(
                 "--random-layouts draws a fresh layout every episode: drop --layout / --layout-seed "
@@ -136,6 +140,25 @@ def _train(
         return train_run(spec, out, resume=resume, progress=not quiet, layout=layout)
     except Interrupted as stop:
         raise click.ClickException(f"interrupted; {stop.message}") from None
+
+
+def _user_set(ctx: click.Context, section: str, field: str) -> bool:
+    """Whether the user set ``section.field`` with ``--set`` or in the ``--config`` file (not a setup)."""
+    if any(
+        item.partition("=")[0].strip() == f"{section}.{field}" for item in ctx.params.get("overrides") or ()
+    ):
+        return True
+    config_file = ctx.params.get("config_file")
+    if config_file:
+        import tomllib
+
+        try:
+            with open(config_file, "rb") as handle:
+                table = tomllib.load(handle).get(section, {})
+        except (OSError, tomllib.TOMLDecodeError):
+            return False  # the file's own problems are reported where it is loaded
+        return isinstance(table, dict) and field in table
+    return False
 
 
 def _agent_config(algo: str, values: dict, steps: int | None, given: dict | None = None):

@@ -373,7 +373,9 @@ def _compare_svg(index: int, data: dict[str, Any], side: float) -> str:
                 f'<circle class="compare-bd" cx="{bx:.2f}" cy="{y(by):.2f}" r="{2.6 * unit:.2f}" fill="{fill}"/>'
             )
         else:
-            parts.append(f'<circle class="compare-bd unread" cx="{bx:.2f}" cy="{y(by):.2f}" r="{3 * unit:.2f}"/>')
+            parts.append(
+                f'<circle class="compare-bd unread" cx="{bx:.2f}" cy="{y(by):.2f}" r="{3 * unit:.2f}"/>'
+            )
     for s in data["hover_steps"]:
         hx, hy = pos[s]
         parts.append(f'<circle class="compare-hover" cx="{hx:.2f}" cy="{y(hy):.2f}" r="{2.4 * unit:.2f}"/>')
