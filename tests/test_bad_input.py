@@ -1,5 +1,6 @@
 """Bad input through the CLI: each case is one line naming the problem, never a traceback."""
 
+import dataclasses
 import json
 import os
 
@@ -95,7 +96,8 @@ def test_an_unreadable_layout_file(tmp_path):
 
 
 def test_a_corrupt_job_result_is_redone_not_fatal(tmp_path):
-    job = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]  # a planner job
+    planner_job = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]
+    job = dataclasses.replace(planner_job, planner="nearest")  # the same path, no search to wait for
     path = result_path(tmp_path, job)
     path.parent.mkdir(parents=True)
     path.write_text("{corrupt")

@@ -527,7 +527,8 @@ def test_too_many_hover_points_for_the_episode_is_a_clear_error(tiny_weights):
         plan_with_policy(config, layout_from_seed(0, config.scenario), "fpa", 0, weights=tiny_weights["fpa"])
 
 
-@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+# the FPA's: out of CI (13 s on 2 cores); the main job's test plans with the FPA's shipped weights too
+@pytest.mark.parametrize("antenna", ["ma", pytest.param("fpa", marks=pytest.mark.slow)])
 def test_the_shipped_weights_plan_the_paper_layout(antenna):
     if not shipped_weights_path(antenna).is_file():
         pytest.fail(f"the package ships no generalist weights for {antenna}")

@@ -200,6 +200,7 @@ def test_idle_observation_counts_steps_that_read_nothing_and_the_guide_recovers_
         np.testing.assert_allclose(np.asarray(action[0, :2]) * 100.0 + 100.0, expect, atol=1e-3)
 
 
+@pytest.mark.slow  # 24 s on 2 cores: a compatibility check of an older checkpoint layout
 def test_a_checkpoint_saved_before_the_idle_counter_still_loads(tmp_path):
     from flax import serialization
 

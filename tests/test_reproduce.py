@@ -152,7 +152,8 @@ def test_the_time_table_counts_older_results_by_their_training_or_planning_time(
 
 
 def test_a_failed_job_is_reported_and_does_not_stop_the_others(tmp_path):
-    good = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]  # a planner job
+    planner_job = experiment_jobs("trajectories", BUDGETS["tiny"])["K=20 L=200"][-1]
+    good = dataclasses.replace(planner_job, planner="nearest")  # a plan job with no search to wait for
     bad = dataclasses.replace(good, antenna="laser")
     outcomes = {o["key"]: o for o in run_local([bad, good], tmp_path, workers=2)}
     assert outcomes[good.key()]["ok"] and result_path(tmp_path, good).is_file()

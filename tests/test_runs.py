@@ -416,7 +416,7 @@ def test_ctrl_c_is_a_clean_stop_at_any_moment(tmp_path):
     import sys
     import time
 
-    for n, delay in enumerate((1.0, 7.0)):
+    for n, delay in enumerate((1.0,)):  # a press during the training: the long-window test below
         out = tmp_path / f"run{n}"
         cmd = [
             sys.executable,
