@@ -321,7 +321,7 @@ USAGE_ERRORS = [
     ["run", "--sac-steps", "0"],
     ["link-budget", "--set", "scenario.side_m=-1"],
     ["view", ""],
-    # issue 36 item 19: each took 3.4-10.7 s
+    # each answered only after JAX loaded (3.4-19 s on 2 cores) before these checks moved to parsing
     ["train", "--set", "sac.batch_size=-1", "--out", "{tmp}/a"],
     ["train", "--algo", "ac", "--set", "ac.n_steps=0", "--out", "{tmp}/b"],
     ["train", "--layout-seed", "99999999999", "--out", "{tmp}/c"],
@@ -554,13 +554,17 @@ def test_weights_inputs_that_are_not_files_are_one_line(tmp_path, kind, args):
     one_line_error([*args, path], needle[kind])
 
 
-def test_steps_replace_a_setups_total_steps_but_not_a_users():
+def test_steps_replace_a_setups_total_steps_but_not_a_users(tmp_path):
     """``--steps`` with the user's own ``--set sac.total_steps`` is ambiguous and refused; a learning
     setup's total_steps is only its default, which ``--steps`` replaces (a run refused before training
-    by its seed count shows the configuration was accepted)."""
-    own = CliRunner().invoke(main, ["train", "--steps", "400", "--set", "sac.total_steps=800", "--out", "x"])
+    by its seed count shows the configuration was accepted; it is refused before the teacher is planned)."""
+    own = CliRunner().invoke(
+        main, ["train", "--steps", "400", "--set", "sac.total_steps=800", "--out", str(tmp_path / "x")]
+    )
     assert own.exit_code == 2 and "give --steps or --set sac.total_steps, not both" in own.output
+    out = tmp_path / "y"
     setup = CliRunner().invoke(
-        main, ["train", "--setup", "guided-bc", "--steps", "400", "--seeds", "100000", "--out", "y"]
+        main, ["train", "--setup", "guided-bc", "--steps", "400", "--seeds", "100000", "--out", str(out)]
     )
     assert "not both" not in setup.output and "--seeds = 100000 needs about" in setup.output, setup.output
+    assert not (out / "prior.json").exists()  # no planner run for a run that cannot fit

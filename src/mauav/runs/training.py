@@ -222,6 +222,10 @@ def _train_locked(
         # (a run.json without a checkpoint is a run interrupted before its first checkpoint: start over)
         out.mkdir(parents=True, exist_ok=True)
         (out / PRIOR_FILE).unlink(missing_ok=True)  # a fresh run plans its own prior data
+    if uses_prior(spec.agent_config()):
+        # a seed count beyond memory is refused before the teacher is planned (a planner run, prior.json):
+        # the teacher's transitions are a few dozen, the replay buffers and networks are the train state
+        check_memory(spec, build(spec, layout, out, teacher=False)[2])
     _env, params, trainer = build(spec, layout, out)
     check_memory(spec, trainer)
     if resumed is None:
