@@ -28,7 +28,8 @@ from mauav.cli.common import (
     seed_options,
     trajectory_report,
 )
-from mauav.fileio import write_json_atomic
+from mauav.config import ConfigError
+from mauav.fileio import read_document, write_json_atomic
 from mauav.interrupts import deferred_interrupts
 
 if TYPE_CHECKING:
@@ -149,14 +150,8 @@ def _user_set(ctx: click.Context, section: str, field: str) -> bool:
     ):
         return True
     config_file = ctx.params.get("config_file")
-    if config_file:
-        import tomllib
-
-        try:
-            with open(config_file, "rb") as handle:
-                table = tomllib.load(handle).get(section, {})
-        except (OSError, tomllib.TOMLDecodeError):
-            return False  # the file's own problems are reported where it is loaded
+    if config_file:  # already read (and checked) by config_options through the same reader
+        table = read_document(config_file, "scenario file", ConfigError, "toml").get(section, {})
         return isinstance(table, dict) and field in table
     return False
 

@@ -29,7 +29,7 @@ import numpy as np
 from mauav.config import Config, ConfigError
 from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
 from mauav.env.layout import Layout
-from mauav.env.rollout import _scan_episode
+from mauav.env.rollout import _physical_episode
 
 MAX_DRAWS = 1_000_000
 """The most Monte Carlo draws of one call (each holds a layout and, with a random channel, 2 x T x K draws)."""
@@ -90,12 +90,9 @@ def draw_worlds(
 
 @partial(jax.jit, static_argnames=("env",))
 def _fly_worlds(env: DataCollectionEnv, params: EnvParams, actions: PhysicalAction, worlds, channel):
-    def one(layout, draws):
+    def one(layout, draws):  # the episode of rollout_actions, in one world
         world = params.replace(layout=layout, channel_draws=draws)
-        _, state = env.reset_env(jax.random.PRNGKey(0), world)
-        final, outs = _scan_episode(
-            env, world, state, lambda s, a: env.step_physical(s, a, world), actions, None
-        )
+        _, (final, outs) = _physical_episode(env, world, actions, jax.random.PRNGKey(0))
         return final.mission_time_s, final.read, jnp.sum(outs["active"])
 
     return jax.vmap(one)(worlds, channel)
