@@ -68,7 +68,9 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     assert "6 job(s) run" in result.output and "0 failed" in result.output
     report = (out / "REPORT.md").read_text()
     assert "Fig. 5" in report
-    assert "Computed on " in report and "cores, jax " in report  # where the jobs ran (issue 36 item 18)
+    assert (
+        "Computed on " in report and "cores, jax " in report
+    )  # where the jobs ran (docs/reproducing.md, "What the numbers depend on")
     assert (out / "figures" / "fig5_trajectories.png").is_file() and (
         out / "figures" / "fig5_trajectories.pdf"
     ).is_file()
@@ -127,7 +129,9 @@ def test_a_sweep_runs_resumes_reports_views_and_finishes_on_ray(tmp_path, monkey
     assert "2 job(s) run" in result.output and "0 failed" in result.output
     report = (out / "REPORT.md").read_text()
     assert "Fig. 5" in report and (out / "figures" / "fig5_trajectories.png").is_file()
-    assert "Computed on " in report and "cores, jax " in report  # where the jobs ran (issue 36 item 18)
+    assert (
+        "Computed on " in report and "cores, jax " in report
+    )  # where the jobs ran (docs/reproducing.md, "What the numbers depend on")
     again = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
     assert "0 job(s) run" in again.output
     result_path(out, plans[-1]).unlink()
