@@ -12,8 +12,10 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 # compile): at XLA's backend optimisation level 0 a program compiles about twice as fast and runs about
 # three times slower, so every process of the session (and the job processes it starts) compiles at 0,
 # and the few tests that run long compile their program at the default (``xla_options.OPTIMISED``). It changes no
-# semantics; benchmarks, runs and users keep XLA's default.
+# semantics; benchmarks, runs and users keep XLA's default. LLVM's expensive passes are skipped as
+# well (measured: two compile-bound test files 84.6 s -> 71.3 s on the 2-core test machine).
 if "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = (
-        os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
+        os.environ.get("XLA_FLAGS", "")
+        + " --xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
     ).strip()

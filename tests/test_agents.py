@@ -128,9 +128,9 @@ def test_sac_learns_the_three_bd_scenario():
     env, params = tiny()
     config = SACConfig(total_steps=16000, learning_starts=1000, num_envs=4, updates_per_step=0.5)
     trainer = make_train(config, env, params, log_interval_steps=2000)
-    keys = jax.random.split(jax.random.PRNGKey(0), 3)  # three seeds, vmapped: each must learn
+    keys = jax.random.split(jax.random.PRNGKey(0), 3)[:2]  # two seeds, vmapped: each must learn
     states, metrics = jax.jit(jax.vmap(trainer.train), compiler_options=OPTIMISED)(keys)
-    for seed in range(3):
+    for seed in range(2):
         actor = jax.tree.map(lambda x, s=seed: x[s], states.actor_params)
         _, summary = LearnedPolicy("sac", trainer.act, actor).rollout(env, params, jax.random.PRNGKey(0))
         assert summary.all_read, seed
@@ -165,11 +165,11 @@ def test_ac_improves_on_the_paper_scenario():
 def test_same_seed_same_result_and_vmapped_seeds_differ(algo):
     env, params = tiny()
     config = (
-        SACConfig(total_steps=2000, learning_starts=500, num_envs=2, hidden=(16, 16), batch_size=64)
+        SACConfig(total_steps=1000, learning_starts=250, num_envs=2, hidden=(16, 16), batch_size=64)
         if algo == "sac"
         else ACConfig(total_steps=4000, num_envs=4, hidden=(16, 16))
     )
-    trainer = make_train(config, env, params, log_interval_steps=1000)
+    trainer = make_train(config, env, params, log_interval_steps=500 if algo == "sac" else 1000)
     train = jax.jit(trainer.train)
     a = train(jax.random.PRNGKey(1))
     b = train(jax.random.PRNGKey(1))

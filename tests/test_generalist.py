@@ -57,15 +57,16 @@ TINY = GeneralistConfig(
 
 @pytest.fixture(scope="module")
 def tiny_weights(tmp_path_factory):
-    """A tiny network for each antenna, in the file a run exports: the FPA's after two training steps, the
-    MA's as initialised (its training step is the costliest compile of this file; the CLI training test
-    trains the MA, the resume and fine-tuning tests train the FPA)."""
+    """A tiny network for each antenna, as initialised, in the file a run exports (a training step is the
+    costliest compile of this file, and each test worker built this fixture: the CLI training test
+    trains the MA and exports its weights, the resume and fine-tuning tests train the FPA)."""
     root = tmp_path_factory.mktemp("generalist")
-    run = GeneralistRun(root / "fpa", "fpa", TINY, 0, preset("paper"))
-    run.train(progress=False)
-    ma = GeneralistRun(root / "ma", "ma", TINY, 0, preset("paper"))
-    export_weights(root / "ma" / "weights.msgpack", ma.initial_state().variables, "ma", TINY, 0, [])
-    return {"fpa": root / "fpa" / "weights.msgpack", "ma": root / "ma" / "weights.msgpack"}
+    out = {}
+    for antenna in ("fpa", "ma"):
+        run = GeneralistRun(root / antenna, antenna, TINY, 0, preset("paper"))
+        out[antenna] = root / antenna / "weights.msgpack"
+        export_weights(out[antenna], run.initial_state().variables, antenna, TINY, 0, [])
+    return out
 
 
 def _model(weights, config, k):

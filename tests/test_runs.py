@@ -431,7 +431,7 @@ def test_ctrl_c_is_a_clean_stop_at_any_moment(tmp_path):
         text = stdout + stderr
         assert proc.returncode in (1, 2), (delay, proc.returncode, text[-1500:])
         assert "pure virtual" not in text and "Traceback" not in text, text[-1500:]
-        assert "interrupted" in text or "Aborted" not in text, text[-1500:]
+        assert "interrupted" in text and "Aborted" not in text, text[-1500:]
         if (out / "checkpoint.msgpack").exists():
             assert "rerun with --resume" in text
 

@@ -126,7 +126,9 @@ def test_simulate_draws_reports_the_open_loop_share(tmp_path):
     assert result.exit_code == 0, result.output
     import json
 
-    stats = json.loads(result.output)["monte_carlo"]
+    methods = json.loads(result.output)["monte_carlo"]
+    assert methods["closed loop (plan + repair)"]["draws"] == 50
+    stats = methods["open loop"]
     assert (
         stats["draws"] == 50
         and 0.0 <= stats["complete_share"] <= 1.0

@@ -35,6 +35,8 @@ EXAMPLES = {
         "mauav plan --layout-seed 7",
         "mauav plan --layout-seed 7 --method policy --save-trajectory mission.json",
         "mauav plan --layout-seeds 0:100 --method policy --out rows.jsonl",
+        "mauav plan --layout-seed 7 --margin 2 --set scenario.position_error_m=2 --set mdp.max_steps=100 "
+        "--draws 1000",
     ],
     "cetsp": ["mauav cetsp tests/data/cetsp/concentricCircles1.txt --json"],
     "train": ["mauav train --antenna ma --steps 50000 --out runs/sac-ma", "mauav train --out runs/sac-ma --resume"],
@@ -92,8 +94,12 @@ class LazyCommands(click.Group):
         except click.ClickException as err:
             err.show()
             _exit(err.exit_code)
-        except click.Abort:
-            click.echo("Aborted!", err=True)
+        except click.Abort:  # Ctrl-C outside a command's own handler (loading, parsing, compiling)
+            click.echo(
+                "mauav: interrupted (Ctrl-C) before the command finished; "
+                "files it had finished writing are kept",
+                err=True,
+            )
             _exit(1)
         _exit(code if isinstance(code, int) else 0)
 

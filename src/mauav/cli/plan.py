@@ -26,6 +26,7 @@ from mauav.cli.common import (
     save_trajectory,
     save_trajectory_option,
 )
+from mauav.cli.monte_carlo import draw_seed_option, draws_option, format_monte_carlo, monte_carlo_methods
 from mauav.fileio import write_json_atomic
 from mauav.planning import get_method, method_names
 
@@ -183,6 +184,14 @@ def _parse_seed_range(text: str | None) -> range | None:
     "--save-plan", type=NonEmptyPath(dir_okay=False), default=None, help="Write the plan (simulate's format)."
 )
 @save_trajectory_option
+@draws_option
+@draw_seed_option
+@click.option(
+    "--clairvoyant",
+    is_flag=True,
+    help="With --draws: also plan each draw's true positions with the close-enough planner (the reference "
+    "no UAV can fly; about a second or more per draw).",
+)
 @quiet_option
 @json_option
 @friendly_errors
@@ -208,6 +217,9 @@ def plan_command(
     out_file: str | None,
     save_plan: str | None,
     save_trajectory_file: str | None,
+    draws: int | None,
+    draw_seed: int,
+    clairvoyant: bool,
     quiet: bool,
     as_json: bool,
 ) -> None:
@@ -239,6 +251,10 @@ def plan_command(
     )
     seeds = _parse_seed_range(layout_seeds)
     many = seeds is not None or layout_dir is not None
+    if clairvoyant and draws is None:
+        raise UserError("--clairvoyant needs --draws N")
+    if many and draws is not None:
+        raise UserError("--draws is for one layout (give --layout or --layout-seed)")
     if many:
         if layout_file is not None or layout_seed is not None or (seeds is not None and layout_dir):
             raise UserError("give one of --layout, --layout-seed, --layout-seeds, --layout-dir")
@@ -251,12 +267,13 @@ def plan_command(
         return
     if out_file is not None or workers is not None:
         raise UserError("--out and --workers are for many layouts (--layout-seeds or --layout-dir)")
+    draw = (draws, draw_seed, clairvoyant, max_rounds)
     _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_time, save_plan,
-              save_trajectory_file, as_json, talk)  # fmt: skip
+              save_trajectory_file, as_json, talk, draw)  # fmt: skip
 
 
 def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_time, save_plan,
-              save_trajectory_file, as_json, talk) -> None:  # fmt: skip
+              save_trajectory_file, as_json, talk, draw) -> None:  # fmt: skip
     from mauav.jax_setup import use_compilation_cache
 
     use_compilation_cache()
@@ -298,6 +315,21 @@ def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_t
     save_trajectory(
         save_trajectory_file, traj, summary, antenna, plan.label, config, lower_bound_s=bound.mission_time_s
     )
+    draws, draw_seed, clairvoyant, max_rounds = draw
+    if draws is not None:
+        told = None
+        if clairvoyant:
+            from mauav.planners.base import PlannerOptions
+            from mauav.planners.clairvoyant import clairvoyant_draws
+
+            if talk:
+                click.echo(f"clairvoyant planner: planning {draws} draw(s) ...", err=True)
+            told = lambda key, n: clairvoyant_draws(  # noqa: E731
+                config, layout, antenna, key, n, PlannerOptions(max_rounds=max_rounds)
+            )
+        report["monte_carlo"] = monte_carlo_methods(
+            config, antenna, layout, plan.actions, traj.served, draws, draw_seed, told
+        )
     if as_json:
         echo_json(report)
         return
@@ -316,6 +348,8 @@ def _plan_one(config, antenna, chosen, values, layout_file, layout_seed, bound_t
         click.echo(f"  gap to the bound  {report['gap']:10.1%}")
     else:
         click.echo("  gap to the bound         n/a (the mission did not finish)")
+    if "monte_carlo" in report:
+        click.echo(format_monte_carlo(report["monte_carlo"], config))
     if save_plan:
         click.echo(f"plan -> {save_plan}")
     if save_trajectory_file:

@@ -18,24 +18,7 @@ from mauav.cli.common import (
     save_trajectory,
     save_trajectory_option,
 )
-
-
-def format_monte_carlo(stats: dict, config: Config) -> str:
-    """The Monte Carlo lines of ``simulate --draws`` (open loop: the plan flown as it is in every world)."""
-    sc, radio = config.scenario, config.radio
-    world = (
-        f"position error {sc.position_error_m:g} m ({sc.position_error_model}), LoS state {radio.los_state}, "
-        f"shadowing {radio.shadowing_db:g} dB"
-    )
-    lines = [f"Open loop in {stats['draws']} Monte Carlo worlds ({world}):"]
-    lines.append(f"  every BD read    {stats['complete_share']:10.1%} of the draws")
-    if stats["mission_time_s_mean"] is not None:
-        lines.append(
-            f"  mission time     {stats['mission_time_s_mean']:10.2f} s mean, "
-            f"{stats['mission_time_s_p95']:.2f} s 95th percentile (draws that read every BD)"
-        )
-    lines.append(f"  BDs left unread  {stats['unread_mean']:10.2f} per draw on average")
-    return "\n".join(lines)
+from mauav.cli.monte_carlo import draw_seed_option, draws_option, format_monte_carlo, monte_carlo_methods
 
 
 @click.command("simulate")
@@ -48,17 +31,8 @@ def format_monte_carlo(stats: dict, config: Config) -> str:
 @layout_options
 @antenna_option
 @save_trajectory_option
-@click.option(
-    "--draws",
-    type=click.IntRange(1, 1_000_000),
-    default=None,
-    help="Also fly the plan open loop in this many Monte Carlo worlds of the uncertainty options "
-    "(--set scenario.position_error_m=S, radio.los_state=drawn, radio.shadowing_db=D) and report the "
-    "share that read every BD and their mission time.",
-)
-@click.option(
-    "--draw-seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the draws."
-)
+@draws_option
+@draw_seed_option
 @json_option
 @click.pass_context
 @friendly_errors
@@ -105,13 +79,7 @@ def simulate_command(
     save_trajectory(save_trajectory_file, traj, summary, antenna, f"plan + {env.antenna.label}", config)
     uncertainty = None
     if draws is not None:
-        from mauav.env.uncertainty import check_draws, monte_carlo_plan, summarise_draws, uncertain
-
-        check_draws(draws, config.scenario.num_bds, int(config.mdp.max_steps))
-        if not uncertain(config):
-            click.echo("warning: no uncertainty option is set: every draw is the nominal mission", err=True)
-        results = monte_carlo_plan(env, params, actions, jax.random.PRNGKey(draw_seed), draws)
-        uncertainty = summarise_draws(results)
+        uncertainty = monte_carlo_methods(config, antenna, layout, actions, traj.served, draws, draw_seed)
     if as_json:
         echo_json(
             summary.to_dict() if uncertainty is None else {**summary.to_dict(), "monte_carlo": uncertainty}

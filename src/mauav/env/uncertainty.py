@@ -3,7 +3,7 @@
 A plan is made for the layout's nominal BD positions and the paper's mean channel. A *world* is one
 Monte Carlo draw of what is really there (docs/physics.md reading 17):
 
-- each BD's true position: the nominal one plus an error drawn once per mission,
+- each BD's true position: the nominal one plus an error drawn once per mission (kept in the area),
   ``scenario.position_error_m`` (sigma per axis, ``position_error_model = "gaussian"``, or the radius
   of a disc drawn uniformly, ``"disc"``);
 - the channel: per BD and step, the LoS state drawn with the LoS probability
@@ -12,8 +12,10 @@ Monte Carlo draw of what is really there (docs/physics.md reading 17):
 
 A read happens when C4 and C5 hold for the drawn link at the true position; the UAV learns nothing
 else. :func:`monte_carlo_plan` flies one plan's physical actions (exact hover points and MA
-pointing, as planned) in every world at once (vmapped) and :func:`summarise_draws` gives the share of
-draws that read every BD, the mean and 95th percentile mission time of those, and the BDs left unread.
+pointing, as planned) open loop in every world at once (vmapped), :func:`monte_carlo_closed_loop` the
+same plan closed loop (``env.closed_loop``: plan + repair) in the same worlds, and
+:func:`summarise_draws` gives the share of draws that read every BD, the mean and 95th percentile
+mission time of those, and the BDs left unread.
 With no error and no shadowing every world is the nominal one, and every draw flies the nominal
 mission to the last bit.
 """
@@ -27,6 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config, ConfigError
+from mauav.env.closed_loop import ClosedLoopPlan, approach_step_m, fly_closed_loop
 from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
 from mauav.env.layout import Layout
 from mauav.env.rollout import _physical_episode
@@ -58,11 +61,13 @@ def check_draws(draws: int, num_bds: int, max_steps: int, budget_bytes: float = 
 
 
 def draw_worlds(
-    config: Config, layout: Layout, key: jax.Array, draws: int
+    config: Config, layout: Layout, key: jax.Array, draws: int, steps: int | None = None
 ) -> tuple[Layout, jax.Array | None]:
     """``draws`` worlds around ``layout``: a batch of true layouts (positions with their drawn error; data
-    and xi as the layout's) and the channel draws [draws, max_steps, 2, K] (None with the mean channel)."""
-    check_draws(draws, layout.bd_xy_m.shape[0], int(config.mdp.max_steps))
+    and xi as the layout's) and the channel draws [draws, steps, 2, K] (None with the mean channel);
+    ``steps`` defaults to ``mdp.max_steps``. The positions depend on ``key`` only, not on ``steps``."""
+    steps = int(config.mdp.max_steps) if steps is None else int(steps)
+    check_draws(draws, layout.bd_xy_m.shape[0], steps)
     sc, radio = config.scenario, config.radio
     k_pos, k_channel = jax.random.split(key)
     nominal = jnp.asarray(layout.bd_xy_m, jnp.float32)
@@ -77,11 +82,13 @@ def draw_worlds(
     else:
         error = jnp.zeros(shape, jnp.float32)
     batch = jax.tree.map(lambda leaf: jnp.broadcast_to(leaf, (draws, *jnp.shape(leaf))), layout)
-    worlds = dataclasses.replace(batch, bd_xy_m=nominal[None] + error)
+    # a BD is known to lie in the area: a drawn position beyond its edge is put on the edge
+    truth = jnp.clip(nominal[None] + error, 0.0, sc.side_m)
+    worlds = dataclasses.replace(batch, bd_xy_m=truth)
     channel = None
     if radio.los_state == "drawn" or radio.shadowing_db > 0:
         k_u, k_z = jax.random.split(k_channel)
-        steps, k = int(config.mdp.max_steps), nominal.shape[0]
+        k = nominal.shape[0]
         u = jax.random.uniform(k_u, (draws, steps, k))
         z = jax.random.normal(k_z, (draws, steps, k))
         channel = jnp.stack([u, z], axis=2)
@@ -100,25 +107,92 @@ def _fly_worlds(env: DataCollectionEnv, params: EnvParams, actions: PhysicalActi
 
 @dataclasses.dataclass(frozen=True)
 class DrawResults:
-    """Per draw: the mission time [s], which BDs were read [draws, K] and the steps flown."""
+    """Per draw: the mission time [s], which BDs were read [draws, K], the steps flown and (closed loop)
+    how many of them were repairs."""
 
     mission_time_s: np.ndarray
     read: np.ndarray
     steps: np.ndarray
+    repairs: np.ndarray | None = None
 
 
 def monte_carlo_plan(
-    env: DataCollectionEnv, params: EnvParams, actions: np.ndarray, key: jax.Array, draws: int
+    env: DataCollectionEnv,
+    params: EnvParams,
+    actions: np.ndarray,
+    key: jax.Array,
+    draws: int,
+    steps: int | None = None,
 ) -> DrawResults:
     """Fly the physical actions [T, 6] (a plan's, with exact hover points) open loop in ``draws`` worlds
-    drawn around ``params.layout`` by ``params.config``'s uncertainty options (:func:`draw_worlds`)."""
+    drawn around ``params.layout`` by ``params.config``'s uncertainty options (:func:`draw_worlds`, with
+    ``steps`` steps of channel draws: give the closed loop's to compare both on the same draws)."""
     acts = np.asarray(actions, np.float32).reshape(-1, 6)[: int(params.config.mdp.max_steps)]
     if len(acts) == 0:
         raise ConfigError("a plan needs at least one step")
     phys = PhysicalAction(*(jnp.asarray(acts[:, i]) for i in range(6)))
-    worlds, channel = draw_worlds(params.config, params.layout, key, draws)
+    worlds, channel = draw_worlds(params.config, params.layout, key, draws, steps)
     times, read, steps = _fly_worlds(env, params, phys, worlds, channel)
     return DrawResults(np.asarray(times, np.float64), np.asarray(read, bool), np.asarray(steps))
+
+
+@partial(jax.jit, static_argnames=("env", "steps"))
+def _fly_worlds_closed_loop(
+    env: DataCollectionEnv,
+    params: EnvParams,
+    plan: ClosedLoopPlan,
+    radius_m,
+    step_m,
+    worlds,
+    channel,
+    steps: int,
+):
+    nominal = params.layout.bd_xy_m
+
+    def one(layout, draws):
+        world = params.replace(layout=layout, channel_draws=draws)
+        flight = fly_closed_loop(env, world, plan, nominal, radius_m, step_m, steps)
+        return flight.final.mission_time_s, flight.final.read, flight.steps, flight.repairs
+
+    return jax.vmap(one)(worlds, channel)
+
+
+def monte_carlo_closed_loop(
+    env: DataCollectionEnv,
+    params: EnvParams,
+    plan: ClosedLoopPlan,
+    radius_m: np.ndarray,
+    key: jax.Array,
+    draws: int,
+    steps: int | None = None,
+) -> DrawResults:
+    """Fly ``plan`` closed loop (``env.closed_loop``: plan + repair) in ``draws`` worlds drawn as
+    :func:`monte_carlo_plan` draws them (the same ``key``, the same true positions), for at most ``steps``
+    decisions each (default ``mdp.max_steps``)."""
+    steps = int(params.config.mdp.max_steps) if steps is None else int(steps)
+    worlds, channel = draw_worlds(params.config, params.layout, key, draws, steps)
+    return monte_carlo_closed_loop_worlds(env, params, plan, radius_m, worlds, channel, steps)
+
+
+def monte_carlo_closed_loop_worlds(
+    env: DataCollectionEnv,
+    params: EnvParams,
+    plan: ClosedLoopPlan,
+    radius_m: np.ndarray,
+    worlds: Layout,
+    channel: jax.Array | None,
+    steps: int,
+) -> DrawResults:
+    """:func:`monte_carlo_closed_loop` in given worlds (a batch of true layouts and their channel draws
+    [draws, steps, 2, K] or None); the UAV knows ``params.layout``'s positions."""
+    radius = np.broadcast_to(np.asarray(radius_m, np.float32), (env.num_bds,))
+    step_m = approach_step_m(params.config.scenario.position_error_m, radius)
+    times, read, flown, repairs = _fly_worlds_closed_loop(
+        env, params, plan, jnp.asarray(radius), jnp.asarray(step_m, jnp.float32), worlds, channel, int(steps)
+    )
+    return DrawResults(
+        np.asarray(times, np.float64), np.asarray(read, bool), np.asarray(flown), np.asarray(repairs)
+    )
 
 
 def summarise_draws(results: DrawResults) -> dict[str, Any]:
@@ -133,5 +207,7 @@ def summarise_draws(results: DrawResults) -> dict[str, Any]:
         "mission_time_s_mean": float(times.mean()) if times.size else None,
         "mission_time_s_p95": float(np.percentile(times, 95)) if times.size else None,
         "unread_mean": float(unread.mean()),
+        "steps_max": int(results.steps.max()),
         "unread_share_per_bd": (~results.read).mean(axis=0).round(6).tolist(),
+        **({} if results.repairs is None else {"repairs_mean": float(results.repairs.mean())}),
     }

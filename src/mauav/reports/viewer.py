@@ -313,8 +313,11 @@ def place_labels(
     """Where to write each point's label (SVG coordinates, y down) so that no two labels overlap and no
     label covers a point: each tries eight spots around its point, nearest first, and takes the first
     that is free (else the one that overlaps least). ``size`` is the font size; returns the text origins
-    (left baseline)."""
-    width = lambda t: 0.62 * size * max(len(t), 1)  # noqa: E731
+    (left baseline). A label's box is the browser's text box: 0.65 size a character, from 0.95 size above
+    the baseline to 0.3 below it (the font's descent: a box that stopped at the baseline let two labels,
+    one above the other, overlap by their descents)."""
+    width = lambda t: 0.65 * size * max(len(t), 1)  # noqa: E731
+    above, below = 0.95 * size, 0.3 * size
     boxes: list[tuple[float, float, float, float]] = []
     dots = [(x - 0.5 * size, y - 0.5 * size, x + 0.5 * size, y + 0.5 * size) for x, y in points]
 
@@ -334,13 +337,13 @@ def place_labels(
         ]  # fmt: skip
         best, best_cost = spots[0], math.inf
         for sx, sy in spots:
-            box = (sx, sy - h, sx + w, sy)
+            box = (sx, sy - above, sx + w, sy + below)
             cost = sum(overlap(box, b) for b in boxes) + sum(overlap(box, d) for d in dots)
             if cost < best_cost:
                 best, best_cost = (sx, sy), cost
             if cost == 0:
                 break
-        boxes.append((best[0], best[1] - h, best[0] + w, best[1]))
+        boxes.append((best[0], best[1] - above, best[0] + w, best[1] + below))
         out.append(best)
     return out
 

@@ -1,0 +1,206 @@
+"""A plan flown closed loop: after each hover point the UAV sees which BDs it read, and repairs a failed read.
+
+Open loop, a plan's hover points are flown as planned whatever happens (``env.uncertainty``). In a
+world with position error or a random channel (docs/physics.md reading 17) a read the plan expected at
+a hover point may fail; the UAV observes that (the BD stays unread) and nothing else of the truth.
+:func:`fly_closed_loop` is the rule *plan + repair* (docs/environment.md "Missions under
+uncertainty"), one decision per step:
+
+1. the plan's hover points are flown in order with the plan's MA pointing; a point whose expected BDs
+   are all read already is skipped; a BD the plan expected at a point and that stays unread there is
+   *failed*; once the plan is flown, every BD still unread is failed;
+2. each failed BD has a *repair point*: its n-th attempt (n = 1, 2, ...) hovers on the line from the
+   hover point where its read failed toward its nominal position, n x :func:`approach_step_m` of the
+   way (at most over the nominal position itself); the attempts after that visit a hexagonal spiral
+   of points around the nominal position, ``SPIRAL_SPACING`` readable radii apart (an error larger
+   than the radius), over and over; the MA starts pointed at the nominal position;
+3. a repair is flown where it lengthens the rest of the flight least (cheapest insertion): before the
+   plan's next hover point, or between two later ones; it is flown now when now is cheapest, else the
+   plan goes on and the choice is made again at the next decision.
+
+The mission ends when every BD is read (or the battery, C6) or after ``steps`` decisions. The rest of
+the plan is kept, not searched again: a failed read tells the UAV only about that BD (its region
+shrinks toward the nominal position, attempt by attempt). With no uncertainty no read fails and the
+flight is the plan's own, to the last bit.
+
+Everything is one ``lax.scan`` over decisions, jit- and vmap-able (one world per draw).
+"""
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, move_to
+from mauav.env.flight import pointing_at
+
+APPROACH_SIGMAS = 0.5
+"""A repair attempt moves this many position-error sigmas toward the nominal position ..."""
+APPROACH_RADIUS_SHARE = 0.02
+"""... plus this share of the readable radius (the whole step with a random channel and no position
+error). Chosen on 4 layouts of the validation seed range, 300 draws (docs/environment.md "Missions under
+uncertainty"): of 0.25, 0.5, 1, 2, 3 sigmas and 0, 2, 5, 15% of the radius, smaller steps were quicker
+(the env charges a step no fixed cost, so many short moves toward the BD cost about one long one);
+0.5 sigma is within 0.2 s of the best, 0.25 sigma, in half its steps."""
+SPIRAL_RINGS = 3
+"""Rings of the hexagonal spiral around the nominal position (1 + 3 x 4 x 1.5 = 37 points with its centre)."""
+SPIRAL_SPACING = 1.6
+"""Spacing of the spiral's points in readable radii (discs of one radius cover a hexagonal lattice of
+spacing sqrt(3) = 1.73 radii: 1.6 leaves an overlap for the drawn channel)."""
+
+
+class ClosedLoopPlan(NamedTuple):
+    """A plan as the closed loop flies it: H hover points, the MA's start at each, the BDs expected there."""
+
+    targets_xy_m: jax.Array  # [H, 2] hover points [m]
+    pointing_rad: jax.Array  # [H, 2] the MA's initial (theta, phi) at each [rad]
+    expect: jax.Array  # [H, K] bool: the BDs the plan reads at each hover point (nominal world)
+
+
+class ClosedLoopFlight(NamedTuple):
+    """The end of one closed-loop mission."""
+
+    final: EnvState
+    steps: jax.Array  # decisions flown
+    repairs: jax.Array  # of which repair hover points
+
+
+def closed_loop_plan(actions: np.ndarray, served: np.ndarray) -> ClosedLoopPlan:
+    """A plan's physical actions [H, 6] (exact targets) and the BDs its nominal flight read at each [H, K]."""
+    acts = np.asarray(actions, np.float32).reshape(-1, 6)
+    served = np.asarray(served, bool)
+    if served.shape[0] != acts.shape[0]:
+        raise ValueError(f"{acts.shape[0]} actions but {served.shape[0]} rows of served BDs")
+    return ClosedLoopPlan(jnp.asarray(acts[:, 4:6]), jnp.asarray(acts[:, 2:4]), jnp.asarray(served))
+
+
+def approach_step_m(sigma_m: float, radius_m: np.ndarray) -> np.ndarray:
+    """How far [m] each repair attempt moves toward the BD's nominal position: sigma / 2 + 2% of its
+    readable radius ``radius_m`` [K] (sigma: ``scenario.position_error_m``, known to the UAV; the
+    error's draw is not)."""
+    return APPROACH_SIGMAS * float(sigma_m) + APPROACH_RADIUS_SHARE * np.asarray(radius_m, np.float64)
+
+
+def spiral_offsets(rings: int = SPIRAL_RINGS) -> np.ndarray:
+    """Points of a unit hexagonal lattice within ``rings`` rings of the origin, nearest first (origin first)."""
+    pts = []
+    for i in range(-2 * rings, 2 * rings + 1):
+        for j in range(-2 * rings, 2 * rings + 1):
+            xy = (i + 0.5 * j, j * np.sqrt(3.0) / 2.0)
+            if np.hypot(*xy) <= rings + 1e-9:
+                pts.append(xy)
+    pts = np.asarray(pts, np.float64)
+    order = np.lexsort((np.arctan2(pts[:, 1], pts[:, 0]), np.round(np.hypot(pts[:, 0], pts[:, 1]), 9)))
+    return pts[order].astype(np.float32)
+
+
+def fly_closed_loop(
+    env: DataCollectionEnv,
+    params: EnvParams,
+    plan: ClosedLoopPlan,
+    nominal_xy_m: jax.Array,
+    radius_m: jax.Array,
+    approach_step_m: jax.Array,
+    steps: int,
+) -> ClosedLoopFlight:
+    """Fly ``plan`` closed loop for at most ``steps`` decisions (see the module docstring).
+
+    ``params.layout`` is the true world; ``nominal_xy_m`` [K, 2] the positions the UAV knows,
+    ``radius_m`` [K] their readable radii (nominal channel), which space the repair spiral, and
+    ``approach_step_m`` [K] how far each repair attempt moves toward the nominal position
+    (:func:`approach_step_m`).
+    """
+    cfg = params.config
+    sc = cfg.scenario
+    offsets = jnp.asarray(spiral_offsets()[1:])  # the centre is the last approach point
+    n_spiral = offsets.shape[0]
+    num_points = plan.targets_xy_m.shape[0]
+    nominal = jnp.asarray(nominal_xy_m, jnp.float32)
+    spacing = SPIRAL_SPACING * jnp.asarray(radius_m, jnp.float32)
+    step_m = jnp.maximum(jnp.asarray(approach_step_m, jnp.float32), 1e-3)
+    _, state = env.reset_env(jax.random.PRNGKey(0), params)
+    k = nominal.shape[0]
+    later = jnp.arange(num_points)[None, :] > jnp.arange(num_points)[:, None]  # [H, H]: h' after h
+
+    def dist(a, b):  # over the last axis
+        d = a - b
+        return jnp.hypot(d[..., 0], d[..., 1])
+
+    def repair_points(fail_xy, attempts):
+        """[K, 2]: where each BD's next repair attempt hovers."""
+        gap = dist(fail_xy, nominal)
+        share = jnp.minimum((attempts + 1) * step_m / jnp.maximum(gap, 1e-6), 1.0)
+        approach = fail_xy + share[:, None] * (nominal - fail_xy)
+        n_approach = jnp.ceil(gap / step_m).astype(jnp.int32)
+        ring = offsets[jnp.mod(attempts - n_approach, n_spiral)]
+        spiral = nominal + spacing[:, None] * ring
+        return jnp.clip(jnp.where((attempts < n_approach)[:, None], approach, spiral), 0.0, sc.side_m)
+
+    def decide(carry):
+        state, nxt, failed, fail_xy, attempts = carry[:5]
+        here = state.uav_xy_m
+        unread = ~state.read
+        ahead = (jnp.arange(num_points) >= nxt) & jnp.any(plan.expect & unread[None], axis=1)
+        has_plan = jnp.any(ahead)
+        h = jnp.argmax(ahead)
+        pending = (failed | ~has_plan) & unread
+        q = repair_points(fail_xy, attempts)  # [K, 2]
+        # a repair goes where it lengthens the rest of the flight least: now (before the next plan
+        # point) or between two later ones (cheapest insertion); it is flown when "now" is cheapest
+        first = plan.targets_xy_m[h]
+        now = jnp.where(has_plan, dist(here, q) + dist(q, first) - dist(here, first), dist(here, q))
+        follows = later & ahead[None, :]
+        succ = jnp.argmax(follows, axis=1)
+        has_succ = jnp.any(follows, axis=1)
+        a_xy, b_xy = plan.targets_xy_m, plan.targets_xy_m[succ]  # [H, 2]
+        d_aq = dist(a_xy[:, None], q[None])  # [H, K]
+        insert = d_aq + jnp.where(
+            has_succ[:, None], dist(q[None], b_xy[:, None]) - dist(a_xy, b_xy)[:, None], 0.0
+        )
+        best_later = jnp.min(jnp.where(ahead[:, None], insert, jnp.inf), axis=0)  # [K]
+        due = pending & (now <= best_later + 1e-3)
+        repair = jnp.any(due)
+        j = jnp.argmin(jnp.where(due, now, jnp.inf))
+        repair_xy = q[j]
+        if env.antenna.steerable:
+            repair_pointing = jnp.stack(pointing_at(repair_xy, nominal[j], sc.altitude_m))
+        else:
+            repair_pointing = jnp.zeros(2, jnp.float32)
+        target = jnp.where(repair, repair_xy, plan.targets_xy_m[h])
+        pointing = jnp.where(repair, repair_pointing, plan.pointing_rad[h])
+        return repair, h, j, target, pointing
+
+    def step(carry, _):
+        state, nxt, failed, fail_xy, attempts, flown, repairs = carry
+        done = jnp.all(state.read) | state.battery_empty
+        repair, h, j, target, pointing = decide(carry)
+        act = move_to(state.uav_xy_m, target, pointing[0], pointing[1], cfg)
+        _, new_state, _, _, _ = env.step_physical(state, act, params)
+        missed = jnp.where(repair, jnp.zeros(k, bool), plan.expect[h] & ~new_state.read)
+        new_failed = failed | missed
+        new_fail_xy = jnp.where((missed & ~failed)[:, None], target[None], fail_xy)
+        tried = repair & ~new_state.read[j]
+        new_attempts = attempts.at[j].add(tried.astype(jnp.int32))
+        new = (
+            new_state,
+            jnp.where(repair, nxt, h + 1),
+            new_failed,
+            new_fail_xy,
+            new_attempts,
+            flown + 1,
+            repairs + repair.astype(jnp.int32),
+        )
+        return jax.tree.map(lambda old, upd: jnp.where(done, old, upd), carry, new), None
+
+    start = (
+        state,
+        jnp.int32(0),
+        jnp.zeros(k, bool),
+        nominal,  # a BD no hover point expected is repaired from its nominal position directly
+        jnp.zeros(k, jnp.int32),
+        jnp.int32(0),
+        jnp.int32(0),
+    )
+    end, _ = jax.lax.scan(step, start, None, length=steps)
+    return ClosedLoopFlight(end[0], end[5], end[6])

@@ -1,0 +1,163 @@
+"""A plan flown closed loop (``env.closed_loop``: plan + repair) and the clairvoyant reference
+(``planners.clairvoyant``) under uncertainty."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mauav.config import preset
+from mauav.env import Layout, layout_from_seed, make_env
+from mauav.env.closed_loop import approach_step_m, closed_loop_plan, spiral_offsets
+from mauav.env.rollout import rollout_actions
+from mauav.env.uncertainty import (
+    monte_carlo_closed_loop,
+    monte_carlo_closed_loop_worlds,
+    monte_carlo_plan,
+    summarise_draws,
+)
+from mauav.physics.link import coverage_radius_m
+from mauav.planners.base import PlannerOptions, hover_actions
+from mauav.planners.clairvoyant import clairvoyant_draws
+from mauav.planners.planner import nearest_neighbour_plan, plan_mission
+from mauav.units import BITS_PER_MBIT
+
+
+def test_the_spiral_starts_at_the_centre_and_covers_its_rings_nearest_first():
+    pts = spiral_offsets(3)
+    assert len(pts) == 37 and np.all(pts[0] == 0)
+    radii = np.hypot(pts[:, 0], pts[:, 1])
+    assert np.all(np.diff(radii) >= -1e-6) and radii.max() == pytest.approx(3.0)
+    gaps = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1)) + np.eye(len(pts)) * 9
+    assert gaps.min() == pytest.approx(1.0, abs=1e-5)  # a unit lattice
+
+
+@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+def test_without_uncertainty_the_closed_loop_flies_the_plan_to_the_last_bit(antenna):
+    config = preset("paper").with_overrides({"scenario.num_bds": 8})
+    layout = layout_from_seed(4, config.scenario)
+    plan = nearest_neighbour_plan(config, layout, antenna)
+    env, params = make_env(config, antenna, layout)
+    radii = coverage_radius_m(config, antenna)[0]
+    results = monte_carlo_closed_loop(
+        env, params, closed_loop_plan(plan.actions, plan.trajectory.served), radii, jax.random.PRNGKey(0), 4
+    )
+    assert (results.mission_time_s == np.float32(plan.summary.mission_time_s)).all()
+    assert results.read.all() and (results.repairs == 0).all()
+    assert (results.steps == len(plan.hover_xy_m)).all()
+
+
+def far_off_world(offset_m):
+    """One BD whose true position is ``offset_m`` [m] east of its nominal one; the FPA."""
+    config = preset("paper").with_overrides({"scenario.num_bds": 1, "mdp.max_steps": 60})
+    nominal = Layout(bd_xy_m=np.array([[100.0, 100.0]]), data_bits=np.array([0.3 * BITS_PER_MBIT]))
+    env, params = make_env(config, "fpa", nominal)
+    truth = dataclasses.replace(nominal, bd_xy_m=np.array([[100.0 + offset_m, 100.0]], np.float32))
+    worlds = jax.tree.map(lambda leaf: jnp.asarray(leaf)[None], truth)
+    actions = hover_actions(config, np.array([[100.0, 100.0]]), np.zeros(1), np.zeros(1))
+    return config, env, params, actions, worlds
+
+
+def test_a_bd_far_from_its_nominal_position_is_found_by_the_repair_spiral():
+    """Beyond the readable radius of its nominal position, only the spiral's points can read the BD: the
+    open-loop plan leaves it unread; the closed loop reads it after the approach and some spiral points."""
+    config, env, params, actions, worlds = far_off_world(offset_m=12.0)
+    r = float(coverage_radius_m(config, "fpa")[0])
+    assert 12.0 > r  # the nominal hover point cannot read it
+    _, open_loop = rollout_actions(env, params.replace(layout=jax.tree.map(lambda x: x[0], worlds)), actions)
+    assert not open_loop.all_read
+    served = np.ones((1, 1), bool)  # the plan expects its one point to read the BD
+    plan = closed_loop_plan(actions, served)
+    results = monte_carlo_closed_loop_worlds(env, params, plan, np.array([r]), worlds, None, 60)
+    assert results.read.all() and results.repairs[0] >= 2 and results.steps[0] == results.repairs[0] + 1
+    # the UAV never learns the true position: a BD a little closer is found in no more steps
+    _, _, params2, _, worlds2 = far_off_world(offset_m=8.0)
+    closer = monte_carlo_closed_loop_worlds(env, params2, plan, np.array([r]), worlds2, None, 60)
+    assert closer.read.all() and closer.steps[0] <= results.steps[0]
+
+
+def test_a_repair_step_moves_half_a_sigma_and_a_fiftieth_of_the_radius():
+    assert approach_step_m(2.0, np.array([36.0, 7.0])) == pytest.approx([1.0 + 0.72, 1.0 + 0.14])
+    assert approach_step_m(0.0, np.array([36.0])) == pytest.approx([0.72])
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"scenario.position_error_m": 1.0},
+        {"radio.shadowing_db": 4.0, "radio.los_state": "drawn"},
+    ],
+)
+def test_the_closed_loop_reads_every_bd_where_the_open_loop_plan_fails(overrides):
+    """FPA, K = 6: position error of 1 m (a seventh of the radius) or 4 dB shadowing with a drawn LoS state."""
+    base = preset("paper").with_overrides({"scenario.num_bds": 6})
+    layout = layout_from_seed(2, base.scenario)
+    plan = plan_mission(base, layout, "fpa", PlannerOptions(max_rounds=3))
+    config = base.with_overrides(overrides)
+    env, params = make_env(config, "fpa", layout)
+    key, draws, steps = jax.random.PRNGKey(7), 300, 50
+    open_loop = summarise_draws(monte_carlo_plan(env, params, plan.actions, key, draws, steps))
+    radii = coverage_radius_m(base, "fpa")[0]
+    flight = closed_loop_plan(plan.actions, plan.trajectory.served)
+    closed = summarise_draws(monte_carlo_closed_loop(env, params, flight, radii, key, draws, steps))
+    assert open_loop["complete_share"] < 0.9
+    assert closed["complete_share"] == 1.0 and closed["repairs_mean"] > 0
+    # repairs cost time, true positions off the plan's path can save some: the mean stays near the plan's
+    assert closed["mission_time_s_mean"] == pytest.approx(plan.summary.mission_time_s, rel=0.25)
+
+
+def test_the_clairvoyant_planner_without_uncertainty_is_the_planner_and_with_it_beats_the_closed_loop():
+    """FPA, K = 4 (the search is exhaustive): told the true positions, the planner is never slower than
+    the closed loop on the same draw (a 1% tolerance: the planner minimises the tour and then the mission
+    time; with position error alone nothing it plans can fail)."""
+    base = preset("paper").with_overrides({"scenario.num_bds": 4})
+    layout = layout_from_seed(1, base.scenario)
+    options = PlannerOptions(max_rounds=3)
+    plan = plan_mission(base, layout, "fpa", options)
+    key = jax.random.PRNGKey(3)
+    same, seconds = clairvoyant_draws(base, layout, "fpa", key, 2, options)
+    assert (same.mission_time_s == np.float32(plan.summary.mission_time_s)).all() and len(seconds) == 2
+    config = base.with_overrides({"scenario.position_error_m": 1.5})
+    env, params = make_env(config, "fpa", layout)
+    draws, steps = 6, 50
+    told, _ = clairvoyant_draws(config, layout, "fpa", key, draws, options, steps)
+    flight = closed_loop_plan(plan.actions, plan.trajectory.served)
+    closed = monte_carlo_closed_loop(
+        env, params, flight, coverage_radius_m(base, "fpa")[0], key, draws, steps
+    )
+    assert told.read.all() and closed.read.all() and (told.repairs == 0).all()
+    assert (told.mission_time_s <= 1.01 * closed.mission_time_s).all()
+
+
+def test_plan_draws_reports_open_closed_and_clairvoyant_on_the_same_draws():
+    from click.testing import CliRunner
+
+    from mauav.cli import main
+
+    args = ["plan", "--layout-seed", "3", "--antenna", "fpa", "--method", "nearest", "--set",
+            "scenario.num_bds=5", "--set", "scenario.position_error_m=1"]  # fmt: skip
+    result = CliRunner().invoke(
+        main, [*args, "--draws", "12", "--clairvoyant", "--max-rounds", "2", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    import json
+
+    methods = json.loads(result.output)["monte_carlo"]
+    assert list(methods) == [
+        "open loop",
+        "closed loop (plan + repair)",
+        "clairvoyant planner (told the true positions)",
+    ]
+    assert all(m["draws"] == 12 for m in methods.values())
+    assert methods["closed loop (plan + repair)"]["complete_share"] == 1.0
+    assert methods["clairvoyant planner (told the true positions)"]["planning_time_s_mean"] > 0
+    text = CliRunner().invoke(main, [*args, "--draws", "5"])
+    assert (
+        text.exit_code == 0 and "closed loop (plan + repair)" in text.output and "repair steps" in text.output
+    )
+    lonely = CliRunner().invoke(main, [*args, "--clairvoyant"])
+    assert lonely.exit_code != 0 and "--clairvoyant needs --draws N" in lonely.output
+    many = CliRunner().invoke(main, ["plan", "--layout-seeds", "0:2", "--draws", "5", "--out", "x.jsonl"])
+    assert many.exit_code != 0 and "--draws is for one layout" in many.output
