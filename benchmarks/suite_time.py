@@ -2,7 +2,7 @@
 
     python benchmarks/suite_time.py [--results benchmarks/results/suite_time.json]
 
-runs ``python -m pytest -q`` (the options of ``pyproject.toml``: two workers, the ``slow`` checks left
+runs ``python -m pytest -q`` (the options of ``pyproject.toml``: three workers, the ``slow`` checks left
 out) in a fresh process and records its wall time, the counts pytest printed and the machine. Run it
 with nothing else on the machine: the time is the machine's, not a target of the code.
 """

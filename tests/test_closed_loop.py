@@ -161,3 +161,51 @@ def test_plan_draws_reports_open_closed_and_clairvoyant_on_the_same_draws():
     assert lonely.exit_code != 0 and "--clairvoyant needs --draws N" in lonely.output
     many = CliRunner().invoke(main, ["plan", "--layout-seeds", "0:2", "--draws", "5", "--out", "x.jsonl"])
     assert many.exit_code != 0 and "--draws is for one layout" in many.output
+
+
+def test_one_draw_is_saved_with_its_true_and_nominal_positions_and_viewed(tmp_path):
+    """``simulate --draws N --draw-trajectory I --save-trajectory F``: draw I's closed-loop flight, the same
+    mission as that draw in the Monte Carlo, with the nominal positions and the failed reads, in the viewer."""
+    import json
+
+    from click.testing import CliRunner
+
+    from mauav.cli import main
+
+    cfg = preset("paper").with_overrides({"scenario.num_bds": 6, "scenario.position_error_m": 5.0})
+    layout = layout_from_seed(2, cfg.scenario)
+    env, params = make_env(cfg, "fpa", layout)
+    nominal = nearest_neighbour_plan(cfg, layout, "fpa")
+    flight = closed_loop_plan(nominal.actions, nominal.trajectory.served)
+    radii = coverage_radius_m(cfg, "fpa")[0]
+    mc = monte_carlo_closed_loop(env, params, flight, radii, jax.random.PRNGKey(4), 8)
+    index = int(np.flatnonzero(mc.repairs > 0)[0])  # a draw with a failed read (5 m against 7 m)
+    plan = tmp_path / "plan.json"
+    config = ["--set", "scenario.num_bds=6", "--antenna", "fpa", "--layout-seed", "2"]
+    made = CliRunner().invoke(
+        main, ["plan", *config, "--method", "nearest", "--save-plan", str(plan), "--json"]
+    )
+    assert made.exit_code == 0, made.output
+    world = ["--set", "scenario.position_error_m=5", "--draws", "8", "--draw-seed", "4"]
+    draw = tmp_path / "draw.json"
+    args = ["simulate", "--plan", str(plan), *config, *world, "--save-trajectory", str(draw)]
+    result = CliRunner().invoke(main, [*args, "--draw-trajectory", str(index), "--json"])
+    assert result.exit_code == 0, result.output
+    saved = json.loads(draw.read_text())
+    t = saved["trajectory"]
+    assert np.asarray(t["nominal_bd_xy_m"]).shape == (6, 2) and t["nominal_bd_xy_m"] != t["bd_xy_m"]
+    assert saved["summary"]["all_read"] and f"draw {index} of 8" in saved["method"]
+    assert all(1 <= s <= saved["summary"]["steps"] and 0 <= b < 6 for s, b in t["failed_reads"])
+    assert len(t["failed_reads"]) >= 1
+    # the saved flight is that draw's closed-loop mission in the Monte Carlo
+    assert saved["summary"]["mission_time_s"] == pytest.approx(mc.mission_time_s[index], abs=1e-4)
+    page = tmp_path / "draw.html"
+    viewed = CliRunner().invoke(main, ["view", str(draw), "--out", str(page)])
+    assert viewed.exit_code == 0, viewed.output
+    html_text = page.read_text()
+    assert html_text.count('class="bd-nominal"') == 6 and 'class="failed-read"' in html_text
+    assert "nominal positions" in html_text
+    bad = CliRunner().invoke(main, [*args, "--draw-trajectory", "8"])
+    assert bad.exit_code != 0 and "--draw-trajectory 8 is invalid" in bad.output
+    lonely = CliRunner().invoke(main, ["simulate", "--plan", str(plan), *config, "--draw-trajectory", "1"])
+    assert lonely.exit_code != 0 and "needs --draws N and --save-trajectory FILE" in lonely.output

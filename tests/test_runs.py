@@ -418,13 +418,17 @@ def test_ctrl_c_is_a_clean_stop_at_any_moment(tmp_path):
 
     for n, delay in enumerate((1.0,)):  # a press during the training: the long-window test below
         out = tmp_path / f"run{n}"
-        cmd = [
-            sys.executable,
-            "-c",
-            AS_IN_A_TERMINAL + "runpy.run_module('mauav.cli.main', run_name='__main__')",
-        ]
-        cmd += ["train", "--out", str(out), *BASE, "--steps", "200000"]
+        ready = tmp_path / f"ready{n}"
+        # the press lands in the command (loading JAX, compiling), not in Python's own import of the
+        # package before any command runs (there a KeyboardInterrupt is Python's, as for any program)
+        code = (
+            AS_IN_A_TERMINAL + f"import mauav.cli.main as cli; open({str(ready)!r}, 'w').close(); cli.main()"
+        )
+        cmd = [sys.executable, "-c", code, "train", "--out", str(out), *BASE, "--steps", "200000"]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60
+        while not ready.exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=120)

@@ -27,6 +27,16 @@ draw_seed_option = click.option(
 )
 
 
+draw_trajectory_option = click.option(
+    "--draw-trajectory",
+    "draw_index",
+    type=click.IntRange(0, 999_999),
+    default=None,
+    help="With --draws and --save-trajectory: save draw INDEX's closed-loop flight instead of the nominal "
+    "one (mauav view shows its true and nominal BD positions and the reads that failed).",
+)
+
+
 def describe_world(config: Config) -> str:
     sc, radio = config.scenario, config.radio
     return (
@@ -67,33 +77,17 @@ def monte_carlo_methods(
 ) -> dict[str, dict]:
     """Open loop and closed loop (and, given ``clairvoyant(key, draws) -> (DrawResults, seconds)``, the
     clairvoyant planner) in the same ``draws`` worlds, each summarised by ``summarise_draws``."""
-    import jax
-
-    from mauav.env import make_env
-    from mauav.env.closed_loop import closed_loop_plan
     from mauav.env.uncertainty import (
         check_draws,
         monte_carlo_closed_loop,
         monte_carlo_plan,
         summarise_draws,
-        uncertain,
     )
-    from mauav.physics.antennas import get_antenna
-    from mauav.physics.link import readable_radii_m
 
     steps = int(config.mdp.max_steps)
     check_draws(draws, config.scenario.num_bds, steps)
-    if not uncertain(config):
-        click.echo("warning: no uncertainty option is set: every draw is the nominal mission", err=True)
-    env, params = make_env(config, antenna, layout)
-    key = jax.random.PRNGKey(draw_seed)
-    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
-    radii, _ = readable_radii_m(config, get_antenna(antenna), xi_db, config.scenario.num_bds)
-    actions = np.asarray(actions, np.float32).reshape(-1, 6)
-    expected = np.zeros((len(actions), env.num_bds), bool)  # a flight that ended early read nothing after
-    expected[: len(served)] = np.asarray(served, bool)[: len(actions)]
+    env, params, key, radii, flight = _closed_loop_inputs(config, antenna, layout, actions, served, draw_seed)
     out = {"open loop": summarise_draws(monte_carlo_plan(env, params, actions, key, draws, steps))}
-    flight = closed_loop_plan(actions, expected)
     closed = monte_carlo_closed_loop(env, params, flight, radii, key, draws, steps)
     out["closed loop (plan + repair)"] = summarise_draws(closed)
     if clairvoyant is not None:
@@ -103,3 +97,62 @@ def monte_carlo_methods(
             "planning_time_s_mean": float(np.mean(seconds)),
         }
     return out
+
+
+def _closed_loop_inputs(
+    config: Config, antenna: str, layout, actions: np.ndarray, served, draw_seed: int, warn: bool = True
+):
+    import jax
+
+    from mauav.env import make_env
+    from mauav.env.closed_loop import closed_loop_plan
+    from mauav.env.uncertainty import uncertain
+    from mauav.physics.antennas import get_antenna
+    from mauav.physics.link import readable_radii_m
+
+    if warn and not uncertain(config):
+        click.echo("warning: no uncertainty option is set: every draw is the nominal mission", err=True)
+    env, params = make_env(config, antenna, layout)
+    key = jax.random.PRNGKey(draw_seed)
+    xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
+    radii, _ = readable_radii_m(config, get_antenna(antenna), xi_db, config.scenario.num_bds)
+    actions = np.asarray(actions, np.float32).reshape(-1, 6)
+    expected = np.zeros((len(actions), env.num_bds), bool)  # a flight that ended early read nothing after
+    expected[: len(served)] = np.asarray(served, bool)[: len(actions)]
+    return env, params, key, radii, closed_loop_plan(actions, expected)
+
+
+def save_draw(
+    path: str,
+    config: Config,
+    antenna: str,
+    layout,
+    actions: np.ndarray,
+    served: np.ndarray,
+    draws: int,
+    draw_seed: int,
+    index: int,
+    method: str,
+) -> None:
+    """Write draw ``index``'s closed-loop flight as a mission file, with the nominal BD positions and the
+    reads that failed (``mauav view`` draws them)."""
+    from mauav.cli.common import trajectory_report
+    from mauav.env.uncertainty import closed_loop_draw
+    from mauav.fileio import write_json_atomic
+
+    env, params, key, radii, flight = _closed_loop_inputs(
+        config, antenna, layout, actions, served, draw_seed, warn=False
+    )
+    one = closed_loop_draw(env, params, flight, radii, key, draws, index, int(config.mdp.max_steps))
+    report = trajectory_report(
+        one.trajectory,
+        one.summary,
+        antenna=antenna,
+        method=f"{method}, closed loop, draw {index} of {draws} (seed {draw_seed})",
+        config=config.to_dict(),
+    )
+    report["trajectory"] |= {
+        "nominal_bd_xy_m": np.round(one.nominal_xy_m, 6).tolist(),
+        "failed_reads": [list(pair) for pair in one.failed],
+    }
+    write_json_atomic(path, report)

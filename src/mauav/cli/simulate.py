@@ -18,7 +18,14 @@ from mauav.cli.common import (
     save_trajectory,
     save_trajectory_option,
 )
-from mauav.cli.monte_carlo import draw_seed_option, draws_option, format_monte_carlo, monte_carlo_methods
+from mauav.cli.monte_carlo import (
+    draw_seed_option,
+    draw_trajectory_option,
+    draws_option,
+    format_monte_carlo,
+    monte_carlo_methods,
+    save_draw,
+)
 
 
 @click.command("simulate")
@@ -33,6 +40,7 @@ from mauav.cli.monte_carlo import draw_seed_option, draws_option, format_monte_c
 @save_trajectory_option
 @draws_option
 @draw_seed_option
+@draw_trajectory_option
 @json_option
 @click.pass_context
 @friendly_errors
@@ -46,9 +54,14 @@ def simulate_command(
     save_trajectory_file: str | None,
     draws: int | None,
     draw_seed: int,
+    draw_index: int | None,
     as_json: bool,
 ) -> None:
     """Evaluate a plan (actions or hover points) under the package's physics."""
+    if draw_index is not None and (draws is None or save_trajectory_file is None):
+        raise UserError("--draw-trajectory needs --draws N and --save-trajectory FILE")
+    if draw_index is not None and draw_index >= draws:
+        raise UserError(f"--draw-trajectory {draw_index} is invalid: allowed is a draw in [0, {draws - 1}]")
     import jax
 
     from mauav.env import make_env
@@ -76,7 +89,12 @@ def simulate_command(
     env, params = make_env(config, antenna, layout)
     actions = plan_to_actions(env, params, steps)
     traj, summary = rollout_actions(env, params, actions, jax.random.PRNGKey(0))
-    save_trajectory(save_trajectory_file, traj, summary, antenna, f"plan + {env.antenna.label}", config)
+    label = f"plan + {env.antenna.label}"
+    if draw_index is None:
+        save_trajectory(save_trajectory_file, traj, summary, antenna, label, config)
+    else:
+        save_draw(save_trajectory_file, config, antenna, layout, actions, traj.served, draws, draw_seed,
+                  draw_index, label)  # fmt: skip
     uncertainty = None
     if draws is not None:
         uncertainty = monte_carlo_methods(config, antenna, layout, actions, traj.served, draws, draw_seed)

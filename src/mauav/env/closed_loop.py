@@ -59,11 +59,14 @@ class ClosedLoopPlan(NamedTuple):
 
 
 class ClosedLoopFlight(NamedTuple):
-    """The end of one closed-loop mission."""
+    """The end of one closed-loop mission, and each decision's action and outcome."""
 
     final: EnvState
     steps: jax.Array  # decisions flown
     repairs: jax.Array  # of which repair hover points
+    actions: jax.Array  # [steps, 6] the physical action of each decision (a_f, a_r, theta, phi, x, y)
+    flown: jax.Array  # [steps] bool: the decision was flown (the mission was not over)
+    missed: jax.Array  # [steps, K] bool: a read expected there (by the plan or a repair) that failed
 
 
 def closed_loop_plan(actions: np.ndarray, served: np.ndarray) -> ClosedLoopPlan:
@@ -182,6 +185,7 @@ def fly_closed_loop(
         new_fail_xy = jnp.where((missed & ~failed)[:, None], target[None], fail_xy)
         tried = repair & ~new_state.read[j]
         new_attempts = attempts.at[j].add(tried.astype(jnp.int32))
+        failed_here = missed | (jnp.arange(k) == j) & tried
         new = (
             new_state,
             jnp.where(repair, nxt, h + 1),
@@ -191,7 +195,9 @@ def fly_closed_loop(
             flown + 1,
             repairs + repair.astype(jnp.int32),
         )
-        return jax.tree.map(lambda old, upd: jnp.where(done, old, upd), carry, new), None
+        row = jnp.stack([act.a_f, act.a_r, act.theta_init, act.phi_init, act.target_x_m, act.target_y_m])
+        out = (row.astype(jnp.float32), ~done, failed_here & ~done)
+        return jax.tree.map(lambda old, upd: jnp.where(done, old, upd), carry, new), out
 
     start = (
         state,
@@ -202,5 +208,5 @@ def fly_closed_loop(
         jnp.int32(0),
         jnp.int32(0),
     )
-    end, _ = jax.lax.scan(step, start, None, length=steps)
-    return ClosedLoopFlight(end[0], end[5], end[6])
+    end, (actions, flown, missed) = jax.lax.scan(step, start, None, length=steps)
+    return ClosedLoopFlight(end[0], end[5], end[6], actions, flown, missed)

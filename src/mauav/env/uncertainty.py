@@ -195,6 +195,61 @@ def monte_carlo_closed_loop_worlds(
     )
 
 
+@dataclasses.dataclass(frozen=True)
+class DrawFlight:
+    """One Monte Carlo world's closed-loop mission, step by step (``mauav simulate --draw-trajectory``)."""
+
+    trajectory: Any  # env.rollout.Trajectory, over the true positions
+    summary: Any  # env.rollout.MissionSummary
+    nominal_xy_m: np.ndarray  # [K, 2] the positions the UAV knew
+    failed: list[tuple[int, int]]  # (step, BD), 1-based steps: a read expected there that failed
+
+
+def closed_loop_draw(
+    env: DataCollectionEnv,
+    params: EnvParams,
+    plan: ClosedLoopPlan,
+    radius_m: np.ndarray,
+    key: jax.Array,
+    draws: int,
+    index: int,
+    steps: int | None = None,
+) -> DrawFlight:
+    """World ``index`` of :func:`monte_carlo_closed_loop`'s ``draws`` worlds (the same key: the same
+    world) flown closed loop once more, step by step."""
+    from mauav.env.rollout import rollout_actions
+
+    if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < draws:
+        raise ConfigError(f"draw index = {index!r} is invalid: allowed is an integer in [0, {draws - 1}]")
+    steps = int(params.config.mdp.max_steps) if steps is None else int(steps)
+    worlds, channel = draw_worlds(params.config, params.layout, key, draws, steps)
+    truth = jax.tree.map(lambda leaf: leaf[index], worlds)
+    world = params.replace(layout=truth, channel_draws=None if channel is None else channel[index])
+    radius = np.broadcast_to(np.asarray(radius_m, np.float32), (env.num_bds,))
+    step_m = approach_step_m(params.config.scenario.position_error_m, radius)
+    flight = jax.jit(fly_closed_loop, static_argnames=("env", "steps"))(
+        env,
+        world,
+        plan,
+        params.layout.bd_xy_m,
+        jnp.asarray(radius),
+        jnp.asarray(step_m, jnp.float32),
+        steps=steps,
+    )
+    flown = np.asarray(flight.flown)
+    actions = np.asarray(flight.actions)[flown]
+    trajectory, summary = rollout_actions(
+        env, world.replace(config=_with_steps(params.config, steps)), actions
+    )
+    missed = np.asarray(flight.missed)[flown]
+    failed = [(int(t) + 1, int(b)) for t, b in zip(*np.nonzero(missed), strict=True)]
+    return DrawFlight(trajectory, summary, np.asarray(params.layout.bd_xy_m, np.float64), failed)
+
+
+def _with_steps(config: Config, steps: int) -> Config:
+    return config if int(config.mdp.max_steps) >= steps else config.with_overrides({"mdp.max_steps": steps})
+
+
 def summarise_draws(results: DrawResults) -> dict[str, Any]:
     """The share of draws that read every BD, the mean and 95th percentile mission time [s] of those,
     the mean count of BDs left unread, and each BD's share of draws in which it stayed unread."""

@@ -132,6 +132,24 @@ def check_mission(mission: Mission) -> None:
         _shape(
             mission, "pointing_rad", _numbers(mission, "pointing_rad"), (steps, 2), f"{per_step}: theta, phi"
         )
+    if "nominal_bd_xy_m" in mission.trajectory:  # one Monte Carlo draw: where the UAV thought the BDs were
+        _shape(
+            mission,
+            "nominal_bd_xy_m",
+            _numbers(mission, "nominal_bd_xy_m", MAX_COORDINATE_M),
+            (k, 2),
+            "the nominal [x, y] of each BD",
+        )
+    if "failed_reads" in mission.trajectory:
+        failed = (
+            _numbers(mission, "failed_reads").reshape(-1, 2) if mission.trajectory["failed_reads"] else []
+        )
+        for step, bd in failed:
+            if not (step == int(step) and bd == int(bd) and 1 <= step <= steps and 0 <= bd < k):
+                raise ViewerInputError(
+                    f"{mission.method!r}: trajectory field 'failed_reads' must hold [step, BD] pairs with "
+                    f"1 <= step <= {steps} and 0 <= BD < {k}"
+                )
     if "end_xy_m" in mission.trajectory:
         _shape(
             mission, "end_xy_m", _numbers(mission, "end_xy_m", MAX_COORDINATE_M), (2,), "where the UAV ends"
@@ -175,6 +193,10 @@ def mission_data(mission: Mission) -> dict[str, Any]:
         "time": {key: np.round(np.asarray(t[key], float), 6).tolist() for key, _ in TIME_PARTS},
         "energy": np.round(energy, 4).tolist(),
         "all_read": bool((read_at > 0).all()),
+        "nominal_bds": np.round(np.asarray(t["nominal_bd_xy_m"], float), 3).tolist()
+        if "nominal_bd_xy_m" in t
+        else None,
+        "failed": [[int(a), int(b)] for a, b in t.get("failed_reads", [])],
     }
 
 
@@ -238,6 +260,22 @@ def _svg_method(index: int, data: dict[str, Any], side: float) -> str:
                     f'marker-end="url(#arrow-turn)"/><text class="turn-order" x="{mx:.2f}" y="{y(my):.2f}">{n}</text>'
                 )
             parts.append(f'<g class="turns" data-step="{s}">{"".join(arrows)}</g>')
+    if data["nominal_bds"] is not None:  # one Monte Carlo draw: the nominal position and the error
+        half = 1.8 * unit
+        for k, ((nx, ny), (bx, by)) in enumerate(zip(data["nominal_bds"], data["bds"], strict=True)):
+            parts.append(
+                f'<line class="bd-error" x1="{nx:.2f}" y1="{y(ny):.2f}" x2="{bx:.2f}" y2="{y(by):.2f}"/>'
+                f'<rect class="bd-nominal" x="{nx - half:.2f}" y="{y(ny) - half:.2f}" width="{2 * half:.2f}" '
+                f'height="{2 * half:.2f}"><title>BD {k}: nominal position (what the UAV knew), '
+                f"{math.dist((nx, ny), (bx, by)):.2f} m from the true one</title></rect>"
+            )
+    for step, k in data["failed"]:  # a read that was expected and failed
+        hx, hy = pos[step]
+        bx, by = data["bds"][k]
+        parts.append(
+            f'<line class="failed-read" data-step="{step}" x1="{hx:.2f}" y1="{y(hy):.2f}" x2="{bx:.2f}" '
+            f'y2="{y(by):.2f}"><title>step {step}: the read of BD {k} failed</title></line>'
+        )
     for k, ((bx, by), r) in enumerate(zip(data["bds"], data["read_step"], strict=True)):
         if r > 0:
             fill = _colour((r - 1) / max(steps - 1, 1))
@@ -434,6 +472,9 @@ def render_html(
     if len(layouts) > 1:
         notes = [*notes, f"these {len(datas)} missions are on {len(layouts)} different layouts: "
                  "side by side they compare different problems"]  # fmt: skip
+    if any(d["nominal_bds"] is not None for d in datas):
+        notes = [*notes, "a Monte Carlo draw: the grey squares are the BDs' nominal positions (what the "
+                 "UAV knew), joined to their true ones; red dashes are reads that were expected and failed"]  # fmt: skip
     compare = "".join(_compare_svg(i, d, side) for i, d in enumerate(datas))
     rows = []
     for i, d in enumerate(datas):
@@ -525,6 +566,9 @@ h1 { font-size: 18px; margin: 0 0 6px; } h2 { font-size: 16px; margin: 8px 0; } 
 .bd { stroke: #222; stroke-width: calc(0.3px * UNIT); }
 .bd.pending { fill-opacity: 0.18; stroke-opacity: 0.5; }
 .bd.unread { fill: none; stroke: #d62728; stroke-width: calc(1px * UNIT); }
+.bd-nominal { fill: none; stroke: #555; stroke-width: calc(0.4px * UNIT); }
+.bd-error { stroke: #777; stroke-width: calc(0.3px * UNIT); }
+.failed-read { stroke: #d62728; stroke-width: calc(0.5px * UNIT); stroke-dasharray: calc(1.2px * UNIT); }
 .hover-point circle { fill: #fff; stroke: #111; stroke-width: calc(0.8px * UNIT); cursor: pointer; }
 .hover-point text { font-size: calc(6px * UNIT); fill: #111; pointer-events: none; }
 .hover-point.future { opacity: 0.25; }
