@@ -126,7 +126,7 @@ def tiny():
 
 def test_sac_learns_the_three_bd_scenario():
     env, params = tiny()
-    config = SACConfig(total_steps=16000, learning_starts=1000, num_envs=4, updates_per_step=0.5)
+    config = SACConfig(total_steps=12000, learning_starts=1000, num_envs=4, updates_per_step=0.5)
     trainer = make_train(config, env, params, log_interval_steps=2000)
     keys = jax.random.split(jax.random.PRNGKey(0), 3)[:2]  # two seeds, vmapped: each must learn
     states, metrics = jax.jit(jax.vmap(trainer.train), compiler_options=OPTIMISED)(keys)
