@@ -175,7 +175,7 @@ def fly_closed_loop(
         return repair, h, j, target, pointing
 
     def step(carry, _):
-        state, nxt, failed, fail_xy, attempts, flown, repairs = carry
+        state, nxt, failed, fail_xy, attempts = carry
         done = jnp.all(state.read) | state.battery_empty
         repair, h, j, target, pointing = decide(carry)
         act = move_to(state.uav_xy_m, target, pointing[0], pointing[1], cfg)
@@ -192,11 +192,9 @@ def fly_closed_loop(
             new_failed,
             new_fail_xy,
             new_attempts,
-            flown + 1,
-            repairs + repair.astype(jnp.int32),
         )
         row = jnp.stack([act.a_f, act.a_r, act.theta_init, act.phi_init, act.target_x_m, act.target_y_m])
-        out = (row.astype(jnp.float32), ~done, failed_here & ~done)
+        out = (row.astype(jnp.float32), ~done, repair & ~done, failed_here & ~done)
         return jax.tree.map(lambda old, upd: jnp.where(done, old, upd), carry, new), out
 
     start = (
@@ -205,8 +203,7 @@ def fly_closed_loop(
         jnp.zeros(k, bool),
         nominal,  # a BD no hover point expected is repaired from its nominal position directly
         jnp.zeros(k, jnp.int32),
-        jnp.int32(0),
-        jnp.int32(0),
     )
-    end, (actions, flown, missed) = jax.lax.scan(step, start, None, length=steps)
-    return ClosedLoopFlight(end[0], end[5], end[6], actions, flown, missed)
+    end, (actions, flown, repaired, missed) = jax.lax.scan(step, start, None, length=steps)
+    count = lambda flags: jnp.sum(flags.astype(jnp.int32))  # noqa: E731
+    return ClosedLoopFlight(end[0], count(flown), count(repaired), actions, flown, missed)

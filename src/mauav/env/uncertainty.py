@@ -60,13 +60,18 @@ def check_draws(draws: int, num_bds: int, max_steps: int, budget_bytes: float = 
         )
 
 
+def step_limit(config: Config, steps: int | None = None) -> int:
+    """``steps``, or ``mdp.max_steps`` when None: how many steps a Monte Carlo mission may take."""
+    return int(config.mdp.max_steps) if steps is None else int(steps)
+
+
 def draw_worlds(
     config: Config, layout: Layout, key: jax.Array, draws: int, steps: int | None = None
 ) -> tuple[Layout, jax.Array | None]:
     """``draws`` worlds around ``layout``: a batch of true layouts (positions with their drawn error; data
     and xi as the layout's) and the channel draws [draws, steps, 2, K] (None with the mean channel);
     ``steps`` defaults to ``mdp.max_steps``. The positions depend on ``key`` only, not on ``steps``."""
-    steps = int(config.mdp.max_steps) if steps is None else int(steps)
+    steps = step_limit(config, steps)
     check_draws(draws, layout.bd_xy_m.shape[0], steps)
     sc, radio = config.scenario, config.radio
     k_pos, k_channel = jax.random.split(key)
@@ -169,7 +174,7 @@ def monte_carlo_closed_loop(
     """Fly ``plan`` closed loop (``env.closed_loop``: plan + repair) in ``draws`` worlds drawn as
     :func:`monte_carlo_plan` draws them (the same ``key``, the same true positions), for at most ``steps``
     decisions each (default ``mdp.max_steps``)."""
-    steps = int(params.config.mdp.max_steps) if steps is None else int(steps)
+    steps = step_limit(params.config, steps)
     worlds, channel = draw_worlds(params.config, params.layout, key, draws, steps)
     return monte_carlo_closed_loop_worlds(env, params, plan, radius_m, worlds, channel, steps)
 
@@ -185,14 +190,23 @@ def monte_carlo_closed_loop_worlds(
 ) -> DrawResults:
     """:func:`monte_carlo_closed_loop` in given worlds (a batch of true layouts and their channel draws
     [draws, steps, 2, K] or None); the UAV knows ``params.layout``'s positions."""
-    radius = np.broadcast_to(np.asarray(radius_m, np.float32), (env.num_bds,))
-    step_m = approach_step_m(params.config.scenario.position_error_m, radius)
+    radius, step_m = _repair_scales(env, params, radius_m)
     times, read, flown, repairs = _fly_worlds_closed_loop(
-        env, params, plan, jnp.asarray(radius), jnp.asarray(step_m, jnp.float32), worlds, channel, int(steps)
+        env, params, plan, radius, step_m, worlds, channel, int(steps)
     )
     return DrawResults(
         np.asarray(times, np.float64), np.asarray(read, bool), np.asarray(flown), np.asarray(repairs)
     )
+
+
+def _repair_scales(env: DataCollectionEnv, params: EnvParams, radius_m) -> tuple[jax.Array, jax.Array]:
+    """Each BD's readable radius [K] and repair step [K] (``closed_loop.approach_step_m``) [m]."""
+    radius = np.broadcast_to(np.asarray(radius_m, np.float32), (env.num_bds,))
+    step_m = approach_step_m(params.config.scenario.position_error_m, radius)
+    return jnp.asarray(radius), jnp.asarray(step_m, jnp.float32)
+
+
+_fly_one_closed_loop = jax.jit(fly_closed_loop, static_argnames=("env", "steps"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -221,21 +235,12 @@ def closed_loop_draw(
 
     if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < draws:
         raise ConfigError(f"draw index = {index!r} is invalid: allowed is an integer in [0, {draws - 1}]")
-    steps = int(params.config.mdp.max_steps) if steps is None else int(steps)
+    steps = step_limit(params.config, steps)
     worlds, channel = draw_worlds(params.config, params.layout, key, draws, steps)
     truth = jax.tree.map(lambda leaf: leaf[index], worlds)
     world = params.replace(layout=truth, channel_draws=None if channel is None else channel[index])
-    radius = np.broadcast_to(np.asarray(radius_m, np.float32), (env.num_bds,))
-    step_m = approach_step_m(params.config.scenario.position_error_m, radius)
-    flight = jax.jit(fly_closed_loop, static_argnames=("env", "steps"))(
-        env,
-        world,
-        plan,
-        params.layout.bd_xy_m,
-        jnp.asarray(radius),
-        jnp.asarray(step_m, jnp.float32),
-        steps=steps,
-    )
+    radius, step_m = _repair_scales(env, params, radius_m)
+    flight = _fly_one_closed_loop(env, world, plan, params.layout.bd_xy_m, radius, step_m, steps=steps)
     flown = np.asarray(flight.flown)
     actions = np.asarray(flight.actions)[flown]
     trajectory, summary = rollout_actions(

@@ -21,7 +21,7 @@ import numpy as np
 from mauav.config import Config
 from mauav.env import Layout, make_env
 from mauav.env.closed_loop import closed_loop_plan
-from mauav.env.uncertainty import DrawResults, draw_worlds, monte_carlo_closed_loop_worlds
+from mauav.env.uncertainty import DrawResults, draw_worlds, monte_carlo_closed_loop_worlds, step_limit
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.physics.link import readable_radii_m
 from mauav.planners.base import PlannerOptions
@@ -49,7 +49,7 @@ def clairvoyant_draws(
     time per draw [s]. ``config`` carries the uncertainty options; ``progress(n)`` is called after each."""
     antenna = get_antenna(antenna)
     options = options or PlannerOptions()
-    steps = int(config.mdp.max_steps) if steps is None else int(steps)
+    steps = step_limit(config, steps)
     worlds, channel = draw_worlds(config, layout, key, draws, steps)
     plain = nominal_config(config)
     xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
