@@ -8,6 +8,8 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 # quickly it compiles; a fresh directory each session, so nothing stale is reused.
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="mauav-jax-cache-"))
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
+# mauav's own cache (compiled and exported programs, ``mauav.exported``): the session's, never the user's
+os.environ.setdefault("MAUAV_COMPILATION_CACHE", tempfile.mkdtemp(prefix="mauav-cache-"))
 # The suite is compile-bound (most tests run a few hundred steps of programs that take seconds to
 # compile): at XLA's backend optimisation level 0 a program compiles about twice as fast and runs about
 # three times slower, so every process of the session (and the job processes it starts) compiles at 0,

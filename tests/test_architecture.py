@@ -53,6 +53,7 @@ def test_the_contracts_catch_an_upward_import_and_file_io(tmp_path):
         "fileio",
         "interrupts",
         "jax_setup",
+        "exported",
         "registration",
         "provenance",
         "planning",

@@ -14,6 +14,7 @@ from click.testing import CliRunner
 import hand_episodes as hand
 import numpy_reference as ref
 from mauav.cli import main
+from mauav.config import preset
 from mauav.env import DataCollectionEnv, LayoutError, layout_from_seed, load_layout, make_env, save_layout
 from mauav.env.core import PhysicalAction
 from mauav.env.plan import PlanError, load_plan, plan_to_actions
@@ -429,3 +430,25 @@ def test_a_plan_resolves_in_one_compiled_scan_not_a_step_per_call(monkeypatch):
     assert actions.shape == (len(steps), 6) and np.isnan(actions[len(hand.MA_PLAN) :, 4:]).all()
     summary = rollout_actions(env, params, actions[: len(hand.MA_PLAN)])[1]
     assert summary.mission_time_s == expected.mission_time_s and summary.bds_read == expected.bds_read
+
+
+@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+def test_a_batch_of_flights_equals_one_flight_each(antenna):
+    """``rollout_action_batch`` (one program, plans padded to one length) flies every plan exactly as
+    ``rollout_actions`` does alone, a shorter unfinished plan included."""
+    from mauav.env.rollout import rollout_action_batch
+    from mauav.planners.planner import nearest_neighbour_plan
+
+    config = preset("paper")
+    layouts = [layout_from_seed(s, config.scenario) for s in range(4)]
+    actions = [nearest_neighbour_plan(config, lay, antenna).actions for lay in layouts]
+    actions[2] = actions[2][:5]  # stops before every BD is read
+    env, params = make_env(config, antenna, layouts[0])
+    batch = rollout_action_batch(env, params, layouts, actions)
+    assert not batch[2][1].all_read and all(s.all_read for i, (_, s) in enumerate(batch) if i != 2)
+    for layout, acts, (traj, summary) in zip(layouts, actions, batch, strict=True):
+        env1, params1 = make_env(config, antenna, layout)
+        traj1, summary1 = rollout_actions(env1, params1, acts)
+        assert summary == summary1
+        for field in dataclasses.fields(traj):
+            np.testing.assert_array_equal(getattr(traj, field.name), getattr(traj1, field.name))

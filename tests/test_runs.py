@@ -465,7 +465,7 @@ def test_ctrl_c_stops_a_run_within_seconds_even_in_one_long_log_window(tmp_path)
         sent = time.monotonic()
         for _ in range(presses):
             proc.send_signal(signal.SIGINT)
-            time.sleep(0.3)
+            time.sleep(0.05)
         stdout, stderr = proc.communicate(timeout=120)
         waited = time.monotonic() - sent
         text = stdout + stderr
@@ -473,6 +473,8 @@ def test_ctrl_c_stops_a_run_within_seconds_even_in_one_long_log_window(tmp_path)
         assert "pure virtual" not in text and "Traceback" not in text, text[-1500:]
         if presses == 1:  # stopped at the window (dropped) or, if the press came before it, at a safe point
             assert proc.returncode == 1, text[-1500:]
+            assert "nothing was trained yet" in text, text[-1500:]
+        elif proc.returncode == 1:  # the first press found it compiling and it stopped before the second
             assert "nothing was trained yet" in text, text[-1500:]
         else:
             assert proc.returncode == 130, text[-1500:]

@@ -27,11 +27,11 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 from flax import struct
-from gymnax.environments import spaces
-from gymnax.environments.environment import Environment
 
 from mauav.config import Config, preset
+from mauav.env.gymnax_api import Environment, spaces
 from mauav.env.layout import Layout, generate_layout, layout_from_seed, validate_layout
+from mauav.exported import returnable
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
 from mauav.physics.backscatter import data_rate_bps, meets_sensitivity, read_time_s
 from mauav.physics.channel import drawn_path_loss_db, mean_path_loss_db
@@ -72,6 +72,7 @@ class EnvParams:
     the mean channel of the paper, as every plan and training sees it."""
 
 
+@returnable  # an output of programs kept on disk (``mauav.exported``)
 @struct.dataclass
 class EnvState:
     """UAV position, read flags, the episode's layout and the running mission totals."""

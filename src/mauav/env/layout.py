@@ -31,10 +31,12 @@ import numpy as np
 from flax import struct
 
 from mauav.config import ConfigError, ScenarioParams
+from mauav.exported import cached_jit, returnable
 from mauav.fileio import read_document, write_json_atomic
 from mauav.units import BITS_PER_MBIT
 
 
+@returnable  # an output of programs kept on disk (``mauav.exported``)
 @struct.dataclass
 class Layout:
     """BD positions and data volumes of one episode."""
@@ -73,7 +75,14 @@ def layout_from_seed(seed: int, scenario: ScenarioParams) -> Layout:
     """The fixed layout of integer ``seed`` in [0, 2^32 - 1] (the same on every machine)."""
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= int(seed) <= MAX_SEED:
         raise LayoutError(f"layout seed = {seed!r} is invalid: allowed is an integer in [0, {MAX_SEED}]")
-    return generate_layout(jax.random.PRNGKey(int(seed)), scenario)
+    return _layout_of_seed(np.uint32(seed), scenario)
+
+
+@cached_jit
+def _layout_of_seed(seed: jax.Array, scenario: ScenarioParams) -> Layout:
+    """``generate_layout`` of ``PRNGKey(seed)`` as one program (kept between processes; bit for bit the
+    layout drawn step by step)."""
+    return generate_layout(jax.random.PRNGKey(seed), scenario)
 
 
 _MAX_BITS = float(np.finfo(np.float32).max)

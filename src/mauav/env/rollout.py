@@ -16,6 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, PhysicalAction
+from mauav.exported import cached_jit
 from mauav.fileio import nan_to_none
 from mauav.physics.parts import ENERGY_PARTS
 
@@ -84,9 +85,17 @@ class Trajectory:
         return out
 
 
-def _scan_episode(env: DataCollectionEnv, params: EnvParams, state: EnvState, step_fn, xs, length):
+def _scan_episode(
+    env: DataCollectionEnv, params: EnvParams, state: EnvState, step_fn, xs, length, valid=None
+):
+    """The episode as a ``lax.scan`` of ``step_fn(state, x)``; ``valid`` [T] bool (optional): steps where it
+    is False (a shorter plan's padding) end the episode, as if the plan had ended there."""
+
     def body(carry, x):
         state, done = carry
+        if valid is not None:
+            x, ok = x
+            done = done | ~ok
         _obs, next_state, reward, terminated, info = step_fn(state, x)
         truncated = env.is_truncated(next_state, params)
         active = ~done
@@ -108,6 +117,7 @@ def _scan_episode(env: DataCollectionEnv, params: EnvParams, state: EnvState, st
         }
         return (state, done | terminated | truncated), out
 
+    xs = xs if valid is None else (xs, valid)
     (final, _), outs = jax.lax.scan(body, (state, jnp.zeros((), bool)), xs, length=length)
     return final, outs
 
@@ -126,14 +136,27 @@ def _policy_episode(env, params, policy, policy_params, key):
     return state, _scan_episode(env, params, state, step_fn, keys, None)
 
 
-@partial(jax.jit, static_argnames=("env",))
-def _physical_episode(env, params, actions: PhysicalAction, key):
+def _actions_episode(env, params, actions: PhysicalAction, key, valid=None):
     _, state = env.reset_env(key, params)
 
     def step_fn(state, act):
         return env.step_physical(state, act, params)
 
-    return state, _scan_episode(env, params, state, step_fn, actions, None)
+    return state, _scan_episode(env, params, state, step_fn, actions, None, valid)
+
+
+@cached_jit(static_argnames=("env",))
+def _physical_episode(env, params, actions: PhysicalAction, key):
+    """One episode of physical actions [T] (all of them valid)."""
+    return _actions_episode(env, params, actions, key)
+
+
+@cached_jit(static_argnames=("env",))
+def _physical_episodes(env, params, layouts, actions: PhysicalAction, valid, key):
+    """Episodes of a batch of layouts [B] (the rest of ``params`` shared), actions [B, T], ``valid`` [B, T]."""
+    return jax.vmap(lambda lay, act, ok: _actions_episode(env, params.replace(layout=lay), act, key, ok))(
+        layouts, actions, valid
+    )
 
 
 def _finish(
@@ -203,6 +226,39 @@ def rollout_actions(
     Steps after the episode ends are ignored; a plan longer than ``mdp.max_steps``
     is truncated there; a shorter one simply ends after its last step.
     """
+    acts = _checked_actions(actions, int(params.config.mdp.max_steps))
+    phys = PhysicalAction(*(acts[:, i] for i in range(6)))
+    key = jax.random.PRNGKey(0) if key is None else key
+    initial, (final, outs) = _physical_episode(env, params, phys, key)
+    return _finish(env, initial, final, outs)
+
+
+def rollout_action_batch(
+    env: DataCollectionEnv, params: EnvParams, layouts: list, actions: list[np.ndarray]
+) -> list[tuple[Trajectory, MissionSummary]]:
+    """:func:`rollout_actions` of each layout with its own actions, all in one program: ``params`` is
+    the shared configuration (its layout unused), ``layouts`` [B] the layouts (of one K), ``actions`` [B]
+    arrays of [T_b, 4 or 6] physical actions. The same missions as one call each (each is padded to a
+    common length with steps that end it)."""
+    limit = int(params.config.mdp.max_steps)
+    checked = [_checked_actions(a, limit) for a in actions]
+    length = min(limit, -(-max(len(a) for a in checked) // 10) * 10)  # a few compiled lengths
+    padded = np.zeros((len(checked), length, 6), np.float32)
+    padded[:, :, 4:] = np.nan
+    valid = np.zeros((len(checked), length), bool)
+    for b, acts in enumerate(checked):
+        padded[b, : len(acts)] = acts
+        valid[b, : len(acts)] = True
+    phys = PhysicalAction(*(padded[:, :, i] for i in range(6)))
+    stacked = jax.tree.map(lambda *x: np.stack([np.asarray(v) for v in x]), *layouts)
+    initial, (final, outs) = _physical_episodes(env, params, stacked, phys, valid, jax.random.PRNGKey(0))
+    initial, final, outs = jax.tree.map(np.asarray, (initial, final, outs))
+    at = lambda tree, b: jax.tree.map(lambda x: x[b], tree)  # noqa: E731
+    return [_finish(env, at(initial, b), at(final, b), at(outs, b)) for b in range(len(checked))]
+
+
+def _checked_actions(actions: np.ndarray, max_steps: int) -> np.ndarray:
+    """[T, 6] float32 actions (targets NaN where [T, 4] gave none), at most ``max_steps``; one-line errors."""
     acts = np.asarray(actions, dtype=np.float32)
     if acts.ndim == 1 or acts.shape[-1] not in (4, 6):
         acts = acts.reshape(-1, 4)
@@ -210,10 +266,7 @@ def rollout_actions(
         acts = np.concatenate([acts, np.full((len(acts), 2), np.nan, np.float32)], axis=1)
     if not np.isfinite(acts[:, :4]).all() or np.isinf(acts[:, 4:]).any():
         raise ValueError("actions must be finite numbers")
-    acts = acts[: int(params.config.mdp.max_steps)]
+    acts = acts[:max_steps]
     if len(acts) == 0:
         raise ValueError("a plan needs at least one step")
-    phys = PhysicalAction(*(jnp.asarray(acts[:, i]) for i in range(6)))
-    key = jax.random.PRNGKey(0) if key is None else key
-    initial, (final, outs) = _physical_episode(env, params, phys, key)
-    return _finish(env, initial, final, outs)
+    return acts

@@ -12,13 +12,13 @@ compiled rollout.
 """
 
 import dataclasses
-from functools import partial
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 
 from mauav.env.core import EnvParams
+from mauav.exported import cached_jit
 from mauav.generalist.instances import Instance, Rollout
 from mauav.generalist.symmetries import SYMMETRIES
 
@@ -65,7 +65,7 @@ def get_decoding(name: "str | Decoding") -> Decoding:
     return DECODINGS[name]
 
 
-@partial(jax.jit, static_argnames=("model", "samples", "starts"))
+@cached_jit(static_argnames=("model", "samples", "starts"))
 def decode_batch(
     model: "Generalist",  # noqa: F821  (model.py imports this module)
     variables: Any,

@@ -15,6 +15,7 @@ import numpy as np
 from mauav.config import Config
 from mauav.env.core import initial_state
 from mauav.env.layout import Layout, generate_layout
+from mauav.exported import returnable
 from mauav.generalist.sizes import PAD
 from mauav.units import BITS_PER_MBIT
 
@@ -36,6 +37,7 @@ class Instance(NamedTuple):
     xi_db: jax.Array  # [K] each BD's xi [dB], NaN: the radio's
 
 
+@returnable  # an output of the policy's programs kept on disk (``mauav.exported``)
 class Rollout(NamedTuple):
     """One flown episode (steps after the last read are padding: choice -1, hover NaN)."""
 

@@ -15,7 +15,7 @@ from mauav.generalist.planning import DEFAULT_SAMPLES, plan_layouts
 from mauav.generalist.symmetries import SYMMETRIES
 from mauav.generalist.weights import has_shipped_weights, weights_files
 from mauav.physics.antennas import get_antenna
-from mauav.planners.base import PlannerUnavailable, PlanResult, flown_plan
+from mauav.planners.base import PlannerUnavailable, PlanResult, flown_plans
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,12 +101,15 @@ class PolicyPlanner:
         )
         plans = planned.refined or planned.nudged or planned.placed or planned.best
         label = self.label(antenna, options)
-        out = []
-        for layout, plan in zip(layouts, plans, strict=True):
+        for plan in plans:
             if len(plan.hover_xy_m) > config.mdp.max_steps:
                 raise PlannerUnavailable(
                     f"the policy's plan has {len(plan.hover_xy_m)} hover points, more than mdp.max_steps = "
                     f"{config.mdp.max_steps} (raise mdp.max_steps)"
                 )
-            out.append(plan if plan.summary is not None else flown_plan(config, layout, antenna, plan, label))
+        unflown = [i for i, p in enumerate(plans) if p.summary is None]  # the refined ones are flown
+        flown = flown_plans(config, [layouts[i] for i in unflown], antenna, [plans[i] for i in unflown])
+        out = list(plans)
+        for i, plan in zip(unflown, flown, strict=True):
+            out[i] = plan
         return [dataclasses.replace(p, label=label) for p in out]

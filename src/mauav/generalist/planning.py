@@ -25,7 +25,6 @@ of all is kept, greedy and best of N alike; the post-steps then start from it.
 
 import dataclasses
 import time
-from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -34,6 +33,7 @@ import numpy as np
 from mauav.config import Config
 from mauav.env import DataCollectionEnv, EnvParams, Layout, make_env
 from mauav.env.flight import fly_hover_points
+from mauav.exported import cached_jit
 from mauav.generalist.decoding import decode_batch
 from mauav.generalist.instances import Instance, Rollout, instance_from_layout, start_state
 from mauav.generalist.model import Generalist
@@ -106,11 +106,10 @@ def _timed(fn, warm_up: bool):
 
 def _quicker(after: Rollout, before: Rollout) -> Rollout:
     """Per layout, ``after`` where it reads every BD in less time than ``before``, else ``before``."""
-    better = np.asarray(after.all_read) & (
-        np.asarray(after.mission_time_s) < np.asarray(before.mission_time_s)
-    )
+    after, before = jax.tree.map(np.asarray, (after, before))  # on the host: no small programs to load
+    better = after.all_read & (after.mission_time_s < before.mission_time_s)
     return jax.tree.map(
-        lambda a, b: jnp.where(jnp.reshape(better, (-1,) + (1,) * (a.ndim - 1)), a, b), after, before
+        lambda a, b: np.where(np.reshape(better, (-1,) + (1,) * (a.ndim - 1)), a, b), after, before
     )
 
 
@@ -154,7 +153,7 @@ def plan_layouts(
     insts = [
         instance_from_layout(layout, _radii(config, antenna, layout), config, k_pad) for layout in layouts
     ]
-    batch = jax.tree.map(lambda *x: jnp.stack(x), *insts)
+    batch = jax.tree.map(lambda *x: np.stack([np.asarray(v) for v in x]), *insts)
     key = jax.random.PRNGKey(seed)
 
     def policy():
@@ -238,7 +237,7 @@ def plan_with_policy(
 
 
 # ---------------------------------------------------------------- the MA's pointing
-@partial(jax.jit, static_argnames=("model",))
+@cached_jit(static_argnames=("model",))
 def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: EnvParams) -> Rollout:
     """``rollout``'s hover points flown again with the MA starting, at each, pointed at the BD read there
     that gives the least turning time (the planner's rule, ``env.flight``), not at the chosen BD (each of
@@ -258,7 +257,7 @@ def _repointed(model: Generalist, insts: Instance, rollout: Rollout, params: Env
 
 
 # ---------------------------------------------------------------- the placement post-step
-@partial(jax.jit, static_argnames=("model",))
+@cached_jit(static_argnames=("model",))
 def _placed_rollouts(model: Generalist, insts: Instance, best: Rollout, params: EnvParams) -> Rollout:
     """Every BD of ``best`` in its order of reading, the visit points placed on the shortest path through
     their discs, flown in the env (``env.flight``: a visit whose BD is already read is skipped, so
@@ -301,7 +300,7 @@ NUDGE_DIRECTIONS = 8
 """Candidate moves of one hover point per round (unit directions, evenly spaced)."""
 
 
-@partial(jax.jit, static_argnames=("model",))
+@cached_jit(static_argnames=("model",))
 def _nudged_rollouts(model: Generalist, insts: Instance, plan: Rollout, params: EnvParams) -> Rollout:
     """``plan``'s hover points, in its order, each moved in turn to the best of ``NUDGE_DIRECTIONS`` nearby
     points, or dropped, when that shortens the whole mission flown in the env (every BD still read);

@@ -15,10 +15,11 @@ from pathlib import Path
 from typing import Any
 
 import jax
-import numpy as np
+import jax.numpy as jnp
 
 from mauav import __version__
 from mauav.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
+from mauav.exported import cached_jit
 from mauav.generalist.config import GeneralistConfig
 from mauav.generalist.model import Generalist
 from mauav.generalist.network import NetConfig
@@ -128,13 +129,19 @@ def load_weights(path: str | Path, antenna: str) -> Weights:
 
     # the parameters' shapes and dtypes, as zeros: initialising the network for real would compile and
     # run each layer's initialiser (about 200 small programs), only for the file to replace the values
-    shapes = jax.eval_shape(Generalist(net, DataCollectionEnv(4, name), share).init, jax.random.PRNGKey(0))
-    template = jax.tree.map(lambda x: np.zeros(x.shape, x.dtype), shapes)
+    template = _zero_parameters(Generalist(net, DataCollectionEnv(4, name), share))
     try:
         variables, _ = load_checkpoint(path, template)
     except CheckpointError as err:
         raise WeightsError(str(err).replace("checkpoint", "weights file", 1)) from None
     return Weights(net, share, name, variables, meta)
+
+
+@cached_jit(static_argnames=("model",))
+def _zero_parameters(model: Generalist) -> Any:
+    """The network's parameters as zeros (their shapes and dtypes): one program, kept between processes, so a
+    weights file is read without tracing the network's initialiser again."""
+    return jax.tree.map(jnp.zeros_like, model.init(jax.random.PRNGKey(0)))
 
 
 _LOADED: dict[tuple[str, str], Weights] = {}

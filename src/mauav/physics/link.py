@@ -15,6 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
+from mauav.exported import cached_jit
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.physics.backscatter import (
     backscatter_efficiency_db,
@@ -65,25 +66,34 @@ class LinkBudget:
         return out
 
 
-@functools.partial(jax.jit, static_argnames=("config", "xi_db"))
-def _margins(
+@cached_jit(static_argnames=("config", "xi_db"))
+def _link_on_grid(
     d: jax.Array, gain_dbi: jax.Array, config: Config, xi_db: float | None
-) -> tuple[jax.Array, jax.Array]:
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     h = config.scenario.altitude_m
     loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain_dbi, config.radio)
     c4 = reader_received_power_dbm(loss, config.radio, xi_db) - config.radio.reader_sensitivity_dbm
     c5 = bd_received_power_dbm(loss, config.radio) - config.radio.bd_sensitivity_dbm
-    return c4, c5
+    return c4, c5, data_rate_bps(loss, config.radio, xi_db)
+
+
+def link_on_grid(
+    horizontal_m: np.ndarray, gain_dbi: float, config: Config, xi_db: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(C4 margin [dB], C5 margin [dB], rate R_k [bit/s], eq. (7)) at horizontal distances [m] under the
+    mean channel: one compiled program (kept between processes, ``mauav.exported``), not a few dozen small
+    ones."""
+    d = jnp.asarray(horizontal_m, dtype=jnp.float32)
+    c4, c5, rate = _link_on_grid(d, jnp.float32(gain_dbi), config, None if xi_db is None else float(xi_db))
+    return np.asarray(c4), np.asarray(c5), np.asarray(rate)
 
 
 def _margins_db(
     horizontal_m: np.ndarray, gain_dbi: float, config: Config, xi_db: float | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(C4, C5) margins [dB] at horizontal distances [m]: one compiled program (kept by the persistent
-    compilation cache), not a few dozen small ones."""
-    d = jnp.asarray(horizontal_m, dtype=jnp.float32)
-    c4, c5 = _margins(d, jnp.float32(gain_dbi), config, None if xi_db is None else float(xi_db))
-    return np.asarray(c4), np.asarray(c5)
+    """(C4, C5) margins [dB] at horizontal distances [m] (:func:`link_on_grid`)."""
+    c4, c5, _ = link_on_grid(horizontal_m, gain_dbi, config, xi_db)
+    return c4, c5
 
 
 def coverage_radius_m(

@@ -16,7 +16,7 @@ import numpy as np
 
 from mauav.config import Config, ConfigError
 from mauav.env import Layout, make_env
-from mauav.env.rollout import MissionSummary, Trajectory, rollout_actions
+from mauav.env.rollout import MissionSummary, Trajectory, rollout_action_batch, rollout_actions
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion
 
@@ -184,6 +184,25 @@ def flown_plan(
     return dataclasses.replace(
         plan, actions=actions, trajectory=trajectory, summary=summary, label=label or plan.label
     )
+
+
+def flown_plans(
+    config: Config,
+    layouts: list[Layout],
+    antenna: "str | AntennaModel",
+    plans: list[PlanResult],
+    label: str = "",
+) -> list[PlanResult]:
+    """:func:`flown_plan` of each layout's plan (all of one K), the flights in one program."""
+    if not plans:
+        return []
+    env, params = make_env(config, get_antenna(antenna), layouts[0])
+    actions = [hover_actions(config, p.hover_xy_m, p.theta_init, p.phi_init) for p in plans]
+    flights = rollout_action_batch(env, params, layouts, actions)
+    return [
+        dataclasses.replace(p, actions=a, trajectory=t, summary=s, label=label or p.label)
+        for p, a, (t, s) in zip(plans, actions, flights, strict=True)
+    ]
 
 
 class Planner(Protocol):

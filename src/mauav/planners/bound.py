@@ -43,16 +43,12 @@ import dataclasses
 import heapq
 import time
 
-import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config
 from mauav.env import Layout
 from mauav.physics.antennas import DEFAULT_ANTENNA, AntennaModel, get_antenna
-from mauav.physics.backscatter import data_rate_bps, meets_sensitivity
-from mauav.physics.channel import mean_path_loss_db
-from mauav.physics.geometry import distance_3d_m, elevation_rad
-from mauav.physics.link import coverage_radius_m, xi_groups
+from mauav.physics.link import coverage_radius_m, link_on_grid, xi_groups
 from mauav.planners.placement import dual_lower_bound, path_lengths, place_batches, segment_distances
 
 
@@ -102,18 +98,15 @@ def _max_rate_and_radius(
     config: Config, antenna: AntennaModel, xi_db: float | None = None
 ) -> tuple[float, float]:
     """(the largest rate [bit/s] at any distance, the largest readable distance r_max [m]) of one xi."""
-    gain = antenna.gain_dbi(config)
-    h = config.scenario.altitude_m
-    d = jnp.linspace(0.0, 2.0 * float(config.scenario.side_m) + 100.0, 20001)
-    loss = mean_path_loss_db(distance_3d_m(d, h), elevation_rad(d, h), gain, config.radio)
-    ok = np.asarray(meets_sensitivity(loss, config.radio, xi_db))
-    rates = np.asarray(data_rate_bps(loss, config.radio, xi_db))
+    d = np.linspace(0.0, 2.0 * float(config.scenario.side_m) + 100.0, 20001, dtype=np.float32)
+    c4, c5, rates = link_on_grid(d, float(antenna.gain_dbi(config)), config, xi_db)
+    ok = (c4 >= 0) & (c5 >= 0)  # C4 and C5
     radius, _, _ = coverage_radius_m(config, antenna, xi_db)
     if radius is None or not ok.any():
         raise ValueError(f"the {antenna.label} can read no BD at all under this configuration")
     grid_step = float(d[1] - d[0])
     # the largest readable distance (the grid point after it, to be safe)
-    r_max = max(radius, float(np.asarray(d)[np.flatnonzero(ok)[-1]]) + grid_step)
+    r_max = max(radius, float(d[np.flatnonzero(ok)[-1]]) + grid_step)
     return float(rates[ok].max()) * (1 + 1e-6), r_max
 
 

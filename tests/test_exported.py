@@ -1,0 +1,179 @@
+"""Programs kept between processes (``mauav.exported``): the same results as ``jax.jit``, a second process
+loads instead of tracing, and every case it cannot serve falls back to ``jax.jit``."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mauav import exported
+from mauav.exported import STATS, cached_jit, returnable, stable_text
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("MAUAV_COMPILATION_CACHE", str(tmp_path))
+    return tmp_path / "programs"
+
+
+@returnable
+class Pair(NamedTuple):
+    total: jax.Array
+    scaled: jax.Array
+
+
+@cached_jit(static_argnames=("factor",))
+def _scaled(x: jax.Array, offset: jax.Array, factor: float = 2.0) -> Pair:
+    return Pair(jnp.sum(x) + offset, x * factor)
+
+
+def _counts():
+    return dict(STATS)
+
+
+def test_results_equal_jax_jit_and_the_program_is_stored(cache):
+    x = np.arange(6, dtype=np.float32)
+    before = _counts()
+    got = _scaled(x, 1.5, factor=3.0)
+    want = _scaled.jitted(x, 1.5, factor=3.0)
+    assert isinstance(got, Pair)
+    np.testing.assert_array_equal(got.scaled, want.scaled)
+    np.testing.assert_array_equal(got.total, want.total)
+    assert _counts()["exported"] == before["exported"] + 1
+    assert len(list(cache.glob("_scaled-*.jaxexport"))) == 1
+    _scaled(x, 1.5, factor=3.0)  # this process's program again: nothing new on disk
+    assert len(list(cache.glob("*.jaxexport"))) == 1
+    _scaled(x, 1.5, factor=4.0)  # another static argument: another program
+    _scaled(np.arange(7, dtype=np.float32), 1.5, factor=3.0)  # another shape: another program
+    assert len(list(cache.glob("*.jaxexport"))) == 3
+
+
+def test_a_second_process_loads_the_program_instead_of_tracing(tmp_path):
+    script = textwrap.dedent(
+        """
+        import json, sys
+        import jax.numpy as jnp
+        import numpy as np
+        from mauav.exported import STATS, cached_jit
+
+        traced = []
+
+        @cached_jit(static_argnames=("n",))
+        def f(x, n):
+            traced.append(1)  # runs only while tracing
+            return jnp.cumsum(x) * n
+
+        out = f(np.arange(5, dtype=np.float32), n=3)
+        print(json.dumps({"out": np.asarray(out).tolist(), "traced": len(traced), **STATS}))
+        """
+    )
+    env = dict(os.environ, MAUAV_COMPILATION_CACHE=str(tmp_path))
+    runs = [
+        json.loads(
+            subprocess.run(
+                [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+            ).stdout
+        )
+        for _ in range(2)
+    ]
+    assert runs[0]["out"] == runs[1]["out"] == [0.0, 3.0, 9.0, 18.0, 30.0]
+    assert (runs[0]["exported"], runs[0]["loaded"]) == (1, 0)
+    assert (runs[1]["exported"], runs[1]["loaded"], runs[1]["traced"]) == (0, 1, 0)
+
+
+def test_a_damaged_program_is_made_again(cache):
+    x = np.ones(3, np.float32)
+    want = np.asarray(_scaled(x, 0.0, factor=5.0).scaled)
+    (path,) = cache.glob("*.jaxexport")
+    path.write_bytes(b"not a program")
+    exported_before = STATS["exported"]
+    # a new wrapper (a new process's memory) must read the file, find it damaged, and export again
+    again = cached_jit(static_argnames=("factor",))(_scaled.__wrapped__)
+    np.testing.assert_array_equal(again(x, 0.0, factor=5.0).scaled, want)
+    assert STATS["exported"] == exported_before + 1
+    assert path.read_bytes() != b"not a program"
+
+
+def test_off_inside_a_trace_and_unstable_statics_fall_back_to_jit(cache, monkeypatch):
+    x = np.ones(4, np.float32)
+    jits = STATS["jit"]
+    # inside another trace
+    out = jax.jit(lambda v: _scaled(v, 0.0).scaled)(x)
+    np.testing.assert_array_equal(out, 2 * x)
+    assert STATS["jit"] == jits + 1
+
+    class Opaque:  # repr shows an address: no stable key
+        def __hash__(self):
+            return 0
+
+        def __eq__(self, other):
+            return isinstance(other, Opaque)
+
+    @cached_jit(static_argnames=("thing",))
+    def g(v, thing):
+        return v + 1
+
+    np.testing.assert_array_equal(g(x, Opaque()), x + 1)
+    assert STATS["jit"] == jits + 2
+    stored = sorted(cache.glob("*.jaxexport"))
+    monkeypatch.setenv("MAUAV_COMPILATION_CACHE", "off")
+    np.testing.assert_array_equal(_scaled(x, 0.0, factor=7.0).scaled, 7 * x)
+    assert STATS["jit"] == jits + 3
+    assert sorted(cache.glob("*.jaxexport")) == stored  # nothing kept with the cache off
+    with pytest.raises(exported._Unstable):
+        stable_text(Opaque())
+
+
+def test_stable_text_of_the_package_objects_names_their_identity():
+    from mauav.config import preset
+    from mauav.env import make_env
+
+    env, _ = make_env(preset("paper"), "ma")
+    assert stable_text(env) == stable_text(make_env(preset("paper"), "ma")[0])
+    assert "DataCollectionEnv" in stable_text(env) and "0x" not in stable_text(env)
+    assert stable_text({"a": (1, 2.5, None)}) == "{'a': (1, 2.5, None)}"
+
+
+def test_a_static_argument_of_code_outside_the_package_is_never_stored(cache):
+    """A user's antenna class: its source is not in the fingerprint, so its programs are jit's alone."""
+    import dataclasses
+
+    from mauav.physics.antennas import MovableAntenna
+
+    @dataclasses.dataclass(frozen=True)
+    class MyAntenna(MovableAntenna):
+        extra: float = 1.0
+
+    with pytest.raises(exported._Unstable, match="MyAntenna"):
+        stable_text((1, MyAntenna()))
+    assert stable_text(MovableAntenna()).startswith("mauav.physics.antennas.MovableAntenna:")
+
+
+def test_typed_prng_keys_are_inputs(cache):
+    @cached_jit
+    def draw(key):
+        return jax.random.uniform(key, (3,))
+
+    key = jax.random.key(4)
+    np.testing.assert_array_equal(draw(key), jax.random.uniform(key, (3,)))
+
+
+def test_returnable_dataclass_outputs_round_trip(cache):
+    from mauav.config import preset
+    from mauav.env import layout_from_seed
+    from mauav.env.layout import generate_layout
+
+    scenario = preset("paper").scenario
+    layout = layout_from_seed(3, scenario)  # a cached program returning a flax dataclass
+    want = generate_layout(jax.random.PRNGKey(3), scenario)
+    np.testing.assert_array_equal(layout.bd_xy_m, want.bd_xy_m)
+    np.testing.assert_array_equal(layout.data_bits, want.data_bits)
+    with pytest.raises(TypeError, match="neither a NamedTuple nor a dataclass"):
+        returnable(int)
