@@ -222,6 +222,26 @@ def test_an_ensemble_keeps_the_quickest_candidate_of_its_networks(tiny_weights, 
         plan_layouts(config, layouts, "ma", samples=0, weights=[first, tiny_weights["fpa"]])
 
 
+def test_a_batch_larger_than_a_chunk_plans_chunk_by_chunk(tiny_weights, monkeypatch):
+    """Over ``CHUNK`` layouts the device sees chunks of ``CHUNK`` (the last padded): the first chunk plans as
+    a batch of those layouts alone (the same key), and every plan of the batch, the padded chunk's included,
+    reads every BD when flown in the env."""
+    from mauav.generalist import planning
+
+    config = preset("paper").with_overrides({"scenario.num_bds": 9})
+    layouts = [layout_from_seed(s, config.scenario) for s in (1, 2, 3)]
+    w = tiny_weights["ma"]
+    alone = plan_layouts(config, layouts[:2], "ma", samples=2, place=True, nudge=True, weights=w)
+    monkeypatch.setattr(planning, "CHUNK", 2)
+    chunked = plan_layouts(config, layouts, "ma", samples=2, place=True, nudge=True, weights=w)
+    for part in ("greedy", "best", "placed", "nudged"):
+        got, want = getattr(chunked, part), getattr(alone, part)
+        assert len(got) == 3
+        for a, b in zip(got[:2], want, strict=True):
+            np.testing.assert_array_equal(a.hover_xy_m, b.hover_xy_m)
+    assert np.all(np.isfinite(_missions(config, layouts, "ma", chunked.nudged)))  # each one reads every BD
+
+
 def test_least_turning_training_pointing_is_the_rule_the_plans_fly(tiny_weights):
     """``ma_pointing = "least-turning"`` makes the same choices as ``chosen`` (the pointing enters no feature)
     and flies the mission that the plans' repointing gives the ``chosen`` rollout, never a slower one."""

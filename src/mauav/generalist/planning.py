@@ -50,6 +50,10 @@ PLACE_ITERATIONS = 600
 """Iterations of the convex placement in the post-step."""
 PAD = 10
 """Layouts are padded to a multiple of this many BDs (a few compiled shapes)."""
+CHUNK = 100
+"""A batch of more layouts goes to the device this many at a time (the last chunk padded): every large
+batch then shares one compiled shape, and a chunk's arrays stay small (measured in docs/generalist.md
+"Speed": 1,000 layouts in one piece took longer per layout than 200)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -102,6 +106,25 @@ def _timed(fn, warm_up: bool):
     t0 = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - t0
+
+
+def _by_chunks(call, batch: Instance, *rollouts: Rollout):
+    """``call(chunk, index, *rollout_chunks)`` over the batch in chunks of ``CHUNK`` layouts (the last
+    padded with copies of the batch's last layout), the outputs joined on the host; a batch of at most
+    ``CHUNK`` layouts is one call as it is."""
+    n = batch.real.shape[0]
+    if n <= CHUNK:
+        return jax.block_until_ready(call(batch, 0, *rollouts))
+
+    def take(tree, index):
+        return jax.tree.map(lambda x: np.asarray(x)[index], tree)
+
+    outs = []
+    for c, lo in enumerate(range(0, n, CHUNK)):
+        index = np.minimum(np.arange(lo, lo + CHUNK), n - 1)
+        out = call(take(batch, index), c, *(take(r, index) for r in rollouts))
+        outs.append(take(out, slice(0, min(CHUNK, n - lo))))
+    return jax.tree.map(lambda *x: np.concatenate(x), *outs)
 
 
 def _quicker(after: Rollout, before: Rollout) -> Rollout:
@@ -159,18 +182,23 @@ def plan_layouts(
     def policy():
         greedy = best = None
         for i, (m, w) in enumerate(zip(models, members, strict=True)):
-            g, b = decode_batch(
-                m, w.variables, batch, jax.random.fold_in(key, i) if i else key, params, samples, starts
-            )
-            if model.env.antenna.steerable:
-                g = _repointed(model, batch, g, params)
-                b = g if samples == 0 else _repointed(model, batch, b, params)  # greedy only: the same
+            member_key = jax.random.fold_in(key, i) if i else key
+
+            def decoded(chunk, c, m=m, w=w, member_key=member_key):
+                chunk_key = jax.random.fold_in(member_key, c) if c else member_key
+                g, b = decode_batch(m, w.variables, chunk, chunk_key, params, samples, starts)
+                if model.env.antenna.steerable:
+                    g = _repointed(model, chunk, g, params)
+                    b = g if samples == 0 else _repointed(model, chunk, b, params)  # greedy only: the same
+                return g, b
+
+            g, b = _by_chunks(decoded, batch)
             greedy = g if greedy is None else _quicker(g, greedy)
             best = b if best is None else _quicker(b, best)
         return jax.block_until_ready((greedy, best))
 
     def post(best):
-        return jax.block_until_ready(_placed_rollouts(model, batch, best, params))
+        return _by_chunks(lambda chunk, c, ro: _placed_rollouts(model, chunk, ro, params), batch, best)
 
     (greedy, best), policy_s = _timed(policy, warm_up)
     start = np.array([config.scenario.start_x_m, config.scenario.start_y_m])
@@ -188,7 +216,8 @@ def plan_layouts(
     nudged, nudge_s = None, None
     if nudge:
         after, nudge_s = _timed(
-            lambda: jax.block_until_ready(_nudged_rollouts(model, batch, final, params)), warm_up
+            lambda: _by_chunks(lambda chunk, c, ro: _nudged_rollouts(model, chunk, ro, params), batch, final),
+            warm_up,
         )
         kept = _quicker(after, final)
         before_s = share + (place_s or 0.0) / len(layouts)
