@@ -2,9 +2,10 @@
 
 Usage:
     git clone https://github.com/SURI-Shared/BnB_CETSP_CBFS /tmp/cbfs   # the instances (once)
-    python benchmarks/cetsp_library.py --instances /tmp/cbfs/BnB_CETSP [--workers N] [--time-limit S]
+    python benchmarks/cetsp_library.py --instances /tmp/cbfs/BnB_CETSP [--workers N] [--time-limit S | --max-rounds R]
         [--only bubbles1,team2_200] [--max-size 200] [--bound-size 100] [--bound-time 20]
         [--out benchmarks/results/cetsp_library.json]
+    python benchmarks/cetsp_library.py --table benchmarks/results/cetsp_library.json   # its Markdown table
 
 Every instance of ``benchmarks/data/cetsp_best_known.csv`` (folders 2D and RND:
 each instance with a best known value in Lei and Hao's solution files) found
@@ -30,6 +31,7 @@ every row, the summary, the command and the machine to a results file
 
 import argparse
 import csv
+import json
 import multiprocessing
 import os
 import sys
@@ -67,7 +69,9 @@ def solve_one(task: dict) -> dict:
     depot = (task["depot_x"], task["depot_y"])
     inst = read_instance(task["path"], depot)
     t0 = time.perf_counter()
-    tour = solve_close_enough_tour(inst.centres, inst.radii, inst.depot, True, task["time_limit"])
+    tour = solve_close_enough_tour(
+        inst.centres, inst.radii, inst.depot, True, task["time_limit"], max_rounds=task["max_rounds"]
+    )
     took = time.perf_counter() - t0
     length, touched = checked_length(inst.centres, inst.radii, inst.depot, tour.order, tour.visits_xy)
     best = task["best_known"]
@@ -80,7 +84,8 @@ def solve_one(task: dict) -> dict:
         "every_disc_touched": touched,
         "best_known": best,
         "gap": tour.length / best - 1.0,
-        "new_best_known": bool(touched and length < best * (1 - 1e-9)),
+        # shorter than the best known beyond its printed precision (half a unit of its last digit)
+        "new_best_known": bool(touched and length < best - 0.5 * 10.0 ** -task["best_known_decimals"]),
         "time_s": took,
     }
     if row["new_best_known"]:
@@ -93,6 +98,7 @@ def solve_one(task: dict) -> dict:
         )
         row["lower_bound"] = bnb.lower_m
         row["proved_optimal"] = bnb.proved_optimal
+        row["best_known_above_bound"] = best / max(bnb.lower_m, 1e-12) - 1.0
     return row
 
 
@@ -134,13 +140,45 @@ def summarise(rows: list[dict]) -> dict:
     }
 
 
+def markdown_table(record: dict) -> str:
+    """The results file's rows as the Markdown table of docs/planner.md, and its summary line."""
+    lines = [
+        "| instance | targets | searched | ours | best known | gap | time [s] | lower bound | best known above it |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in record["rows"]:
+        bound = above = "–"
+        if "lower_bound" in r:
+            bound = f"{r['lower_bound']:.3f}" + (" (proved)" if r.get("proved_optimal") else "")
+            above = f"{100 * r['best_known_above_bound']:.2f}%"
+        lines.append(
+            f"| {r['instance']} | {r['targets']} | {r['searched']} | {r['length']:.3f} | {r['best_known']:.3f} "
+            f"| {100 * r['gap']:+.2f}% | {r['time_s']:.1f} | {bound} | {above} |"
+        )
+    s = record["summary"]
+    lines.append("")
+    lines.append(
+        f"{s['instances']} instances; mean gap {100 * s['mean_gap']:.2f}% over all, "
+        f"{100 * s['mean_gap_up_to_200']:.2f}% over the {s['instances_up_to_200']} with up to 200 targets; "
+        f"largest {100 * s['largest_gap']:.2f}% ({s['largest_gap_instance']}); {len(s['over_5_percent'])} above "
+        f"5%, {len(s['over_2_percent'])} above 2%; longest time {s['longest_time_s']:.1f} s."
+    )
+    return "\n".join(lines)
+
+
 def main() -> None:
+    if sys.argv[1:2] == ["--table"]:  # print a results file's table (docs/planner.md)
+        print(markdown_table(json.loads(Path(sys.argv[2]).read_text())))
+        return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--instances", required=True, help="folder holding the instance files (searched recursively)"
     )
     ap.add_argument(
         "--time-limit", type=float, default=None, help="search seconds per instance (default: solver's)"
+    )
+    ap.add_argument(
+        "--max-rounds", type=int, default=None, help="bound each search by rounds (work), not by time"
     )
     ap.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)), help="instances at once")
     ap.add_argument("--only", default="", help="comma-separated instance names")
@@ -158,7 +196,9 @@ def main() -> None:
             "depot_x": float(ref["depot_x"]),
             "depot_y": float(ref["depot_y"]),
             "best_known": float(ref["best_known"]),
+            "best_known_decimals": len(ref["best_known"].partition(".")[2]),
             "time_limit": args.time_limit,
+            "max_rounds": args.max_rounds,
             "bound_size": args.bound_size,
             "bound_time": args.bound_time,
         }

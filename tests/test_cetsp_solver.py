@@ -108,6 +108,20 @@ def test_the_library_instance_is_read_and_solved_to_its_best_known():
     assert tour.length == pytest.approx(53.158, rel=1e-3)  # Lei and Hao (2024)
 
 
+def test_a_work_bound_gives_the_same_tour_twice_and_bad_bounds_are_one_line():
+    inst = read_instance(DATA / "concentricCircles1.txt")
+    tours = [
+        solve_close_enough_tour(inst.centres, inst.radii, inst.depot, True, max_rounds=3) for _ in range(2)
+    ]
+    assert tours[0].order.tolist() == tours[1].order.tolist() and tours[0].length == tours[1].length
+    assert tours[0].length == pytest.approx(53.158, rel=1e-3)  # the best known, within 3 rounds
+    for bad in (-1, 1.5, True):
+        with pytest.raises(InstanceError, match="max_rounds"):
+            solve_close_enough_tour(inst.centres, inst.radii, inst.depot, True, max_rounds=bad)
+    result = CliRunner().invoke(main, ["cetsp", str(DATA / "concentricCircles1.txt"), "--max-rounds", "-2"])
+    assert result.exit_code == 2 and "--max-rounds" in result.output
+
+
 def test_cetsp_command_writes_the_tour_as_json(tmp_path):
     out = tmp_path / "tour.json"
     result = CliRunner().invoke(

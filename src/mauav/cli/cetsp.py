@@ -48,7 +48,14 @@ class Point(click.ParamType):
     "--time-limit",
     type=Seconds(0.0, 86400.0, low_open=True),
     default=None,
-    help="Search seconds (default: 5 + 0.2 N, at most 50).",
+    help="Search seconds (default: 5 + 0.2 N, at most 50; with --max-rounds, whichever ends first).",
+)
+@click.option(
+    "--max-rounds",
+    type=click.IntRange(0, 10**7),
+    default=None,
+    help="Bound the search by work instead: rounds of its iterated local search (the same tour under any "
+    "load).",
 )
 @click.option(
     "--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the search."
@@ -65,7 +72,9 @@ class Point(click.ParamType):
 @quiet_option
 @json_option
 @friendly_errors
-def cetsp_command(instance, depot, open_tour, time_limit, seed, out, plot, quiet, as_json) -> None:
+def cetsp_command(
+    instance, depot, open_tour, time_limit, max_rounds, seed, out, plot, quiet, as_json
+) -> None:
     """Solve a close-enough TSP instance: a short tour from the depot touching every disc.
 
     INSTANCE is a text file with one disc per line, 'x y z radius demand'
@@ -86,9 +95,14 @@ def cetsp_command(instance, depot, open_tour, time_limit, seed, out, plot, quiet
     if inst.depot is None:
         raise UserError(f"instance file {instance!r} names no depot: give --depot X,Y")
     if not (quiet or as_json) and sys.stderr.isatty():
-        limit = default_time_limit_s(inst.size) if time_limit is None else time_limit
-        click.echo(f"{inst.name}: {inst.size} discs, compiling, then searching for {limit:g} s ...", err=True)
-    tour = solve_close_enough_tour(inst.centres, inst.radii, inst.depot, not open_tour, time_limit, seed)
+        if max_rounds is not None:
+            bound = f"{max_rounds} rounds" + ("" if time_limit is None else f" or {time_limit:g} s")
+        else:
+            bound = f"{default_time_limit_s(inst.size) if time_limit is None else time_limit:g} s"
+        click.echo(f"{inst.name}: {inst.size} discs, compiling, then searching for {bound} ...", err=True)
+    tour = solve_close_enough_tour(
+        inst.centres, inst.radii, inst.depot, not open_tour, time_limit, seed, max_rounds=max_rounds
+    )
     result = {
         "instance": inst.name,
         "discs": inst.size,

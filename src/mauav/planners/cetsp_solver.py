@@ -34,7 +34,8 @@ import numpy as np
 from mauav.config import ConfigError
 from mauav.fileio import read_text
 from mauav.planners.placement import nearest_in_discs
-from mauav.planners.search import TourSearch
+from mauav.planners.search import EXACT_NODES, TourSearch
+from mauav.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
 _SCALE_M = 200.0
 """Width [m] of the bounding box the search works in (the paper's square)."""
@@ -154,22 +155,34 @@ def solve_close_enough_tour(
     seed: int = 0,
     solver: str = "auto",
     window: int = 7,
+    max_rounds: int | None = None,
 ) -> CloseEnoughTour:
     """A short tour from ``depot`` [2] touching every disc (``centres`` [N, 2], ``radii`` [N]).
 
     ``closed``: back to the depot at the end; ``time_limit_s``: search time
     (default :func:`default_time_limit_s`); ``solver``: the open-tour solver
     of the re-sequencing (``tour.open_tour``). The tour's length is
-    recomputed in float64 from visit points projected into their discs.
+    recomputed in float64 from visit points projected into their discs. ``max_rounds``: a bound by work
+    instead (rounds of the iterated local search; PyVRP and the branch-and-bound bounded by iterations and
+    nodes): the same tour under any load; with ``time_limit_s`` as well, whichever ends first.
     """
     t0 = time.perf_counter()
     centres, radii, depot = _check_discs(centres, radii, depot)
     n = len(radii)
     if time_limit_s is not None and not (math.isfinite(time_limit_s) and time_limit_s > 0):
         raise InstanceError(f"time_limit_s = {time_limit_s!r} is invalid: allowed is a number > 0")
+    if max_rounds is not None and (
+        isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 0
+    ):
+        raise InstanceError(f"max_rounds = {max_rounds!r} is invalid: allowed is an integer >= 0")
     if n == 0:
         return CloseEnoughTour(np.zeros(0, int), np.zeros((0, 2)), 0.0, closed, 0, time.perf_counter() - t0)
-    limit = default_time_limit_s(n) if time_limit_s is None else float(time_limit_s)
+    if max_rounds is None:
+        stop = MaxRuntime(default_time_limit_s(n) if time_limit_s is None else float(time_limit_s))
+    else:
+        stop = MaxIterations(max_rounds)
+        if time_limit_s is not None:
+            stop = MultipleCriteria([stop, MaxRuntime(float(time_limit_s))])
     inner = dominated_discs(centres, radii)
     kept = np.flatnonzero(inner < 0)
     # shift and scale to the search's frame (lengths scale exactly)
@@ -188,8 +201,10 @@ def solve_close_enough_tour(
         closed=closed,
     )
     search.warm_up()
-    exact_share = 0.25 if len(kept) <= 24 else 0.0  # the branch-and-bound only helps small instances
-    best = search.run(limit, keep=1, exact_share=exact_share)[0]
+    small = len(kept) <= 24  # the branch-and-bound only helps small instances
+    best = search.run(
+        stop, keep=1, exact_share=0.25 if small else 0.0, exact_nodes=EXACT_NODES if small else 0
+    )[0]
     # the best order's placement, run longer from where the search left it
     visits = search.place(best.order, best.visits_xy_m, _POLISH_ITERS).visits_xy_m / scale + lo
     # float64 projection into each disc: the reported tour is feasible to rounding

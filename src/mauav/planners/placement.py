@@ -82,7 +82,7 @@ def place_visits(
     return q, y
 
 
-CHUNKS = (16, 256)
+CHUNKS = (1, 16, 256)
 """Batch shapes of :func:`place_batches`: one compilation each per sequence length."""
 
 
@@ -97,7 +97,7 @@ def place_batches(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`place_visits` over a batch of any size [B, m, ...] in fixed-size chunks (NumPy in and out)."""
     b = centres.shape[0]
-    chunk = CHUNKS[0] if b <= CHUNKS[0] else CHUNKS[1]
+    chunk = next((c for c in CHUNKS if b <= c), CHUNKS[-1])
     qs, ys = [], []
     for lo in range(0, b, chunk):
         hi = min(lo + chunk, b)

@@ -89,6 +89,39 @@ RESTART_EVERY = 30
 EXHAUSTIVE_MAX = 6
 """Up to this many BDs every order is placed (720 at most): the search is exact."""
 
+NEIGHBOUR_MOVES_FROM = 250
+"""From this many discs the local search adds 2-opt over the whole tour and relocates each visit only
+next to its ``NEIGHBOURS`` nearest discs (neighbour lists): there a relocation round over every pair of
+visit and segment, and a first pass over every window, cost most of the search's time."""
+
+NEIGHBOURS = 12
+"""Candidate partners of a visit in the neighbour-list moves: the discs with the nearest centres."""
+
+
+def _crossing_candidates(centres: np.ndarray, radii: np.ndarray, limit: int) -> np.ndarray:
+    """The centres, and for overlapping discs the two crossings of their circles shrunk by 0.1% (in both
+    discs): at most ``limit`` pairs (a seeded sample beyond it)."""
+    gap = np.linalg.norm(centres[:, None] - centres[None], axis=-1)
+    i, j = np.nonzero(np.triu((gap < 0.999 * (radii[:, None] + radii[None])) & (gap > 1e-12), 1))
+    if len(i) > limit:
+        pick = np.random.default_rng(0).choice(len(i), limit, replace=False)
+        i, j = i[pick], j[pick]
+    if not len(i):
+        return centres.copy()
+    d = centres[j] - centres[i]
+    dist = gap[i, j]
+    ri, rj = 0.999 * radii[i], 0.999 * radii[j]
+    along = (ri**2 - rj**2 + dist**2) / (2.0 * dist)  # from centre i to the chord's midpoint
+    half = np.sqrt(np.maximum(ri**2 - along**2, 0.0))
+    mid = centres[i] + (along / dist)[:, None] * d
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=1) / dist[:, None]
+    return np.vstack([centres, mid + half[:, None] * normal, mid - half[:, None] * normal])
+
+
+def _gaps(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Distances between ``points[u]`` and ``points[v]``."""
+    return np.linalg.norm(points[u] - points[v], axis=-1)
+
 
 class TourSearch:
     """Close-enough tours over discs around ``bd_xy`` from ``start``, inside [0, side]^2.
@@ -118,6 +151,11 @@ class TourSearch:
         self.width = min(window, self.k)
         self.moves = window_moves(self.width)
         self.iters = iters
+        self.neighbours = None  # [K, NEIGHBOURS] nearest discs by centre, for the neighbour-list moves
+        if self.k >= NEIGHBOUR_MOVES_FROM:
+            gap = np.linalg.norm(self.bd[:, None] - self.bd[None], axis=-1)
+            np.fill_diagonal(gap, np.inf)
+            self.neighbours = np.argsort(gap, axis=1)[:, :NEIGHBOURS]
         self.rng = np.random.default_rng(seed)
         self.tour_solver = tour_solver
         self.by_work = False  # set by ``run``: PyVRP then counts iterations, not seconds
@@ -216,6 +254,33 @@ class TourSearch:
         first = int(np.argmax(reach))
         return self.recreate([first], self.bd[[first]])
 
+    def cover_start(self) -> Tour:
+        """A start for large dense instances: a tour over a small set of points that touches every disc.
+
+        The candidate points are the centres and, for each pair of overlapping discs, the two points
+        where their circles (shrunk by 0.1%) cross, which lie in both; a greedy set cover
+        (``cover.greedy_cover``) picks few of them, a tour (PyVRP) orders those, and each point stands for
+        one disc it is the first to touch; the other discs join the order where the path touches them
+        (:meth:`complete`)."""
+        from mauav.planners.cover import MAX_PAIR_CANDIDATES, greedy_cover
+
+        points = _crossing_candidates(self.bd, self.radii, MAX_PAIR_CANDIDATES)
+        hits = np.zeros((len(points), self.k), bool)
+        for lo in range(0, len(points), 2048):  # in blocks: a [P, K] distance matrix could be large
+            block = points[lo : lo + 2048]
+            hits[lo : lo + 2048] = np.linalg.norm(block[:, None] - self.bd[None], axis=-1) <= self.radii[None]
+        chosen = np.asarray(greedy_cover(hits, points, self.start))
+        chosen = chosen[self._tour_over(points[chosen], float(np.clip(0.004 * self.k, 0.1, 2.0)), first=True)]
+        seen = np.zeros(self.k, bool)
+        sequence, visits = [], []
+        for point, row in zip(points[chosen], hits[chosen], strict=True):
+            new = np.flatnonzero(row & ~seen)
+            if len(new):  # the disc it stands for: the nearest of those it is the first to touch
+                sequence.append(int(new[np.argmin(np.linalg.norm(self.bd[new] - point, axis=1))]))
+                visits.append(point)
+            seen |= row
+        return self.complete(tuple(sequence), np.asarray(visits))
+
     def ruin_and_recreate(self, tour: Tour) -> Tour:
         """A perturbation: take the discs nearest a random one out of the tour, insert them again.
 
@@ -301,6 +366,11 @@ class TourSearch:
         """
         if self.k < 2:
             return tour
+        if self.neighbours is not None:  # 2-opt over the whole tour, on its visit points (cheap)
+            opened = self.two_opt(tour)
+            if opened is not None:
+                dirty = None if dirty is None else dirty | self.changed_positions(tour.order, opened.order)
+                tour = opened
         moved = self.relocate(tour, deadline)  # cheap: settle the relocations before the windows
         if moved is not None:
             dirty = None if dirty is None else dirty | self.changed_positions(tour.order, moved.order)
@@ -313,6 +383,55 @@ class TourSearch:
             dirty = self.changed_positions(tour.order, moved.order)
             tour = moved
         return tour
+
+    def two_opt(self, tour: Tour, max_passes: int = 50) -> Tour | None:
+        """Reverse stretches of the tour while its polyline through the current visit points shortens
+        (2-opt with neighbour lists: the edge after a visit against the edges after its ``NEIGHBOURS``
+        nearest discs' visits; the non-overlapping best moves of a pass applied together), then place the
+        new order exactly; None when no move helps. The visit points stay in their discs, so each pass's
+        length is an upper bound of the new order's, and the placement can only shorten it."""
+        order, q = tour.order.copy(), tour.visits_xy_m.copy()
+        k, moved = self.k, False
+        for _ in range(max_passes):
+            pts = np.vstack([self.start[None], self.polyline(q)])  # pts[p]: position p - 1 (0: the start)
+            last = len(pts) - 1  # edges e: pts[e] -> pts[e + 1], e < last
+            where = np.empty(k, int)
+            where[order] = np.arange(k) + 1  # point index of each disc's visit
+            i = np.repeat(np.arange(k + 1), NEIGHBOURS)  # edge after the start and after each visit
+            owner = np.concatenate([[order[0]], order])  # a start's neighbours: the first disc's
+            j = where[self.neighbours[owner].reshape(-1)]
+            lo, hi = np.minimum(i, j), np.maximum(i, j)
+            ok = hi >= lo + 2
+            if self.closed:
+                ok &= hi < last
+            lo, hi = lo[ok], hi[ok]
+            tail = hi >= last  # an open tour: reverse its end (no edge after hi)
+            nxt = np.minimum(hi + 1, last)
+            gain = (
+                _gaps(pts, lo, lo + 1)
+                + np.where(tail, 0.0, _gaps(pts, hi, nxt))
+                - _gaps(pts, lo, hi)
+                - np.where(tail, 0.0, _gaps(pts, lo + 1, nxt))
+            )
+            if not (gain > 1e-9).any():
+                break
+            taken = np.zeros(last + 2, bool)
+            new = order.copy()
+            newq = q.copy()
+            for m in np.argsort(-gain):
+                if gain[m] <= 1e-9:
+                    break
+                a, b = int(lo[m]), int(hi[m])  # reverse points a + 1 .. b, positions a .. b - 1
+                if taken[a : b + 2].any():
+                    continue
+                taken[a : b + 2] = True
+                new[a:b] = order[a:b][::-1]
+                newq[a:b] = q[a:b][::-1]
+            order, q, moved = new, newq, True
+        if not moved:
+            return None
+        placed = self.place(order, q)
+        return placed if placed.length_m < tour.length_m - 1e-6 else None
 
     def relocate(self, tour: Tour, deadline: float) -> Tour | None:
         """Move visits anywhere in the tour while the length falls; None when no move helps.
@@ -349,6 +468,8 @@ class TourSearch:
         after[:n_after] = seg_len[1 : n_after + 1]
         shortcut[:n_after] = np.linalg.norm(poly[2 : n_after + 2] - poly[:n_after], axis=1)
         saving = before + after - shortcut
+        if self.neighbours is not None:  # large instances: only next to the nearest discs' visits
+            return self._neighbour_relocation(tour, poly, saving)
         # insertion cost of each position's disc into each segment [K, S]
         _, closest, dist = segment_projections(self.start, poly[1:], p)
         point = nearest_in_discs(closest, p[:, None], r[:, None])
@@ -369,23 +490,59 @@ class TourSearch:
             point = np.concatenate([point, tail_pt[:, None]], axis=1)
         best_seg = np.argmin(cost, axis=1)
         gain = saving - cost[np.arange(k), best_seg]
+        return self._apply_relocations(tour, gain, best_seg, point[np.arange(k), best_seg])
+
+    def _apply_relocations(
+        self, tour: Tour, gain: np.ndarray, segment: np.ndarray, point: np.ndarray
+    ) -> Tour | None:
+        """Move each position i into ``segment[i]`` at ``point[i]``, best ``gain`` first, the moves that
+        touch no segment another move touched, and place the new order (None: no move gains)."""
         if not (gain > 1e-6).any():
             return None
         used: set[int] = set()
-        keys = np.arange(k, dtype=np.float64)
-        points = q.copy()
+        keys = np.arange(self.k, dtype=np.float64)
+        points = tour.visits_xy_m.copy()
         for i in np.argsort(-gain):
             if gain[i] <= 1e-6:
                 break
-            s = int(best_seg[i])
+            s = int(segment[i])
             touched = {i, i + 1, i + 2, s, s + 1}  # poly indices: its neighbours' and the target's
             if touched & used:
                 continue
             used |= touched
             keys[i] = s - 0.5  # between poly[s] (position s - 1) and poly[s + 1] (position s)
-            points[i] = point[i, s]
+            points[i] = point[i]
         perm = np.argsort(keys, kind="stable")
         return self.place(tour.order[perm], points[perm])
+
+    def _neighbour_relocation(self, tour: Tour, poly: np.ndarray, saving: np.ndarray) -> Tour | None:
+        """The relocation round of a large instance: each visit's disc tried in the two segments at each
+        of its ``NEIGHBOURS`` nearest discs' visits (O(K) pairs, not O(K^2)); otherwise as
+        :meth:`_relocation_round` (an open tour's end is not a candidate here)."""
+        k = self.k
+        n_seg = len(poly) - 1
+        where = np.empty(k, int)
+        where[tour.order] = np.arange(k)
+        near = where[self.neighbours[tour.order]]  # [K, NB] positions of each position's neighbours
+        segs = np.concatenate([near, near + 1], axis=1)  # the segments ending and starting at them
+        positions = np.arange(k)[:, None]
+        valid = (segs < n_seg) & (segs != positions) & (segs != positions + 1)
+        segs = np.where(valid, segs, 0)
+        a, b = poly[segs], poly[segs + 1]  # [K, C, 2]
+        p = self.bd[tour.order][:, None]
+        r = self.radii[tour.order][:, None]
+        ab = b - a
+        t = np.clip(np.sum((p - a) * ab, -1) / np.maximum(np.sum(ab * ab, -1), 1e-12), 0.0, 1.0)
+        closest = a + t[..., None] * ab
+        dist = np.linalg.norm(p - closest, axis=-1)
+        point = nearest_in_discs(closest, p, r)
+        seg_len = np.linalg.norm(ab, axis=-1)
+        cost = np.linalg.norm(point - a, axis=-1) + np.linalg.norm(b - point, axis=-1) - seg_len
+        cost = np.where(dist <= r, 0.0, cost)
+        cost = np.where(valid, cost, np.inf)
+        pick = np.argmin(cost, axis=1)
+        rows = np.arange(k)
+        return self._apply_relocations(tour, saving - cost[rows, pick], segs[rows, pick], point[rows, pick])
 
     def improve_windows(self, tour: Tour, deadline: float, dirty: np.ndarray | None = None) -> Tour:
         """Windowed Or-opt / 2-opt with exact placement, until no window improves or time is up.
@@ -534,6 +691,8 @@ class TourSearch:
             lambda: self.place(self._tour_over(self.bd, first_time, first=True)),
             lambda: self.place(self._tour_over(self.bd, first_time, self.radii)),
         ]
+        if self.neighbours is not None:  # large instances
+            starts.insert(1, self.cover_start)
         pool: dict[tuple[int, ...], Tour] = {}
         for make in starts:
             if time.perf_counter() < deadline or not pool:
