@@ -114,7 +114,7 @@ def cached_jit(fun: Callable | None = None, *, static_argnames: tuple[str, ...] 
     """``jax.jit(fun, static_argnames=...)`` whose traced program is kept on disk (see the module docstring).
 
     Usable as ``@cached_jit`` or ``@cached_jit(static_argnames=(...))``. The outputs must be arrays in
-    tuples, lists, dicts or NamedTuples registered with ``jax.export.register_namedtuple_serialization``.
+    tuples, lists, dicts, and NamedTuples or pytree dataclasses marked :func:`returnable`.
     """
     if fun is None:
         return functools.partial(cached_jit, static_argnames=static_argnames)
