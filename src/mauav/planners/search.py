@@ -469,7 +469,7 @@ class TourSearch:
         shortcut[:n_after] = np.linalg.norm(poly[2 : n_after + 2] - poly[:n_after], axis=1)
         saving = before + after - shortcut
         if self.neighbours is not None:  # large instances: only next to the nearest discs' visits
-            return self._neighbour_relocation(tour, poly, saving)
+            return self._neighbour_relocation(tour, poly, saving, p, r)
         # insertion cost of each position's disc into each segment [K, S]
         _, closest, dist = segment_projections(self.start, poly[1:], p)
         point = nearest_in_discs(closest, p[:, None], r[:, None])
@@ -515,9 +515,12 @@ class TourSearch:
         perm = np.argsort(keys, kind="stable")
         return self.place(tour.order[perm], points[perm])
 
-    def _neighbour_relocation(self, tour: Tour, poly: np.ndarray, saving: np.ndarray) -> Tour | None:
+    def _neighbour_relocation(
+        self, tour: Tour, poly: np.ndarray, saving: np.ndarray, p: np.ndarray, r: np.ndarray
+    ) -> Tour | None:
         """The relocation round of a large instance: each visit's disc tried in the two segments at each
-        of its ``NEIGHBOURS`` nearest discs' visits (O(K) pairs, not O(K^2)); otherwise as
+        of its ``NEIGHBOURS`` nearest discs' visits (O(K) pairs, not O(K^2)); ``p`` [K, 2] and ``r`` [K]
+        are each position's disc (centre and radius), ``saving`` [K] its removal's saving; otherwise as
         :meth:`_relocation_round` (an open tour's end is not a candidate here)."""
         k = self.k
         n_seg = len(poly) - 1
@@ -529,8 +532,7 @@ class TourSearch:
         valid = (segs < n_seg) & (segs != positions) & (segs != positions + 1)
         segs = np.where(valid, segs, 0)
         a, b = poly[segs], poly[segs + 1]  # [K, C, 2]
-        p = self.bd[tour.order][:, None]
-        r = self.radii[tour.order][:, None]
+        p, r = p[:, None], r[:, None]  # each position's disc
         ab = b - a
         t = np.clip(np.sum((p - a) * ab, -1) / np.maximum(np.sum(ab * ab, -1), 1e-12), 0.0, 1.0)
         closest = a + t[..., None] * ab
