@@ -1,16 +1,18 @@
 """Wall time of ``mauav plan`` as a user meets it: one layout (first and repeated call), and 1,000 layouts.
 
-Usage: python benchmarks/plan_speed.py [--layouts 1000] [--planner-layouts 1000] [--out runs/bench-plan-speed]
+Usage: python benchmarks/plan_speed.py [--layouts 1000] [--planner-layouts 1000] [--repeats 3] [--out DIR]
 
 Each figure is a whole command in a fresh process (Python, imports, JAX,
 compiling or loading compiled programs, planning, flying, printing), run
 one after another on an otherwise idle machine:
 
-1. ``mauav plan --layout-seed 7`` (the planner), with an empty compilation cache;
+1. ``mauav plan --layout-seed 7`` (the planner), with an empty cache (programs and compiled code);
 2. ``mauav plan --layout-seed 7 --method policy``, with an empty cache (a first call), then again (a
-   repeated call: the programs come from JAX's persistent compilation cache);
-3. ``mauav plan --method policy --layout-seeds 0:N`` (K = 20, L = 200 m) in one call, and the planner's
-   ``--layout-seeds 0:M`` (one process per core) beside it.
+   repeated call: the programs and their code come from the cache); steps 1 and 2 alternate
+   ``--repeats`` times and each figure is the median;
+3. ``mauav plan --method policy --layout-seeds 0:N`` (K = 20, L = 200 m) in one call (the cache holds the
+   one-layout programs, not the batch's), and the planner's ``--layout-seeds 0:M`` (one process per
+   core) beside it.
 
 It prints each wall time and the issue's targets: a repeated policy call <= 3 s, a first policy call no
 slower than the planner's, 1,000 layouts by the policy in one call <= 60 s; and writes them to
@@ -21,6 +23,7 @@ import argparse
 import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -80,20 +83,27 @@ def main() -> None:
     parser.add_argument(
         "--planner-layouts", type=int, default=1000, help="layouts of the planner's batch (0: skip)"
     )
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each one-layout command (the median)")
     parser.add_argument("--out", default="runs/bench-plan-speed")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cache = tempfile.mkdtemp(prefix="mauav-cache-")
     results: dict[str, float] = {}
+    samples: dict[str, list[float]] = {"planner_one_s": [], "policy_first_s": [], "policy_repeated_s": []}
     try:
-        results["planner_one_s"], _ = timed(["plan", "--layout-seed", "7", "--json"], cache)
-        shutil.rmtree(cache)
-        os.makedirs(cache)
         policy = ["plan", "--layout-seed", "7", "--method", "policy", "--json"]
-        results["policy_first_s"], first = timed(policy, cache)
-        results["policy_repeated_s"], again = timed(policy, cache)
-        assert json.loads(first)["summary"] == json.loads(again)["summary"], "the cache changed the plan"
+        for _ in range(args.repeats):  # side by side: the planner's and the policy's first calls alternate
+            for name, command in (("planner_one_s", ["plan", "--layout-seed", "7", "--json"]),
+                                  ("policy_first_s", policy)):  # fmt: skip
+                shutil.rmtree(cache)
+                os.makedirs(cache)
+                wall, first = timed(command, cache)
+                samples[name].append(wall)
+            wall, again = timed(policy, cache)
+            samples["policy_repeated_s"].append(wall)
+            assert json.loads(first)["summary"] == json.loads(again)["summary"], "the cache changed the plan"
+        results.update({name: statistics.median(walls) for name, walls in samples.items()})
         many = ["plan", "--method", "policy", "--layout-seeds", f"0:{args.layouts}", "--json"]
         results["policy_batch_s"], text = timed([*many, "--out", str(out / "policy.jsonl")], cache)
         results["policy_batch_layouts"] = args.layouts
@@ -119,6 +129,7 @@ def main() -> None:
         "mauav_version": _machine()["versions"]["mauav"],
         "command": "python benchmarks/plan_speed.py " + " ".join(sys.argv[1:]),
         "results": results,
+        "one_layout_samples_s": samples,
         "policy_vs_planner": compare_rows(out),
         "targets": targets,
         "machine": _machine(),

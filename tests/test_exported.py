@@ -177,3 +177,58 @@ def test_returnable_dataclass_outputs_round_trip(cache):
     np.testing.assert_array_equal(layout.data_bits, want.data_bits)
     with pytest.raises(TypeError, match="neither a NamedTuple nor a dataclass"):
         returnable(int)
+
+
+def test_prepare_compiles_ahead_and_the_call_uses_that_program(cache):
+    @cached_jit(static_argnames=("n",))
+    def f(x, n):
+        return jnp.cumsum(x) * n
+
+    spec = jax.ShapeDtypeStruct((5,), jnp.float32)
+    prepared = STATS["prepared"]
+    f.prepare(spec, n=2)  # shapes only: nothing to run yet
+    f.prepare(spec, n=2)  # once per program
+    x = np.arange(5, dtype=np.float32)
+    np.testing.assert_array_equal(f(x, n=2), f.jitted(x, n=2))
+    assert STATS["prepared"] == prepared + 1
+    assert len(list(cache.glob("*locals>-f-*.jaxexport"))) == 1
+    # another shape was not prepared: it is traced and compiled by the call, with the same result
+    y = np.arange(6, dtype=np.float32)
+    np.testing.assert_array_equal(f(y, n=2), f.jitted(y, n=2))
+    assert STATS["prepared"] == prepared + 1
+
+
+def test_out_shapes_come_from_the_program_and_need_no_run(cache, monkeypatch):
+    spec = jax.ShapeDtypeStruct((4,), jnp.float32)
+    want = jax.eval_shape(lambda v: _scaled.jitted(v, 1.0, factor=3.0), spec)
+    got = _scaled.out_shapes(spec, 1.0, factor=3.0)
+    assert isinstance(got, Pair)
+    assert [(s.shape, s.dtype) for s in got] == [(s.shape, s.dtype) for s in want]
+    monkeypatch.setenv("MAUAV_COMPILATION_CACHE", "off")  # jax.eval_shape then, the same answer
+    off = _scaled.out_shapes(spec, 1.0, factor=3.0)
+    assert [(s.shape, s.dtype) for s in off] == [(s.shape, s.dtype) for s in want]
+    prepared = STATS["prepared"]
+    _scaled.prepare(spec, 1.0, factor=9.0)  # the cache off: nothing compiled ahead
+    assert STATS["prepared"] == prepared
+
+
+def test_host_inputs_run_no_small_device_programs(cache):
+    """Host arrays go to the stored program as they are: no small conversion program per input (shapes
+    no other test uses, so no such program is in this process's memory already)."""
+    import logging
+
+    x = np.arange(13, dtype=np.float64)  # converted as jax.jit converts it (float32 without x64)
+    offset = np.full((1, 1), 2.0)
+    records = []
+    handler = logging.Handler()
+    handler.emit = records.append
+    logger = logging.getLogger("jax")
+    logger.addHandler(handler)
+    try:
+        with jax.log_compiles(True):
+            out = _scaled(x, offset, factor=1.0)
+    finally:
+        logger.removeHandler(handler)
+    np.testing.assert_array_equal(out.scaled, x.astype(np.float32))
+    compiled = [r.getMessage() for r in records if r.getMessage().startswith("Compiling ")]
+    assert compiled and all(m.startswith(("Compiling jit(flat)", "Compiling jit(call)")) for m in compiled), compiled

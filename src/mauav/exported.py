@@ -32,17 +32,19 @@ import inspect
 import json
 import os
 import tempfile
+import threading
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 
 from mauav.jax_setup import compilation_cache_dir
 
-STATS = {"loaded": 0, "exported": 0, "jit": 0}
-"""Calls of this process by how their program was found: loaded from disk, traced and stored, or plain jit."""
+STATS = {"loaded": 0, "exported": 0, "jit": 0, "prepared": 0}
+"""This process's programs by how they were found: loaded from disk, traced and stored, plain jit (calls),
+and compiled ahead (``prepare``)."""
 
 
 class _Unstable(Exception):
@@ -92,6 +94,10 @@ def code_fingerprint() -> str:
     return digest.hexdigest()
 
 
+_type_of = getattr(jax, "typeof", None) or jax.core.get_aval
+"""A value's abstract type (shape, dtype, weak type): ``jax.typeof``, named ``jax.core.get_aval`` before it."""
+
+
 def program_dir() -> Path | None:
     """Where exported programs are kept (``programs/`` in the compilation cache's folder); None: off."""
     folder = compilation_cache_dir()
@@ -110,42 +116,108 @@ def _write_atomic(path: Path, data: bytes) -> None:
         raise
 
 
-def cached_jit(fun: Callable | None = None, *, static_argnames: tuple[str, ...] = ()) -> Callable:
-    """``jax.jit(fun, static_argnames=...)`` whose traced program is kept on disk (see the module docstring).
+class _Plain(Exception):
+    """This call cannot use a stored program: ``jax.jit`` as it is."""
 
-    Usable as ``@cached_jit`` or ``@cached_jit(static_argnames=(...))``. The outputs must be arrays in
-    tuples, lists, dicts, and NamedTuples or pytree dataclasses marked :func:`returnable`.
-    """
-    if fun is None:
-        return functools.partial(cached_jit, static_argnames=static_argnames)
-    jitted = jax.jit(fun, static_argnames=static_argnames)
-    signature = inspect.signature(fun)
-    loaded: dict[str, Callable] = {}  # this process's programs by key, each wrapped in one jit
 
-    @functools.wraps(fun)
-    def call(*args, **kwargs):
-        folder = program_dir()
-        if folder is None:
-            return _plain(jitted, args, kwargs)
-        bound = signature.bind(*args, **kwargs)
+_BACKGROUND = ThreadPoolExecutor(max_workers=2, thread_name_prefix="mauav-compile")
+"""Where :meth:`CachedJit.prepare` compiles ahead of a call (XLA compiles without Python's lock, so a
+program compiles there while the caller traces or compiles another)."""
+
+
+class CachedJit:
+    """``jax.jit`` of ``fun`` whose traced program is kept on disk: see the module docstring and
+    :func:`cached_jit`."""
+
+    def __init__(self, fun: Callable, static_argnames: tuple[str, ...]) -> None:
+        functools.update_wrapper(self, fun)
+        self.fun = fun
+        self.static_argnames = tuple(static_argnames)
+        self.jitted = jax.jit(fun, static_argnames=static_argnames)
+        self._signature = inspect.signature(fun)
+        self._exports: dict[str, jax.export.Exported] = {}  # this process's traced programs by key
+        self._programs: dict[str, Callable | Future] = {}  # their compiled callables (or one on the way)
+        self._lock = threading.Lock()
+
+    def __call__(self, *args, **kwargs):
+        try:
+            key, statics, tree, specs, leaves = self._inputs(args, kwargs)
+        except _Plain:
+            return _plain(self.jitted, args, kwargs)
+        program = self._programs.get(key)
+        if isinstance(program, Future):
+            try:
+                program = program.result()  # compiled ahead (prepare): wait for it
+            except Exception:
+                program = None
+        if program is None:
+            exported = self._exported(key, statics, tree, specs)
+            if exported is None:
+                return _plain(self.jitted, args, kwargs)
+            program = self._programs[key] = _jit(exported.call)
+        return program(*leaves)
+
+    def out_shapes(self, *args, **kwargs) -> Any:
+        """The outputs' shapes and dtypes (``jax.ShapeDtypeStruct`` leaves) for these inputs, from the
+        program the call will run (traced, or loaded, here and kept for the call); array inputs may be
+        ``jax.ShapeDtypeStruct``. Falls back to ``jax.eval_shape``."""
+        try:
+            key, statics, tree, specs, _ = self._inputs(args, kwargs)
+            exported = self._exported(key, statics, tree, specs)
+        except _Plain:
+            exported = None
+        if exported is None:
+            return jax.eval_shape(
+                functools.partial(self.jitted, **_statics(self, args, kwargs)), **_dynamic(self, args, kwargs)
+            )
+        avals = [jax.ShapeDtypeStruct(a.shape, a.dtype, weak_type=a.weak_type) for a in exported.out_avals]
+        return jax.tree.unflatten(exported.out_tree, avals)
+
+    def prepare(self, *args, **kwargs) -> None:
+        """Trace (or load) and compile the program of these inputs in a background thread, so a later call
+        with inputs of the same shapes finds it ready (and waits for it if it is not yet); array inputs may
+        be ``jax.ShapeDtypeStruct``. Does nothing where the call would be plain ``jax.jit``."""
+        try:
+            key, statics, tree, specs, _ = self._inputs(args, kwargs)
+        except _Plain:
+            return
+        with self._lock:
+            if key in self._programs:
+                return
+
+            def compile_ahead() -> Callable:
+                exported = self._exported(key, statics, tree, specs)
+                if exported is None:
+                    raise _Plain(key)
+                compiled = _jit(exported.call).lower(*specs).compile()
+                STATS["prepared"] += 1
+                return compiled
+
+            self._programs[key] = _BACKGROUND.submit(compile_ahead)
+
+    def _inputs(self, args: tuple, kwargs: dict):
+        """(key, statics, input structure, input specs, input leaves); raises ``_Plain`` where this call
+        must be plain ``jax.jit``."""
+        if program_dir() is None:
+            raise _Plain("cache off")
+        bound = self._signature.bind(*args, **kwargs)
         bound.apply_defaults()
-        statics = {n: bound.arguments[n] for n in static_argnames if n in bound.arguments}
+        statics = {n: bound.arguments[n] for n in self.static_argnames if n in bound.arguments}
         dynamic = {n: v for n, v in bound.arguments.items() if n not in statics}
         leaves, tree = jax.tree.flatten(dynamic)
         if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
-            return _plain(jitted, args, kwargs)
+            raise _Plain("inside a trace")
         try:
             static = stable_text(statics)
-        except _Unstable:
-            return _plain(jitted, args, kwargs)
-        leaves = [jnp.asarray(leaf) for leaf in leaves]
-        specs = [
-            jax.ShapeDtypeStruct(x.shape, x.dtype, weak_type=getattr(x, "weak_type", False)) for x in leaves
-        ]
+        except _Unstable as e:
+            raise _Plain(str(e)) from e
+        # the inputs' types without a device op: ``jnp.asarray`` of a host array runs (and, in a new process,
+        # loads) a small program per shape and dtype, which was most of a repeated call's JAX time
+        specs = [leaf if isinstance(leaf, jax.ShapeDtypeStruct) else _spec(_type_of(leaf)) for leaf in leaves]
         digest = hashlib.sha256()
         for part in (
-            fun.__module__,
-            fun.__qualname__,
+            self.fun.__module__,
+            self.fun.__qualname__,
             static,
             str(tree),
             str([(s.shape, str(s.dtype), s.weak_type) for s in specs]),
@@ -155,33 +227,82 @@ def cached_jit(fun: Callable | None = None, *, static_argnames: tuple[str, ...] 
         ):
             digest.update(part.encode())
             digest.update(b"\0")
-        key = digest.hexdigest()[:32]
-        program = loaded.get(key)
-        if program is None:
-            path = folder / f"{fun.__qualname__.replace('.', '-')}-{key}.jaxexport"
-            exported = _read(path)
-            if exported is None:
+        return digest.hexdigest()[:32], statics, tree, specs, leaves
 
-                def flat(*xs):
-                    return fun(**tree.unflatten(xs), **statics)
+    def _exported(self, key: str, statics: dict, tree, specs: list) -> "jax.export.Exported | None":
+        """The traced program of ``key``: this process's, else the stored one, else traced now and stored;
+        None where it cannot be exported."""
+        exported = self._exports.get(key)
+        if exported is not None:
+            return exported
+        path = program_dir() / f"{self.fun.__qualname__.replace('.', '-')}-{key}.jaxexport"
+        exported = _read(path)
+        if exported is None:
 
-                try:
-                    exported = jax.export.export(jax.jit(flat))(*specs)
-                    data = exported.serialize()
-                except Exception:
-                    return _plain(jitted, args, kwargs)
-                try:
-                    _write_atomic(path, bytes(data))
-                except OSError:
-                    pass  # not kept (a read-only cache): this call still uses the traced program
-                STATS["exported"] += 1
-            else:
-                STATS["loaded"] += 1
-            program = loaded[key] = jax.jit(exported.call)
-        return program(*leaves)
+            def flat(*xs):
+                return self.fun(**tree.unflatten(xs), **statics)
 
-    call.jitted = jitted  # type: ignore[attr-defined]
-    return call
+            try:
+                exported = jax.export.export(jax.jit(flat))(*specs)
+                data = exported.serialize()
+            except Exception:
+                return None
+            try:
+                _write_atomic(path, bytes(data))
+            except OSError:
+                pass  # not kept (a read-only cache): this process still uses the traced program
+            STATS["exported"] += 1
+        else:
+            STATS["loaded"] += 1
+        self._exports[key] = exported
+        return exported
+
+
+COMPILER_OPTIONS = (
+    {}
+    if "xla_backend_optimization_level" in os.environ.get("XLA_FLAGS", "")
+    else {"xla_backend_optimization_level": 1}
+)
+"""XLA options of the stored programs: the backend's optimisation level 1, not XLA's default, unless the
+user's ``XLA_FLAGS`` set a level (theirs wins). Measured with the policy on the 2-core test machine
+(docs/generalist.md "Speed"): its decoding program of one layout compiled in 3.5 s instead of 5.3 s and ran as
+fast; 1,000 layouts planned from an empty cache in 50.7 s instead of 90.8 s, again in 41.0 s instead of
+43.7 s. The paper layout's planner and policy missions came out the same to the last bit as at the
+default level; a level can change the last bit of a float elsewhere (fused multiply-adds), so compare
+missions flown by the same programs."""
+
+
+def _jit(fun: Callable) -> Callable:
+    return jax.jit(fun, compiler_options=COMPILER_OPTIONS)
+
+
+def _spec(aval: Any) -> jax.ShapeDtypeStruct:
+    return jax.ShapeDtypeStruct(aval.shape, aval.dtype, weak_type=aval.weak_type)
+
+
+def _statics(cj: CachedJit, args: tuple, kwargs: dict) -> dict:
+    bound = cj._signature.bind(*args, **kwargs)
+    bound.apply_defaults()
+    return {n: v for n, v in bound.arguments.items() if n in cj.static_argnames}
+
+
+def _dynamic(cj: CachedJit, args: tuple, kwargs: dict) -> dict:
+    bound = cj._signature.bind(*args, **kwargs)
+    bound.apply_defaults()
+    return {n: v for n, v in bound.arguments.items() if n not in cj.static_argnames}
+
+
+def cached_jit(fun: Callable | None = None, *, static_argnames: tuple[str, ...] = ()) -> Callable:
+    """``jax.jit(fun, static_argnames=...)`` whose traced program is kept on disk (see the module docstring).
+
+    Usable as ``@cached_jit`` or ``@cached_jit(static_argnames=(...))``. The outputs must be arrays in
+    tuples, lists, dicts, and NamedTuples or pytree dataclasses marked :func:`returnable`. The result
+    (a :class:`CachedJit`) also has ``jitted`` (the plain ``jax.jit``), :meth:`~CachedJit.out_shapes` and
+    :meth:`~CachedJit.prepare` (compile ahead in a background thread).
+    """
+    if fun is None:
+        return functools.partial(cached_jit, static_argnames=static_argnames)
+    return CachedJit(fun, static_argnames)
 
 
 def returnable(cls: type) -> type:

@@ -26,7 +26,6 @@ import os
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
@@ -39,11 +38,12 @@ from mauav.units import BITS_PER_MBIT
 @returnable  # an output of programs kept on disk (``mauav.exported``)
 @struct.dataclass
 class Layout:
-    """BD positions and data volumes of one episode."""
+    """BD positions and data volumes of one episode: device arrays inside programs, NumPy float32 arrays
+    once validated (``validate_layout``, ``load_layout``: they enter each program as inputs)."""
 
-    bd_xy_m: jax.Array  # [K, 2] BD ground positions [m]
-    data_bits: jax.Array  # [K] data volume S_k [bit]
-    xi_db: jax.Array | None = None
+    bd_xy_m: jax.Array | np.ndarray  # [K, 2] BD ground positions [m]
+    data_bits: jax.Array | np.ndarray  # [K] data volume S_k [bit]
+    xi_db: jax.Array | np.ndarray | None = None
     """[K] each BD's own backscatter efficiency xi_k [dB] (NaN: the radio's); None: all the radio's."""
 
     @property
@@ -125,10 +125,11 @@ def validate_layout(layout: Layout, scenario: ScenarioParams, source: str = "lay
             f"{source}: BD {i} has data volume {bits[i] / BITS_PER_MBIT:g} Mbit; allowed is > 0 and at most "
             f"{_MAX_BITS / BITS_PER_MBIT:.3g} Mbit (float32's range in bits)"
         )
+    # host arrays (float32 as the env computes): a device op per array would run a small program each
     return Layout(
-        bd_xy_m=jnp.asarray(xy, jnp.float32),
-        data_bits=jnp.asarray(bits, jnp.float32),
-        xi_db=None if xi is None else jnp.asarray(xi, jnp.float32),
+        bd_xy_m=np.asarray(xy, np.float32),
+        data_bits=np.asarray(bits, np.float32),
+        xi_db=None if xi is None else np.asarray(xi, np.float32),
     )
 
 

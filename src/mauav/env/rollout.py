@@ -242,7 +242,7 @@ def rollout_action_batch(
     common length with steps that end it)."""
     limit = int(params.config.mdp.max_steps)
     checked = [_checked_actions(a, limit) for a in actions]
-    length = min(limit, -(-max(len(a) for a in checked) // 10) * 10)  # a few compiled lengths
+    length = _batch_length(limit, max(len(a) for a in checked))
     padded = np.zeros((len(checked), length, 6), np.float32)
     padded[:, :, 4:] = np.nan
     valid = np.zeros((len(checked), length), bool)
@@ -255,6 +255,23 @@ def rollout_action_batch(
     initial, final, outs = jax.tree.map(np.asarray, (initial, final, outs))
     at = lambda tree, b: jax.tree.map(lambda x: x[b], tree)  # noqa: E731
     return [_finish(env, at(initial, b), at(final, b), at(outs, b)) for b in range(len(checked))]
+
+
+def _batch_length(limit: int, steps: int) -> int:
+    """The padded length of a batch whose longest plan has ``steps`` steps: a few compiled lengths."""
+    return min(limit, -(-steps // 10) * 10)
+
+
+def prepare_action_batch(env: DataCollectionEnv, params: EnvParams, layouts: list, steps: int) -> None:
+    """Compile, in a background thread (``CachedJit.prepare``), the program that :func:`rollout_action_batch`
+    runs for ``layouts`` and plans whose longest has ``steps`` steps, so that call finds it ready."""
+    length = _batch_length(int(params.config.mdp.max_steps), steps)
+    shape = (len(layouts), length)
+    phys = PhysicalAction(*(jax.ShapeDtypeStruct(shape, jnp.float32) for _ in range(6)))
+    valid = jax.ShapeDtypeStruct(shape, jnp.bool_)
+    stacked = jax.tree.map(lambda *x: np.stack([np.asarray(v) for v in x]), *layouts)
+    key = jax.eval_shape(lambda: jax.random.PRNGKey(0))
+    _physical_episodes.prepare(env, params, stacked, phys, valid, key)
 
 
 def _checked_actions(actions: np.ndarray, max_steps: int) -> np.ndarray:

@@ -64,7 +64,15 @@ def start_state(inst: "Instance"):
 def instance_from_layout(
     layout: Layout, radius_m: np.ndarray, config: Config, pad_to: int | None = None
 ) -> Instance:
-    """A layout of K BDs as an :class:`Instance` padded to ``pad_to`` (>= K) BDs."""
+    """A layout of K BDs as an :class:`Instance` padded to ``pad_to`` (>= K) BDs (device arrays)."""
+    return jax.tree.map(jnp.asarray, host_instance(layout, radius_m, config, pad_to))
+
+
+def host_instance(
+    layout: Layout, radius_m: np.ndarray, config: Config, pad_to: int | None = None
+) -> Instance:
+    """:func:`instance_from_layout` as host (NumPy) arrays: the inputs of a batch stacked on the host and
+    passed to a compiled program (a device array per field would run a small program each)."""
     k = layout.num_bds
     pad = k if pad_to is None else int(pad_to)
     if pad < k:
@@ -82,15 +90,7 @@ def instance_from_layout(
         xi[:k] = np.asarray(layout.xi_db)
     real = np.arange(pad) < k
     start = np.array([sc.start_x_m, sc.start_y_m], np.float32)
-    return Instance(
-        jnp.asarray(xy),
-        jnp.asarray(bits),
-        jnp.asarray(radius),
-        jnp.asarray(real),
-        jnp.asarray(start),
-        jnp.float32(sc.side_m),
-        jnp.asarray(xi),
-    )
+    return Instance(xy, bits, radius, real, start, np.float32(sc.side_m), xi)
 
 
 def random_instances(

@@ -35,7 +35,7 @@ from mauav.env import DataCollectionEnv, EnvParams, Layout, make_env
 from mauav.env.flight import fly_hover_points
 from mauav.exported import cached_jit
 from mauav.generalist.decoding import decode_batch
-from mauav.generalist.instances import Instance, Rollout, instance_from_layout, start_state
+from mauav.generalist.instances import Instance, Rollout, host_instance, start_state
 from mauav.generalist.model import Generalist
 from mauav.generalist.weights import Weights, WeightsArg, get_weights, weights_files
 from mauav.physics.antennas import get_antenna
@@ -173,11 +173,10 @@ def plan_layouts(
     built = [_model(w, config, k_pad) for w in members]
     models = [m for m, _ in built]
     model, params = built[0]  # the post-steps use the first network's model: its env and radius share
-    insts = [
-        instance_from_layout(layout, _radii(config, antenna, layout), config, k_pad) for layout in layouts
-    ]
+    insts = [host_instance(layout, _radii(config, antenna, layout), config, k_pad) for layout in layouts]
     batch = jax.tree.map(lambda *x: np.stack([np.asarray(v) for v in x]), *insts)
     key = jax.random.PRNGKey(seed)
+    _compile_ahead(models[0], members[0].variables, batch, key, params, samples, starts, place)
 
     def policy():
         greedy = best = None
@@ -237,6 +236,29 @@ def plan_layouts(
         ]
         refined_s = time.perf_counter() - t0
     return Planned(greedy_plans, best_plans, placed, policy_s, place_s, refined, refined_s, nudged, nudge_s)
+
+
+def _compile_ahead(
+    model: Generalist,
+    variables,
+    batch: Instance,
+    key,
+    params: EnvParams,
+    samples: int,
+    starts: bool,
+    place: bool,
+) -> None:
+    """Compile the batch's programs side by side (``CachedJit.prepare``, background threads): the decoding
+    and, beside it, the re-pointing and the placement, whose inputs are the decoding's outputs (their
+    shapes come from its traced program). Every network of an ensemble runs the same decoding program."""
+    n = batch.real.shape[0]
+    chunk = batch if n <= CHUNK else jax.tree.map(lambda x: np.asarray(x)[:CHUNK], batch)
+    greedy, best = decode_batch.out_shapes(model, variables, chunk, key, params, samples, starts)
+    decode_batch.prepare(model, variables, chunk, key, params, samples, starts)
+    if model.env.antenna.steerable:
+        _repointed.prepare(model, chunk, greedy, params)
+    if place:
+        _placed_rollouts.prepare(model, chunk, best, params)
 
 
 def plan_with_policy(

@@ -16,6 +16,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from mauav import __version__
 from mauav.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
@@ -127,9 +128,11 @@ def load_weights(path: str | Path, antenna: str) -> Weights:
         raise WeightsError(f"weights file {str(path)!r} has no valid network description") from None
     from mauav.env import DataCollectionEnv
 
-    # the parameters' shapes and dtypes, as zeros: initialising the network for real would compile and
-    # run each layer's initialiser (about 200 small programs), only for the file to replace the values
-    template = _zero_parameters(Generalist(net, DataCollectionEnv(4, name), share))
+    # the parameters' shapes and dtypes, as zeros on the host: initialising the network for real would
+    # compile and run each layer's initialiser, only for the file to replace the values; the shapes come
+    # from the initialiser's traced program (kept between processes), which is never compiled
+    shapes = _zero_parameters.out_shapes(Generalist(net, DataCollectionEnv(4, name), share))
+    template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), shapes)
     try:
         variables, _ = load_checkpoint(path, template)
     except CheckpointError as err:
@@ -139,8 +142,8 @@ def load_weights(path: str | Path, antenna: str) -> Weights:
 
 @cached_jit(static_argnames=("model",))
 def _zero_parameters(model: Generalist) -> Any:
-    """The network's parameters as zeros (their shapes and dtypes): one program, kept between processes, so a
-    weights file is read without tracing the network's initialiser again."""
+    """The network's parameters as zeros (their shapes and dtypes): one program, kept between processes, whose
+    ``out_shapes`` give a weights file's template without tracing the network's initialiser again."""
     return jax.tree.map(jnp.zeros_like, model.init(jax.random.PRNGKey(0)))
 
 

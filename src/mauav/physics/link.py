@@ -83,8 +83,8 @@ def link_on_grid(
     """(C4 margin [dB], C5 margin [dB], rate R_k [bit/s], eq. (7)) at horizontal distances [m] under the
     mean channel: one compiled program (kept between processes, ``mauav.exported``), not a few dozen small
     ones."""
-    d = jnp.asarray(horizontal_m, dtype=jnp.float32)
-    c4, c5, rate = _link_on_grid(d, jnp.float32(gain_dbi), config, None if xi_db is None else float(xi_db))
+    d = np.asarray(horizontal_m, dtype=np.float32)  # host arrays: no small device programs
+    c4, c5, rate = _link_on_grid(d, np.float32(gain_dbi), config, None if xi_db is None else float(xi_db))
     return np.asarray(c4), np.asarray(c5), np.asarray(rate)
 
 

@@ -16,7 +16,13 @@ import numpy as np
 
 from mauav.config import Config, ConfigError
 from mauav.env import Layout, make_env
-from mauav.env.rollout import MissionSummary, Trajectory, rollout_action_batch, rollout_actions
+from mauav.env.rollout import (
+    MissionSummary,
+    Trajectory,
+    prepare_action_batch,
+    rollout_action_batch,
+    rollout_actions,
+)
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion
 
@@ -184,6 +190,14 @@ def flown_plan(
     return dataclasses.replace(
         plan, actions=actions, trajectory=trajectory, summary=summary, label=label or plan.label
     )
+
+
+def prepare_flights(config: Config, layouts: list[Layout], antenna: "str | AntennaModel", steps: int) -> None:
+    """Compile ahead, in a background thread, the program :func:`flown_plans` runs for these layouts' plans
+    of up to ``steps`` hover points (``env.rollout.prepare_action_batch``)."""
+    if layouts:
+        env, params = make_env(config, get_antenna(antenna), layouts[0])
+        prepare_action_batch(env, params, layouts, steps)
 
 
 def flown_plans(
