@@ -231,4 +231,6 @@ def test_host_inputs_run_no_small_device_programs(cache):
         logger.removeHandler(handler)
     np.testing.assert_array_equal(out.scaled, x.astype(np.float32))
     compiled = [r.getMessage() for r in records if r.getMessage().startswith("Compiling ")]
-    assert compiled and all(m.startswith(("Compiling jit(flat)", "Compiling jit(call)")) for m in compiled), compiled
+    assert compiled and all(m.startswith(("Compiling jit(flat)", "Compiling jit(call)")) for m in compiled), (
+        compiled
+    )
