@@ -1,6 +1,7 @@
 """Planner speed and quality: the close-enough planner beside the first (cover) planner, the bound and its gap.
 
 Usage: python benchmarks/planner.py [--layouts 10,3,1] [--sizes 20,50,200] [--bound-time 2]
+                                    [--results benchmarks/results/planner.json] [--table RESULTS.json]
 
 Every method is called through the planning registry (``mauav.planning``), under its default bound (a
 bound by work: the same tables on any machine). For each K (L scaled to keep the paper's density, L = 200 sqrt(K / 20);
@@ -9,11 +10,15 @@ layout seeds of: planning time (after compilation, which the first call of a
 process pays once), mission time, tour, hover points of the new planner and
 of the cover planner, nearest neighbour, the lower bound, the gap
 (plan - bound) / bound and how often the branch-and-bound proved the
-shortest close-enough tour. Every mission time comes from the environment.
+shortest close-enough tour. Every mission time comes from the environment. ``--results`` writes the
+rows to a results file (with the command and the machine); ``--table`` prints a results file's rows as
+the Markdown table of docs/planner.md.
 """
 
 import argparse
+import json
 import math
+import sys
 import time
 
 import numpy as np
@@ -76,12 +81,40 @@ def run(k: int, antenna: str, layouts: int, bound_time: float) -> dict[str, floa
     return {key: float(np.mean(v)) for key, v in out.items()} | {"side": side, "gap": float(np.mean(gaps))}
 
 
+def shorter_than(r: dict) -> dict[str, float]:
+    """How much shorter the planner's mean mission is than the cover planner's and nearest neighbour's."""
+    return {"shorter_than_cover": 1 - r["plan"] / r["cover"], "shorter_than_nearest": 1 - r["plan"] / r["nn"]}
+
+
+def table(rows: list[dict]) -> str:
+    """The Markdown table of docs/planner.md from a results file's rows."""
+    lines = [
+        "| K | L [m] | antenna | layouts | plan time | mission | tour | hover points | cover planner (time, "
+        "mission, tour) | nearest neighbour | bound | gap | tour proved shortest |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['k']} | {r['side']:.0f} | {r['antenna'].upper()} | {r['layouts']} | {r['t_plan']:.2f} s | "
+            f"{r['plan']:.2f} s | {r['dist']:.1f} m | {r['hover']:.1f} | {r['t_cover']:.2f} s, {r['cover']:.2f} s, "
+            f"{r['cover_dist']:.1f} m | {r['nn']:.2f} s | {r['bound']:.2f} s | {r['gap']:.1%} | {r['proved']:.0%} |"
+        )
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--layouts", default="10,3,1", help="layouts per size, in the order of --sizes")
     parser.add_argument("--sizes", default="20,50,200")
     parser.add_argument("--bound-time", type=float, default=2.0)
+    parser.add_argument("--results", help="write the rows to this results file (JSON)")
+    parser.add_argument(
+        "--table", metavar="RESULTS", help="print this results file's rows as Markdown, and stop"
+    )
     args = parser.parse_args()
+    if args.table:
+        print(table(json.loads(open(args.table).read())["rows"]))
+        return
     sizes = [int(x) for x in args.sizes.split(",")]
     counts = [int(x) for x in args.layouts.split(",")]
     counts += [counts[-1]] * (len(sizes) - len(counts))
@@ -91,9 +124,11 @@ def main() -> None:
         f"{'cover t':>7} {'mission':>8} {'tour':>7} | {'NN':>7} | {'bound':>7} {'gap':>6} {'proved':>6} {'all':>4}"
     )
     print(head)
+    rows = []
     for k, count in zip(sizes, counts, strict=True):
         for antenna in ("ma", "fpa"):
             r = run(k, antenna, count, args.bound_time)
+            rows.append({"k": k, "antenna": antenna, "layouts": count, **r, **shorter_than(r)})
             print(
                 f"{k:4d} {r['side']:5.0f} {antenna:>4} {count:3d} | {r['t_plan']:5.2f}s {r['plan']:7.2f}s "
                 f"{r['dist']:6.1f}m {r['hover']:5.1f} | {r['t_cover']:6.2f}s {r['cover']:7.2f}s "
@@ -101,6 +136,11 @@ def main() -> None:
                 f"{r['proved']:6.0%} {r['all']:4.0%}",
                 flush=True,
             )
+    if args.results:
+        from mauav.provenance import write_results_file
+
+        write_results_file(args.results, "python benchmarks/planner.py " + " ".join(sys.argv[1:]), rows=rows)
+        print(f"-> {args.results}")
 
 
 if __name__ == "__main__":
