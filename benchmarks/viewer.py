@@ -5,7 +5,7 @@ headless Chromium and prints the page size, the load time and the time of
 one slider step (the page's own ``setStep``, all steps in turn, and playing
 back with every step drawn). Needs Debian's ``chromium``.
 
-    python benchmarks/viewer.py [--bds 200]
+    python benchmarks/viewer.py [--bds 200] [--results benchmarks/results/viewer.json]
     python benchmarks/viewer.py --screenshot runs/main/mission.html docs/figures/viewer.png [--at "#method=0&step=2"]
 
 The second form saves a screenshot of an existing page (how the README's was made).
@@ -37,6 +37,7 @@ def main() -> None:
     parser.add_argument("--bds", type=int, default=200)
     parser.add_argument("--screenshot", nargs=2, metavar=("PAGE", "PNG"), help="Screenshot an existing page.")
     parser.add_argument("--at", default="#method=0&step=2", help="The page's deep link for --screenshot.")
+    parser.add_argument("--results", help="write the figures to this results file (JSON)")
     args = parser.parse_args()
     executable = find_chromium()
     if executable is None:
@@ -90,6 +91,22 @@ def main() -> None:
     print(
         f"one slider step (setStep): {per_step_ms:.2f} ms; played back one step per frame: {frame_ms:.1f} ms/frame"
     )
+    if args.results:
+        from mauav.provenance import write_results_file
+
+        write_results_file(
+            args.results,
+            "python benchmarks/viewer.py " + " ".join(sys.argv[1:]),
+            bds=k,
+            side_m=side,
+            steps=int(summary.steps),
+            hover_points=int(summary.hover_points),
+            page_kib=size_kb,
+            load_s=load_s,
+            step_ms=per_step_ms,
+            frame_ms=frame_ms,
+        )
+        print(f"-> {args.results}")
 
 
 if __name__ == "__main__":
