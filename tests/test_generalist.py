@@ -548,6 +548,20 @@ def test_too_many_hover_points_for_the_episode_is_a_clear_error(tiny_weights):
         plan_with_policy(config, layout_from_seed(0, config.scenario), "fpa", 0, weights=tiny_weights["fpa"])
 
 
+@pytest.mark.parametrize("antenna", ["ma", "fpa"])
+def test_a_shipped_file_read_as_saved_is_the_network_s_parameters(antenna):
+    """A shipped weights file is read without the network's template (``load_weights(shipped=True)``): the
+    same parameters, leaf by leaf (structure, shape, dtype, value), as restoring it into the template."""
+    for path in shipped_weights_paths(antenna):
+        fast = load_weights(path, antenna, shipped=True)
+        checked = load_weights(path, antenna)
+        assert jax.tree.structure(fast.variables) == jax.tree.structure(checked.variables)
+        for a, b in zip(jax.tree.leaves(fast.variables), jax.tree.leaves(checked.variables), strict=True):
+            assert np.shape(a) == np.shape(b) and np.asarray(a).dtype == np.asarray(b).dtype
+            np.testing.assert_array_equal(a, b)
+        assert fast.net == checked.net and fast.radius_share == checked.radius_share
+
+
 # the FPA's: out of CI (13 s on 2 cores); the main job's test plans with the FPA's shipped weights too
 @pytest.mark.parametrize("antenna", ["ma", pytest.param("fpa", marks=pytest.mark.slow)])
 def test_the_shipped_weights_plan_the_paper_layout(antenna):

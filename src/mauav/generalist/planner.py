@@ -15,7 +15,7 @@ from mauav.generalist.planning import DEFAULT_SAMPLES, plan_layouts
 from mauav.generalist.symmetries import SYMMETRIES
 from mauav.generalist.weights import has_shipped_weights, weights_files
 from mauav.physics.antennas import get_antenna
-from mauav.planners.base import PlannerUnavailable, PlanResult, flown_plans, prepare_flights
+from mauav.planners.base import PlannerUnavailable, PlanResult, flown_plans
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,9 +87,6 @@ class PolicyPlanner:
         reason = self.unavailable(antenna, options)
         if reason:
             raise PlannerUnavailable(reason)
-        # the flight of the plans compiles beside the policy's programs; a policy plan has at most one
-        # hover point per BD, so K steps is its likely longest
-        prepare_flights(config, layouts, antenna, layouts[0].num_bds)
         planned = plan_layouts(
             config,
             layouts,

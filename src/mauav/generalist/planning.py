@@ -40,6 +40,7 @@ from mauav.generalist.model import Generalist
 from mauav.generalist.weights import Weights, WeightsArg, get_weights, weights_files
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import readable_radii_m
+from mauav.planners.base import prepare_flights
 from mauav.planners.placement import place_visits
 from mauav.planners.planner import PlanResult, refine_plan
 from mauav.planners.tour import path_length
@@ -173,10 +174,19 @@ def plan_layouts(
     built = [_model(w, config, k_pad) for w in members]
     models = [m for m, _ in built]
     model, params = built[0]  # the post-steps use the first network's model: its env and radius share
+    key = jax.random.PRNGKey(seed)
+    # the programs compile (in the background) while the readable radii are computed: their inputs'
+    # shapes do not depend on the radii
+    one = host_instance(layouts[0], np.ones(k, np.float32), config, k_pad)
+    shapes = jax.tree.map(
+        lambda x: jax.ShapeDtypeStruct((len(layouts), *np.shape(x)), np.asarray(x).dtype), one
+    )
+    _compile_ahead(models[0], members[0].variables, shapes, key, params, samples, starts, place)
+    # and the flight of the final plans (``planner.PolicyPlanner`` flies them): a policy plan has at most
+    # one hover point per BD, so K steps is its likely longest
+    prepare_flights(config, layouts, antenna, k)
     insts = [host_instance(layout, _radii(config, antenna, layout), config, k_pad) for layout in layouts]
     batch = jax.tree.map(lambda *x: np.stack([np.asarray(v) for v in x]), *insts)
-    key = jax.random.PRNGKey(seed)
-    _compile_ahead(models[0], members[0].variables, batch, key, params, samples, starts, place)
 
     def policy():
         greedy = best = None
@@ -248,11 +258,16 @@ def _compile_ahead(
     starts: bool,
     place: bool,
 ) -> None:
-    """Compile the batch's programs side by side (``CachedJit.prepare``, background threads): the decoding
+    """Compile the programs of a batch (``batch``: its shapes, ``jax.ShapeDtypeStruct`` leaves) side by side
+    (``CachedJit.prepare``, background threads): the decoding
     and, beside it, the re-pointing and the placement, whose inputs are the decoding's outputs (their
     shapes come from its traced program). Every network of an ensemble runs the same decoding program."""
     n = batch.real.shape[0]
-    chunk = batch if n <= CHUNK else jax.tree.map(lambda x: np.asarray(x)[:CHUNK], batch)
+    chunk = (
+        batch
+        if n <= CHUNK
+        else jax.tree.map(lambda x: jax.ShapeDtypeStruct((CHUNK, *x.shape[1:]), x.dtype), batch)
+    )
     greedy, best = decode_batch.out_shapes(model, variables, chunk, key, params, samples, starts)
     decode_batch.prepare(model, variables, chunk, key, params, samples, starts)
     if model.env.antenna.steerable:

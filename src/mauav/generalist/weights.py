@@ -108,8 +108,13 @@ class Weights:
     meta: dict[str, Any]
 
 
-def load_weights(path: str | Path, antenna: str) -> Weights:
-    """Load a weights file for ``antenna``; any problem is one :class:`WeightsError` line."""
+def load_weights(path: str | Path, antenna: str, shipped: bool = False) -> Weights:
+    """Load a weights file for ``antenna``; any problem is one :class:`WeightsError` line.
+
+    ``shipped``: a file of the package (``SHIPPED``), read as saved: its structure is the network's
+    (``tests/test_generalist.py`` restores each shipped file both ways and compares), so it needs no
+    template of the network's parameters (tracing the initialiser for one took about 1.3 s of a first
+    ``mauav plan --method policy``)."""
     name = get_antenna(antenna).name
     try:
         meta = read_meta(path)
@@ -128,6 +133,12 @@ def load_weights(path: str | Path, antenna: str) -> Weights:
         raise WeightsError(f"weights file {str(path)!r} has no valid network description") from None
     from mauav.env import DataCollectionEnv
 
+    if shipped:
+        try:
+            variables, _ = load_checkpoint(path, None)
+        except CheckpointError as err:
+            raise WeightsError(str(err).replace("checkpoint", "weights file", 1)) from None
+        return Weights(net, share, name, variables, meta)
     # the parameters' shapes and dtypes, as zeros on the host: initialising the network for real would
     # compile and run each layer's initialiser, only for the file to replace the values; the shapes come
     # from the initialiser's traced program (kept between processes), which is never compiled
@@ -160,5 +171,5 @@ def get_weights(antenna: str, path: str | Path | None = None) -> Weights:
         )
     key = (str(file.resolve()), get_antenna(antenna).name)
     if key not in _LOADED:
-        _LOADED[key] = load_weights(file, antenna)
+        _LOADED[key] = load_weights(file, antenna, shipped=shipped)
     return _LOADED[key]
