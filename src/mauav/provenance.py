@@ -67,7 +67,7 @@ def _version(package: str) -> str | None:
 
 def compute_environment() -> dict:
     """The machine and software a result was computed on (JSON-ready): CPU model and its vector
-    extensions, usable cores, the versions of Python, NumPy, JAX, jaxlib, flax, optax and mauav, and the
+    extensions, usable cores, the versions of Python, NumPy, JAX, jaxlib, ml_dtypes, flax, optax and mauav, and the
     environment variables of :data:`THREAD_VARIABLES` that are set."""
     model, flags = _cpuinfo()
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
@@ -78,7 +78,9 @@ def compute_environment() -> dict:
         "usable_cores": usable,
         "os": f"{platform.system()} {platform.release()}",
         "python": sys.version.split()[0],
-        "versions": {p: _version(p) for p in ("mauav", "numpy", "jax", "jaxlib", "flax", "optax")},
+        "versions": {
+            p: _version(p) for p in ("mauav", "numpy", "jax", "jaxlib", "ml_dtypes", "flax", "optax")
+        },
         "variables": {name: os.environ[name] for name in THREAD_VARIABLES if name in os.environ},
     }
 
