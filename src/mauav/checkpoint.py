@@ -110,7 +110,8 @@ def load_checkpoint(
     check_meta: Callable[[dict[str, Any]], None] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     """Restore a state shaped like ``template`` and the metadata; mismatches raise CheckpointError.
-    ``template`` None returns the state as saved (nested dicts of arrays, the checksum verified).
+    ``template`` None returns the state (or its ``part``) as saved: nested dicts of arrays, the checksum
+    verified.
 
     With ``part``, only that field of the saved state (e.g. ``"actor_params"``) is restored, shaped
     like ``template``: what evaluation needs, whatever else the state holds. ``check_meta`` sees
@@ -120,14 +121,14 @@ def load_checkpoint(
     meta, raw = _read(path)
     if check_meta is not None:
         check_meta(meta)
-    if template is None:  # as saved (checksum verified): for files whose structure is known good
-        return raw, meta
     if part is not None:
         if not isinstance(raw, dict) or part not in raw:
             raise CheckpointError(
                 f"checkpoint {str(path)!r} does not match this run: no {part!r} in its state"
             )
         raw = raw[part]
+    if template is None:  # as saved (checksum verified): for files whose structure is known good
+        return raw, meta
     try:
         raw = _with_new_fields(serialization.to_state_dict(template), raw)
         state = serialization.from_state_dict(template, raw)

@@ -167,11 +167,9 @@ class CachedJit:
         except _Plain:
             exported = None
         if exported is None:
-            return jax.eval_shape(
-                functools.partial(self.jitted, **_statics(self, args, kwargs)), **_dynamic(self, args, kwargs)
-            )
-        avals = [jax.ShapeDtypeStruct(a.shape, a.dtype, weak_type=a.weak_type) for a in exported.out_avals]
-        return jax.tree.unflatten(exported.out_tree, avals)
+            statics, dynamic = self._split(args, kwargs)
+            return jax.eval_shape(functools.partial(self.jitted, **statics), **dynamic)
+        return jax.tree.unflatten(exported.out_tree, [_spec(a) for a in exported.out_avals])
 
     def prepare(self, *args, **kwargs) -> None:
         """Trace (or load) and compile the program of these inputs in a background thread, so a later call
@@ -195,15 +193,19 @@ class CachedJit:
 
             self._programs[key] = _BACKGROUND.submit(compile_ahead)
 
+    def _split(self, args: tuple, kwargs: dict) -> tuple[dict, dict]:
+        """(static arguments, the others) of a call, by name, defaults filled in."""
+        bound = self._signature.bind(*args, **kwargs)
+        bound.apply_defaults()
+        statics = {n: bound.arguments[n] for n in self.static_argnames if n in bound.arguments}
+        return statics, {n: v for n, v in bound.arguments.items() if n not in statics}
+
     def _inputs(self, args: tuple, kwargs: dict):
         """(key, statics, input structure, input specs, input leaves); raises ``_Plain`` where this call
         must be plain ``jax.jit``."""
         if program_dir() is None:
             raise _Plain("cache off")
-        bound = self._signature.bind(*args, **kwargs)
-        bound.apply_defaults()
-        statics = {n: bound.arguments[n] for n in self.static_argnames if n in bound.arguments}
-        dynamic = {n: v for n, v in bound.arguments.items() if n not in statics}
+        statics, dynamic = self._split(args, kwargs)
         leaves, tree = jax.tree.flatten(dynamic)
         if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
             raise _Plain("inside a trace")
@@ -278,18 +280,6 @@ def _jit(fun: Callable) -> Callable:
 
 def _spec(aval: Any) -> jax.ShapeDtypeStruct:
     return jax.ShapeDtypeStruct(aval.shape, aval.dtype, weak_type=aval.weak_type)
-
-
-def _statics(cj: CachedJit, args: tuple, kwargs: dict) -> dict:
-    bound = cj._signature.bind(*args, **kwargs)
-    bound.apply_defaults()
-    return {n: v for n, v in bound.arguments.items() if n in cj.static_argnames}
-
-
-def _dynamic(cj: CachedJit, args: tuple, kwargs: dict) -> dict:
-    bound = cj._signature.bind(*args, **kwargs)
-    bound.apply_defaults()
-    return {n: v for n, v in bound.arguments.items() if n not in cj.static_argnames}
 
 
 def cached_jit(fun: Callable | None = None, *, static_argnames: tuple[str, ...] = ()) -> Callable:

@@ -131,14 +131,14 @@ def load_weights(path: str | Path, antenna: str, shipped: bool = False) -> Weigh
         share = float(meta["radius_share"])
     except (KeyError, TypeError, ValueError):
         raise WeightsError(f"weights file {str(path)!r} has no valid network description") from None
-    from mauav.env import DataCollectionEnv
-
     if shipped:
         try:
             variables, _ = load_checkpoint(path, None)
         except CheckpointError as err:
             raise WeightsError(str(err).replace("checkpoint", "weights file", 1)) from None
         return Weights(net, share, name, variables, meta)
+    from mauav.env import DataCollectionEnv
+
     # the parameters' shapes and dtypes, as zeros on the host: initialising the network for real would
     # compile and run each layer's initialiser, only for the file to replace the values; the shapes come
     # from the initialiser's traced program (kept between processes), which is never compiled
