@@ -7,7 +7,9 @@ compiling or loading compiled programs, planning, flying, printing), run
 one after another on an otherwise idle machine:
 
 1. ``mauav plan --layout-seed 7`` (the planner), with an empty cache (programs and compiled code);
-2. ``mauav plan --layout-seed 7 --method policy``, with an empty cache (a first call), then again (a
+2. ``mauav plan --layout-seed 7 --method policy``, with an empty cache (a first call: its traced programs
+   come from those the package ships, ``mauav.generalist.shipped_programs``), with an empty cache and
+   the shipped programs off (``MAUAV_SHIPPED_PROGRAMS=off``: it traces them, a baseline), then again (a
    repeated call: the programs and their code come from the cache); steps 1 and 2 alternate
    ``--repeats`` times and each figure is the median;
 3. ``mauav plan --method policy --layout-seeds 0:N`` (K = 20, L = 200 m) in one call (the cache holds the
@@ -31,8 +33,8 @@ import time
 from pathlib import Path
 
 
-def timed(args: list[str], cache: str) -> tuple[float, str]:
-    env = dict(os.environ, MAUAV_COMPILATION_CACHE=cache)
+def timed(args: list[str], cache: str, shipped: bool = True) -> tuple[float, str]:
+    env = dict(os.environ, MAUAV_COMPILATION_CACHE=cache, MAUAV_SHIPPED_PROGRAMS="on" if shipped else "off")
     t0 = time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-m", "mauav.cli.main", *args], env=env, capture_output=True, text=True
@@ -90,15 +92,22 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     cache = tempfile.mkdtemp(prefix="mauav-cache-")
     results: dict[str, float] = {}
-    samples: dict[str, list[float]] = {"planner_one_s": [], "policy_first_s": [], "policy_repeated_s": []}
+    names = ("planner_one_s", "policy_first_traced_s", "policy_first_s", "policy_repeated_s")
+    samples: dict[str, list[float]] = {name: [] for name in names}
+    check = subprocess.run(
+        [sys.executable, "-m", "mauav.generalist.shipped_programs", "--check"], capture_output=True, text=True
+    )
+    shipped_state = (check.stdout or check.stderr).strip()
+    print(shipped_state)
     try:
         policy = ["plan", "--layout-seed", "7", "--method", "policy", "--json"]
         for _ in range(args.repeats):  # side by side: the planner's and the policy's first calls alternate
-            for name, command in (("planner_one_s", ["plan", "--layout-seed", "7", "--json"]),
-                                  ("policy_first_s", policy)):  # fmt: skip
+            for name, command, shipped in (("planner_one_s", ["plan", "--layout-seed", "7", "--json"], True),
+                                           ("policy_first_traced_s", policy, False),
+                                           ("policy_first_s", policy, True)):  # fmt: skip
                 shutil.rmtree(cache)
                 os.makedirs(cache)
-                wall, first = timed(command, cache)
+                wall, first = timed(command, cache, shipped)
                 samples[name].append(wall)
             wall, again = timed(policy, cache)
             samples["policy_repeated_s"].append(wall)
@@ -129,8 +138,14 @@ def main() -> None:
         "mauav_version": _machine()["versions"]["mauav"],
         "command": "python benchmarks/plan_speed.py " + " ".join(sys.argv[1:]),
         "results": results,
+        "shipped_programs": shipped_state,
         "one_layout_samples_s": samples,
         "policy_vs_planner": compare_rows(out),
+        "batch_summaries": {
+            name: json.loads((out / f"{name}.summary.json").read_text())
+            for name in ("policy", "planner")
+            if (out / f"{name}.summary.json").is_file()
+        },
         "targets": targets,
         "machine": _machine(),
     }

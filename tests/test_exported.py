@@ -234,3 +234,48 @@ def test_host_inputs_run_no_small_device_programs(cache):
     assert compiled and all(m.startswith(("Compiling jit(flat)", "Compiling jit(call)")) for m in compiled), (
         compiled
     )
+
+
+def test_a_shipped_program_is_loaded_instead_of_traced(cache, tmp_path, monkeypatch):
+    """The package's folder is looked up after the user's, by the same key: a program there is loaded (not
+    traced); other inputs (another key) are traced as without it."""
+    traced = []
+
+    def h(x):
+        traced.append(1)  # runs only while tracing
+        return jnp.sin(x) * 2
+
+    shipped = tmp_path / "shipped"
+    monkeypatch.setattr(exported, "SHIPPED_FOLDER", shipped)
+    x = np.linspace(0, 1, 7, dtype=np.float32)
+    maker = cached_jit(h)
+    want = np.asarray(maker(x))
+    (made,) = cache.glob("*-h-*.jaxexport")
+    shipped.mkdir()
+    made.rename(shipped / made.name)  # shipped, and not in the user's folder
+    before, traces = dict(STATS), len(traced)
+    user = cached_jit(h)  # a new process's memory: nothing traced yet
+    np.testing.assert_array_equal(user(x), want)
+    assert (STATS["shipped"], STATS["exported"]) == (before["shipped"] + 1, before["exported"])
+    assert len(traced) == traces
+    assert not list(cache.glob("*-h-*.jaxexport"))  # read where it is, not copied
+    y = np.linspace(0, 1, 8, dtype=np.float32)  # a shape not shipped: traced as without it
+    np.testing.assert_array_equal(user(y), h(y))
+    assert STATS["exported"] == before["exported"] + 1 and len(traced) == traces + 2
+    monkeypatch.setenv(exported.SHIPPED_ENV, "off")  # the shipped folder is not looked in
+    np.testing.assert_array_equal(cached_jit(h)(x), want)
+    assert STATS["shipped"] == before["shipped"] + 1 and STATS["exported"] == before["exported"] + 2
+
+
+def test_the_fingerprint_covers_the_traced_layers_alone():
+    """Code above the generalist (the CLI, runs, reports, experiments) cannot run in a traced program, so an
+    edit there keeps every stored and shipped program; an object of theirs as a static argument is refused."""
+    names = {
+        p.relative_to(exported.SHIPPED_FOLDER.parents[1]).as_posix() for p in exported.fingerprinted_files()
+    }
+    assert {"exported.py", "generalist/decoding.py", "env/rollout.py", "physics/link.py"} <= names
+    assert not [n for n in names if n.split("/")[0] in exported.UNTRACED]
+    from mauav.runs.spec import RunSpec
+
+    with pytest.raises(exported._Unstable, match=r"mauav\.runs"):
+        stable_text(RunSpec.__new__(RunSpec))

@@ -17,6 +17,17 @@ traced it (every ``.py`` file of the package, and the versions of jax, jaxlib
 and flax), so a changed source or version never reuses an old program. The
 results are those of ``jax.jit``: the same program, compiled the same way.
 
+The package also ships traced programs (``SHIPPED_FOLDER``: the generalist
+policy's, for the shapes of ``mauav.generalist.shipped_programs``), looked up
+by the same key after the user's folder, so a user's first ``mauav plan
+--method policy`` does not trace them either. The key's fingerprint covers
+only the code a traced program can run: the package's layers below the run
+machinery (``cli``, ``experiments``, ``reports`` and ``runs`` are left out;
+the layer contract keeps the lower layers from calling them, and a static
+argument of a class of theirs is refused). A shipped program made by other
+code or other library versions therefore never matches and is never used;
+it costs only the tracing it would have saved.
+
 Where this cannot apply it is ``jax.jit`` as it is: the cache is off
 (``MAUAV_COMPILATION_CACHE=off``), the call is inside another trace, a static
 argument has no stable text (an object shown by its address), or the program
@@ -31,7 +42,6 @@ import importlib.metadata
 import inspect
 import json
 import os
-import tempfile
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -40,11 +50,28 @@ from typing import Any
 
 import jax
 
+from mauav.fileio import write_bytes_atomic
 from mauav.jax_setup import compilation_cache_dir
 
-STATS = {"loaded": 0, "exported": 0, "jit": 0, "prepared": 0}
-"""This process's programs by how they were found: loaded from disk, traced and stored, plain jit (calls),
-and compiled ahead (``prepare``)."""
+STATS = {"loaded": 0, "shipped": 0, "exported": 0, "jit": 0, "prepared": 0}
+"""This process's programs by how they were found: loaded from the user's folder, loaded from the package's
+(``SHIPPED_FOLDER``), traced and stored, plain jit (calls), and compiled ahead (``prepare``)."""
+
+SHIPPED_FOLDER = Path(__file__).parent / "weights" / "programs"
+"""Traced programs shipped with the package, read-only (``mauav.generalist.shipped_programs`` makes them)."""
+
+SHIPPED_ENV = "MAUAV_SHIPPED_PROGRAMS"
+"""``off``: do not look in ``SHIPPED_FOLDER`` (trace as if nothing were shipped: a benchmark's baseline)."""
+
+
+def _shipped_folder() -> Path | None:
+    off = os.environ.get(SHIPPED_ENV, "").strip().lower() in ("0", "off", "none")
+    return None if off else SHIPPED_FOLDER
+
+
+UNTRACED = ("cli", "experiments", "reports", "runs")
+"""The package's layers above the generalist: no traced program runs their code (the layer contract), so
+:func:`code_fingerprint` leaves them out and :func:`stable_text` refuses their objects."""
 
 
 class _Unstable(Exception):
@@ -60,7 +87,8 @@ def stable_text(value: Any) -> str:
     by their type and identity, containers item by item, other objects of the package by their type and
     ``repr``, plain values by ``repr``. Raises ``_Unstable`` for an object whose code is not the package's
     (a user's antenna or env class: its source is not in :func:`code_fingerprint`, so a stored program
-    could outlive an edit of it) and for a ``repr`` with a memory address."""
+    could outlive an edit of it), for one of the layers in ``UNTRACED`` (likewise), and for a ``repr``
+    with a memory address."""
     if isinstance(value, tuple | list):
         return "(" + ", ".join(map(stable_text, value)) + ")"
     if isinstance(value, dict):
@@ -71,6 +99,9 @@ def stable_text(value: Any) -> str:
     name = f"{kind.__module__}.{kind.__qualname__}"
     if not (kind.__module__ == "mauav" or kind.__module__.startswith("mauav.")):
         raise _Unstable(name)
+    parts = kind.__module__.split(".")
+    if len(parts) > 1 and parts[1] in UNTRACED:
+        raise _Unstable(name)  # its code is not in the fingerprint
     identity = getattr(value, "_identity", None)
     text = stable_text(identity()) if callable(identity) else repr(value)
     if " at 0x" in text:
@@ -78,13 +109,20 @@ def stable_text(value: Any) -> str:
     return f"{name}:{text}"
 
 
+def fingerprinted_files() -> list[Path]:
+    """The package's ``.py`` files a traced program can run: all but those of the ``UNTRACED`` layers."""
+    root = Path(__file__).parent
+    return [path for path in sorted(root.rglob("*.py")) if path.relative_to(root).parts[0] not in UNTRACED]
+
+
 @functools.cache
 def code_fingerprint() -> str:
-    """A hash of every ``.py`` file of the package and of the versions of the libraries that trace."""
+    """A hash of :func:`fingerprinted_files` (names and bytes) and of the versions of the libraries that
+    trace."""
     digest = hashlib.sha256()
     root = Path(__file__).parent
-    for path in sorted(root.rglob("*.py")):
-        digest.update(str(path.relative_to(root)).encode())
+    for path in fingerprinted_files():
+        digest.update(str(path.relative_to(root).as_posix()).encode())
         digest.update(path.read_bytes())
     for package in ("jax", "jaxlib", "flax"):
         try:
@@ -104,16 +142,9 @@ def program_dir() -> Path | None:
     return None if folder is None else Path(folder) / "programs"
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def program_name(fun: Callable, key: str) -> str:
+    """The file name of ``fun``'s program of ``key`` (in the user's folder and in ``SHIPPED_FOLDER``)."""
+    return f"{fun.__qualname__.replace('.', '-')}-{key}.jaxexport"
 
 
 class _Plain(Exception):
@@ -123,6 +154,10 @@ class _Plain(Exception):
 _BACKGROUND = ThreadPoolExecutor(max_workers=2, thread_name_prefix="mauav-compile")
 """Where :meth:`CachedJit.prepare` compiles ahead of a call (XLA compiles without Python's lock, so a
 program compiles there while the caller traces or compiles another)."""
+
+
+REGISTERED: list["CachedJit"] = []
+"""Every :class:`CachedJit` of this process, in the order they were made."""
 
 
 class CachedJit:
@@ -138,6 +173,7 @@ class CachedJit:
         self._exports: dict[str, jax.export.Exported] = {}  # this process's traced programs by key
         self._programs: dict[str, Callable | Future] = {}  # their compiled callables (or one on the way)
         self._lock = threading.Lock()
+        REGISTERED.append(self)
 
     def __call__(self, *args, **kwargs):
         try:
@@ -232,14 +268,18 @@ class CachedJit:
         return digest.hexdigest()[:32], statics, tree, specs, leaves
 
     def _exported(self, key: str, statics: dict, tree, specs: list) -> "jax.export.Exported | None":
-        """The traced program of ``key``: this process's, else the stored one, else traced now and stored;
-        None where it cannot be exported."""
+        """The traced program of ``key``: this process's, else the user's stored one, else the package's
+        (``SHIPPED_FOLDER``), else traced now and stored; None where it cannot be exported."""
         exported = self._exports.get(key)
         if exported is not None:
             return exported
-        path = program_dir() / f"{self.fun.__qualname__.replace('.', '-')}-{key}.jaxexport"
-        exported = _read(path)
-        if exported is None:
+        name = program_name(self.fun, key)
+        path = program_dir() / name
+        if (exported := _read(path)) is not None:
+            STATS["loaded"] += 1
+        elif (shipped := _shipped_folder()) is not None and (exported := _read(shipped / name)) is not None:
+            STATS["shipped"] += 1
+        else:
 
             def flat(*xs):
                 return self.fun(**tree.unflatten(xs), **statics)
@@ -250,12 +290,10 @@ class CachedJit:
             except Exception:
                 return None
             try:
-                _write_atomic(path, bytes(data))
-            except OSError:
+                write_bytes_atomic(path, bytes(data), durable=False)
+            except (OSError, ValueError):
                 pass  # not kept (a read-only cache): this process still uses the traced program
             STATS["exported"] += 1
-        else:
-            STATS["loaded"] += 1
         self._exports[key] = exported
         return exported
 

@@ -131,11 +131,13 @@ def _flatten(named: dict[str, Any] | None) -> list[tuple[str, str]]:
     return out
 
 
-def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes, durable: bool = True) -> None:
     """Write ``data`` to ``path`` via a temporary sibling file and ``os.replace``.
 
     A ``path`` that exists as anything but a regular file (a device, a folder)
     is refused (:class:`NotAFile`): the rename would replace the node itself.
+    ``durable``: the data reach the disk (``fsync``) before the rename; a cache
+    that can make a lost file again passes False (no wait for the disk).
     """
     check_output_path(path)
     target = Path(path)
@@ -144,8 +146,9 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
+            if durable:
+                handle.flush()
+                os.fsync(handle.fileno())
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file normal permissions
