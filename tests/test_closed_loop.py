@@ -10,7 +10,7 @@ import pytest
 
 from mauav.config import preset
 from mauav.env import Layout, layout_from_seed, make_env
-from mauav.env.closed_loop import approach_step_m, closed_loop_plan, spiral_offsets
+from mauav.env.closed_loop import approach_step_m, closed_loop_plan, detour_point, spiral_offsets
 from mauav.env.rollout import rollout_actions
 from mauav.env.uncertainty import (
     monte_carlo_closed_loop,
@@ -81,6 +81,64 @@ def test_a_bd_far_from_its_nominal_position_is_found_by_the_repair_spiral():
 def test_a_repair_step_moves_half_a_sigma_and_a_fiftieth_of_the_radius():
     assert approach_step_m(2.0, np.array([36.0, 7.0])) == pytest.approx([1.0 + 0.72, 1.0 + 0.14])
     assert approach_step_m(0.0, np.array([36.0])) == pytest.approx([0.72])
+
+
+def _arc_reference(a, b, centre, radius, facing, spread, n=20001):
+    """NumPy: the leg a -> x -> b's shortest over x on the arc (dense angles), and whether the segment ab
+    meets the disc through the arc."""
+    middle = np.arctan2(facing[1], facing[0])
+    phi = middle + np.linspace(-spread, spread, n)
+    x = centre + radius * np.stack([np.cos(phi), np.sin(phi)], -1)
+    legs = np.hypot(*(x - a).T) + np.hypot(*(x - b).T)
+    t = np.linspace(0, 1, 20001)[:, None]
+    on_seg = a + t * (b - a)
+    hits = np.hypot(*(on_seg - centre).T) <= radius
+    return legs.min(), x[legs.argmin()], on_seg[hits.argmax()] if hits.any() else None
+
+
+@pytest.mark.parametrize(
+    "a, b, enters",
+    [
+        ((0.0, 0.0), (40.0, 3.0), False),  # passes beside the disc: the leg bends to the arc's end
+        (
+            (-3.946, -7.018),
+            (15.211, -12.765),
+            False,
+        ),  # facing the arc's middle: its best point inside the arc
+        ((0.0, 0.0), (0.0, 30.0), False),  # into the disc, but beside the arc
+        ((-10.0, 0.0), (30.0, 10.0), True),  # enters the disc through the arc: no detour
+    ],
+)
+def test_a_repair_point_is_the_arc_s_point_of_the_shortest_leg(a, b, enters):
+    a, b = np.array(a), np.array(b)
+    centre, radius, facing, spread = np.array([20.0, 38.0]), 36.0, np.array([-0.3, -1.0]), 0.25
+    facing = facing / np.hypot(*facing)
+    got = np.asarray(
+        detour_point(jnp.asarray(a), jnp.asarray(b), jnp.asarray(centre), radius, jnp.asarray(facing), spread)
+    )
+    best, _, entry = _arc_reference(a, b, centre, radius, facing, spread)
+    leg = np.hypot(*(got - a)) + np.hypot(*(got - b))
+    angle = np.arctan2(*(got - centre)[::-1]) - np.arctan2(facing[1], facing[0])
+    assert abs(np.mod(angle + np.pi, 2 * np.pi) - np.pi) <= spread + 1e-5  # on the arc
+    assert np.hypot(*(got - centre)) == pytest.approx(radius, abs=1e-3)  # on the circle
+    through_arc = entry is not None and bool(
+        abs(
+            np.mod(np.arctan2(*(entry - centre)[::-1]) - np.arctan2(*facing[::-1]) + np.pi, 2 * np.pi) - np.pi
+        )
+        <= spread
+    )
+    assert through_arc == enters
+    if enters:
+        np.testing.assert_allclose(got, entry, atol=0.05)  # where the leg enters the disc
+        assert leg == pytest.approx(np.hypot(*(b - a)), abs=1e-3)
+    else:
+        assert leg == pytest.approx(best, abs=1e-4)
+    # a disc of radius 0 (a spiral point) is its centre
+    np.testing.assert_allclose(
+        detour_point(jnp.asarray(a), jnp.asarray(b), jnp.asarray(centre), 0.0, jnp.asarray(facing), spread),
+        centre,
+        atol=1e-5,
+    )
 
 
 @pytest.mark.parametrize(

@@ -9,14 +9,18 @@ uncertainty"), one decision per step:
 1. the plan's hover points are flown in order with the plan's MA pointing; a point whose expected BDs
    are all read already is skipped; a BD the plan expected at a point and that stays unread there is
    *failed*; once the plan is flown, every BD still unread is failed;
-2. each failed BD has a *repair point*: its n-th attempt (n = 1, 2, ...) hovers on the line from the
-   hover point where its read failed toward its nominal position, n x :func:`approach_step_m` of the
-   way (at most over the nominal position itself); the attempts after that visit a hexagonal spiral
-   of points around the nominal position, ``SPIRAL_SPACING`` readable radii apart (an error larger
-   than the radius), over and over; the MA starts pointed at the nominal position;
+2. each failed BD has a *repair disc*: for its n-th attempt (n = 1, 2, ...), the BD's readable disc
+   moved away from the hover point P where its read failed, along the line from P through its nominal
+   position, until its nearest point to P is n x :func:`approach_step_m` from P (the BD was found to
+   be further than its radius from P: along that line the error is past the plan's margin, across it
+   the error barely matters at a radius much larger than the error); the attempts after that line
+   reaches the nominal position visit a hexagonal spiral of points around it, ``SPIRAL_SPACING``
+   readable radii apart (an error larger than the radius), over and over; the MA starts pointed at the
+   nominal position;
 3. a repair is flown where it lengthens the rest of the flight least (cheapest insertion): before the
-   plan's next hover point, or between two later ones; it is flown now when now is cheapest, else the
-   plan goes on and the choice is made again at the next decision.
+   plan's next hover point, or between two later ones, each at the point of its repair disc that
+   lengthens that leg least (:func:`detour_point`); it is flown now when now is cheapest, else the plan
+   goes on and the choice is made again at the next decision.
 
 The mission ends when every BD is read (or the battery, C6) or after ``steps`` decisions. The rest of
 the plan is kept, not searched again: a failed read tells the UAV only about that BD (its region
@@ -33,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.env.core import DataCollectionEnv, EnvParams, EnvState, move_to
-from mauav.env.flight import pointing_at
+from mauav.physics.start_pointing import least_turning_start
 
 APPROACH_SIGMAS = 0.5
 """A repair attempt moves this many position-error sigmas toward the nominal position ..."""
@@ -98,6 +102,55 @@ def spiral_offsets(rings: int = SPIRAL_RINGS) -> np.ndarray:
     return pts[order].astype(np.float32)
 
 
+DETOUR_STAGES = 4
+"""Rounds of the search for a leg's cheapest point on an arc (``detour_point``): 8 angles each over the
+arc, each next round around the best of the last."""
+DETOUR_SPREAD = 0.25
+"""How far [rad] a repair point may lie around its repair disc from the line through the failed point and
+the nominal position. Along that line the read succeeds when the error there is within the step; at an
+angle a from it the error across the line enters as well, a times over (sigma a: a quarter sigma here),
+while the leg's saving is mostly had within a few metres of the line (radii are many sigmas)."""
+
+
+def detour_point(
+    a: jax.Array, b: jax.Array, centre: jax.Array, radius: jax.Array, facing: jax.Array, spread: float
+) -> jax.Array:
+    """The point x of the arc of the disc (``centre``, ``radius``) [m] within ``spread`` [rad] of the
+    direction ``facing`` (from the centre) that makes the leg a -> x -> b shortest [..., 2] (arrays
+    broadcast over leading axes): where the segment ab enters the disc through that arc, the point where
+    it enters (no detour); else the arc's point found by ``DETOUR_STAGES`` rounds of 8 angles."""
+    ab = b - a
+    ab2 = jnp.maximum(jnp.sum(ab * ab, -1), 1e-12)
+    ac = centre - a
+    t_mid = jnp.sum(ac * ab, -1) / ab2
+    # where the line a + t ab meets the circle first: t_mid - sqrt(r^2 - d^2) / |ab|, at least 0
+    d2 = jnp.sum(ac * ac, -1) - t_mid**2 * ab2
+    t_in = jnp.clip(t_mid - jnp.sqrt(jnp.maximum(radius**2 - d2, 0.0) / ab2), 0.0, 1.0)
+    entry = a + t_in[..., None] * ab
+    off = entry - centre
+    middle = jnp.arctan2(facing[..., 1], facing[..., 0])
+    turn = jnp.abs(jnp.mod(jnp.arctan2(off[..., 1], off[..., 0]) - middle + jnp.pi, 2 * jnp.pi) - jnp.pi)
+    enters = (
+        (jnp.hypot(off[..., 0], off[..., 1]) <= radius * (1 + 1e-6)) & (radius**2 > d2) & (turn <= spread)
+    )
+    radius = jnp.broadcast_to(radius, middle.shape)
+
+    def leg(phi):  # [..., n] angles -> leg lengths
+        x = centre[..., None, :] + radius[..., None, None] * jnp.stack([jnp.cos(phi), jnp.sin(phi)], -1)
+        d1 = jnp.hypot(*jnp.moveaxis(x - a[..., None, :], -1, 0))
+        d2 = jnp.hypot(*jnp.moveaxis(x - b[..., None, :], -1, 0))
+        return d1 + d2
+
+    angle, half = middle, spread
+    grid = jnp.linspace(-1.0, 1.0, 8)
+    for _ in range(DETOUR_STAGES):
+        phi = jnp.clip(angle[..., None] + half * grid, middle[..., None] - spread, middle[..., None] + spread)
+        angle = jnp.take_along_axis(phi, jnp.argmin(leg(phi), -1)[..., None], -1)[..., 0]
+        half = half / 3.5
+    on_arc = centre + radius[..., None] * jnp.stack([jnp.cos(angle), jnp.sin(angle)], -1)
+    return jnp.where(enters[..., None], entry, on_arc)
+
+
 def fly_closed_loop(
     env: DataCollectionEnv,
     params: EnvParams,
@@ -120,7 +173,8 @@ def fly_closed_loop(
     n_spiral = offsets.shape[0]
     num_points = plan.targets_xy_m.shape[0]
     nominal = jnp.asarray(nominal_xy_m, jnp.float32)
-    spacing = SPIRAL_SPACING * jnp.asarray(radius_m, jnp.float32)
+    radius = jnp.asarray(radius_m, jnp.float32)
+    spacing = SPIRAL_SPACING * radius
     step_m = jnp.maximum(jnp.asarray(approach_step_m, jnp.float32), 1e-3)
     _, state = env.reset_env(jax.random.PRNGKey(0), params)
     k = nominal.shape[0]
@@ -130,15 +184,22 @@ def fly_closed_loop(
         d = a - b
         return jnp.hypot(d[..., 0], d[..., 1])
 
-    def repair_points(fail_xy, attempts):
-        """[K, 2]: where each BD's next repair attempt hovers."""
+    def repair_discs(fail_xy, attempts):
+        """Where each BD's next repair attempt may hover: the centre [K, 2] and radius [K] of its repair
+        disc (radius 0: a spiral point) and the direction [K, 2] its arc of repair points faces."""
         gap = dist(fail_xy, nominal)
-        share = jnp.minimum((attempts + 1) * step_m / jnp.maximum(gap, 1e-6), 1.0)
-        approach = fail_xy + share[:, None] * (nominal - fail_xy)
+        toward = (nominal - fail_xy) / jnp.maximum(gap, 1e-6)[:, None]
+        reach = (attempts + 1) * step_m  # the disc's nearest point to the failed point: this far from it
         n_approach = jnp.ceil(gap / step_m).astype(jnp.int32)
+        approaching = attempts < n_approach
+        centre = fail_xy + (radius + jnp.minimum(reach, gap))[:, None] * toward
         ring = offsets[jnp.mod(attempts - n_approach, n_spiral)]
         spiral = nominal + spacing[:, None] * ring
-        return jnp.clip(jnp.where((attempts < n_approach)[:, None], approach, spiral), 0.0, sc.side_m)
+        return (
+            jnp.where(approaching[:, None], centre, spiral),
+            jnp.where(approaching, radius, 0.0),
+            -toward,  # the arc faces the failed point
+        )
 
     def decide(carry):
         state, nxt, failed, fail_xy, attempts = carry[:5]
@@ -148,30 +209,48 @@ def fly_closed_loop(
         has_plan = jnp.any(ahead)
         h = jnp.argmax(ahead)
         pending = (failed | ~has_plan) & unread
-        q = repair_points(fail_xy, attempts)  # [K, 2]
+        centre, reach, facing = repair_discs(fail_xy, attempts)  # [K, 2], [K], [K, 2]
         # a repair goes where it lengthens the rest of the flight least: now (before the next plan
-        # point) or between two later ones (cheapest insertion); it is flown when "now" is cheapest
-        first = plan.targets_xy_m[h]
-        now = jnp.where(has_plan, dist(here, q) + dist(q, first) - dist(here, first), dist(here, q))
+        # point) or between two later ones (cheapest insertion), each leg at its own cheapest point of
+        # the repair disc; it is flown when "now" is cheapest
+        first = jnp.where(has_plan, plan.targets_xy_m[h], here)
+        q_now = jnp.clip(
+            detour_point(here[None], first[None], centre, reach, facing, DETOUR_SPREAD), 0.0, sc.side_m
+        )  # [K, 2]
+        now = dist(here, q_now) + dist(q_now, first) - jnp.where(has_plan, dist(here, first), 0.0)
+        now = jnp.where(has_plan, now, dist(here, q_now))
         follows = later & ahead[None, :]
         succ = jnp.argmax(follows, axis=1)
         has_succ = jnp.any(follows, axis=1)
-        a_xy, b_xy = plan.targets_xy_m, plan.targets_xy_m[succ]  # [H, 2]
-        d_aq = dist(a_xy[:, None], q[None])  # [H, K]
-        insert = d_aq + jnp.where(
-            has_succ[:, None], dist(q[None], b_xy[:, None]) - dist(a_xy, b_xy)[:, None], 0.0
-        )
+        a_xy = plan.targets_xy_m  # [H, 2]
+        b_xy = jnp.where(has_succ[:, None], plan.targets_xy_m[succ], a_xy)
+        q = jnp.clip(
+            detour_point(
+                a_xy[:, None], b_xy[:, None], centre[None], reach[None], facing[None], DETOUR_SPREAD
+            ),
+            0.0,
+            sc.side_m,
+        )  # [H, K, 2]
+        d_aq = dist(a_xy[:, None], q)  # [H, K]
+        insert = d_aq + jnp.where(has_succ[:, None], dist(q, b_xy[:, None]) - dist(a_xy, b_xy)[:, None], 0.0)
         best_later = jnp.min(jnp.where(ahead[:, None], insert, jnp.inf), axis=0)  # [K]
         due = pending & (now <= best_later + 1e-3)
         repair = jnp.any(due)
         j = jnp.argmin(jnp.where(due, now, jnp.inf))
-        repair_xy = q[j]
+        target = jnp.where(repair, q_now[j], plan.targets_xy_m[h])
         if env.antenna.steerable:
-            repair_pointing = jnp.stack(pointing_at(repair_xy, nominal[j], sc.altitude_m))
+            # the MA starts where serving what the UAV expects to read there turns least (the planner's
+            # rule, env.flight): the unread BDs readable there at their nominal positions and the mean
+            # channel, and the repaired BD; at a plan point that expects just what the plan did, the
+            # plan's own pointing (the same rule, computed in planning)
+            known = state.replace(layout=state.layout.replace(bd_xy_m=nominal))
+            expected = env.link_state(known, target, params.replace(channel_draws=None))[0]
+            expected = expected | (repair & (jnp.arange(k) == j))
+            start = jnp.stack(least_turning_start(target, expected, nominal, cfg, env.antenna))
+            as_planned = ~repair & jnp.all(expected == plan.expect[h])
+            pointing = jnp.where(as_planned, plan.pointing_rad[h], start)
         else:
-            repair_pointing = jnp.zeros(2, jnp.float32)
-        target = jnp.where(repair, repair_xy, plan.targets_xy_m[h])
-        pointing = jnp.where(repair, repair_pointing, plan.pointing_rad[h])
+            pointing = jnp.where(repair, jnp.zeros(2, jnp.float32), plan.pointing_rad[h])
         return repair, h, j, target, pointing
 
     def step(carry, _):
