@@ -1,5 +1,5 @@
 """The generalist's traced programs shipped with the package, so that a user's first ``mauav plan --method
-policy`` of the paper scenario neither traces them (docs/generalist.md "Speed").
+policy`` of the paper scenario does not trace them (docs/generalist.md "Speed").
 
 The programs are ``jax.export`` files (``mauav.exported``) in
 ``exported.SHIPPED_FOLDER``, found by the same key as the user's stored ones:
@@ -11,8 +11,9 @@ libraries that traced it, for the shapes it was traced for; anywhere else the
 call traces as it would without it (the same results, a slower first call).
 
 ``python -m mauav.generalist.shipped_programs`` plans what ``mauav plan
---layout-seed 7 --method policy`` plans (the paper preset, one layout of K =
-20, the policy's default options), for every antenna with shipped weights,
+--layout-seed 7 --method policy`` and ``--layout-seeds 0:1000`` plan (the paper
+preset, K = 20, one layout and a batch of more than ``planning.CHUNK`` layouts,
+which every such batch shares, the policy's default options), for every antenna with shipped weights,
 from an empty program folder, and keeps the generalist's programs that it
 traced (and no others) in the package's folder. ``--check`` only says whether
 the shipped programs are those (exit status 1 if not). Run it after a change
@@ -29,7 +30,7 @@ from mauav import exported
 from mauav.fileio import write_bytes_atomic
 from mauav.jax_setup import CACHE_ENV
 
-SHAPES = "the paper preset, one layout of K = 20, the policy's default options"
+SHAPES = "the paper preset, K = 20, one layout and batches of more than 100, the policy's default options"
 """The calls whose programs are shipped (for every antenna with shipped weights)."""
 
 
@@ -50,6 +51,7 @@ def traced_programs(folder: Path) -> dict[str, bytes]:
     from mauav.config import preset
     from mauav.env.layout import layout_from_seed
     from mauav.generalist.planner import PolicyOptions, PolicyPlanner
+    from mauav.generalist.planning import CHUNK
     from mauav.generalist.weights import SHIPPED
 
     saved_env, saved_shipped = os.environ.get(CACHE_ENV), exported.SHIPPED_FOLDER
@@ -59,7 +61,8 @@ def traced_programs(folder: Path) -> dict[str, bytes]:
         config = preset("paper")
         layout = layout_from_seed(7, config.scenario)
         for antenna in SHIPPED:
-            PolicyPlanner().plan_batch(config, [layout], antenna, PolicyOptions())
+            for count in (1, CHUNK + 1):  # a batch of more than CHUNK goes to the device CHUNK at a time
+                PolicyPlanner().plan_batch(config, [layout] * count, antenna, PolicyOptions())
     finally:
         exported.SHIPPED_FOLDER = saved_shipped
         if saved_env is None:
