@@ -16,8 +16,8 @@ which no method was tuned on):
   ``--closed-margin`` sigma inside the radius (default 1, chosen on training layouts: see
   docs/environment.md), and of the nominal plan (margin 0) for contrast;
 - clairvoyant: the planner told each draw's true positions (``planners.clairvoyant``), on the first
-  ``--clairvoyant-layouts`` layouts and the first ``--clairvoyant-draws`` draws; the closed loop is
-  flown on exactly those draws for the ratio.
+  ``--clairvoyant-layouts`` layouts and the first ``--clairvoyant-draws`` draws; both closed loops are
+  flown on exactly those draws for their ratios.
 
 Every method flies at most ``--steps`` steps (the step limit, raised from the paper's 50 so that the
 closed loop has room to repair). Per cell: the share of draws that read every BD, the mean mission
@@ -114,14 +114,18 @@ def main() -> None:
                         told, seconds = clairvoyant_draws(
                             config, layout, antenna, key, args.clairvoyant_draws, None, args.steps
                         )
-                        mine = fly_closed(closed[sigma], args.clairvoyant_draws)
-                        both = told.read.all(axis=1) & mine.read.all(axis=1)
-                        ratios.append({**cell, "draws": int(both.sum()),
-                                       "clairvoyant_s": float(told.mission_time_s[both].mean()),
-                                       "closed_loop_s": float(mine.mission_time_s[both].mean()),
-                                       "clairvoyant_complete_share": float(told.read.all(axis=1).mean()),
-                                       "closed_loop_complete_share": float(mine.read.all(axis=1).mean()),
-                                       "replan_s_mean": float(np.mean(seconds))})  # fmt: skip
+                        for method, plan in (
+                            ("closed loop (nominal plan)", nominal),
+                            (f"closed loop ({args.closed_margin:g} sigma margin)", closed[sigma]),
+                        ):
+                            mine = fly_closed(plan, args.clairvoyant_draws)
+                            both = told.read.all(axis=1) & mine.read.all(axis=1)
+                            ratios.append({**cell, "method": method, "draws": int(both.sum()),
+                                           "clairvoyant_s": float(told.mission_time_s[both].mean()),
+                                           "closed_loop_s": float(mine.mission_time_s[both].mean()),
+                                           "clairvoyant_complete_share": float(told.read.all(axis=1).mean()),
+                                           "closed_loop_complete_share": float(mine.read.all(axis=1).mean()),
+                                           "replan_s_mean": float(np.mean(seconds))})  # fmt: skip
             print(f"{antenna} layout {seed}: {time.perf_counter() - started:.0f} s", flush=True)
     summary = _summarise(rows)
     clairvoyant = _summarise_ratios(ratios)
@@ -176,25 +180,25 @@ def _summarise(rows: list[dict]) -> list[dict]:
 def _summarise_ratios(ratios: list[dict]) -> list[dict]:
     cells: dict = {}
     for row in ratios:
-        cells.setdefault((row["antenna"], row["sigma_m"], row["channel"]), []).append(row)
+        cells.setdefault((row["antenna"], row["sigma_m"], row["channel"], row["method"]), []).append(row)
     out = []
     print(
-        "\n| antenna | sigma [m] | channel | closed loop / clairvoyant | closed loop complete | clairvoyant complete | re-plan [s] |"
+        "\n| antenna | sigma [m] | channel | method | closed loop / clairvoyant | closed loop complete | clairvoyant complete | re-plan [s] |"
     )
-    print("|---|---|---|---|---|---|---|")
-    for (antenna, sigma, channel), group in cells.items():
+    print("|---|---|---|---|---|---|---|---|")
+    for (antenna, sigma, channel, method), group in cells.items():
         ratio = float(np.sum([r["closed_loop_s"] * r["draws"] for r in group])
                       / np.sum([r["clairvoyant_s"] * r["draws"] for r in group]))  # fmt: skip
         worst = float(np.max([r["closed_loop_s"] / r["clairvoyant_s"] for r in group]))
         mine = float(np.mean([r["closed_loop_complete_share"] for r in group]))
         told = float(np.mean([r["clairvoyant_complete_share"] for r in group]))
         replan = float(np.mean([r["replan_s_mean"] for r in group]))
-        out.append({"antenna": antenna, "sigma_m": sigma, "channel": channel, "ratio": ratio,
+        out.append({"antenna": antenna, "sigma_m": sigma, "channel": channel, "method": method, "ratio": ratio,
                     "worst_layout_ratio": worst, "closed_loop_complete_share": mine,
                     "clairvoyant_complete_share": told, "replan_s_mean": replan,
                     "layouts": len(group)})  # fmt: skip
         print(
-            f"| {antenna.upper()} | {sigma:g} | {channel} | {ratio:.3f} (worst layout {worst:.3f}) | {mine:.1%} | {told:.1%} | {replan:.2f} |"
+            f"| {antenna.upper()} | {sigma:g} | {channel} | {method} | {ratio:.3f} (worst layout {worst:.3f}) | {mine:.1%} | {told:.1%} | {replan:.2f} |"
         )
     return out
 
