@@ -6,7 +6,7 @@ a hover point may fail; the UAV observes that (the BD stays unread) and nothing 
 :func:`fly_closed_loop` is the rule *plan + repair* (docs/environment.md "Missions under
 uncertainty"), one decision per step:
 
-1. the plan's hover points are flown in order with the plan's MA pointing; a point whose expected BDs
+1. the plan's hover points are flown in order; a point whose expected BDs
    are all read already is skipped; a BD the plan expected at a point and that stays unread there is
    *failed*; once the plan is flown, every BD still unread is failed;
 2. each failed BD has a *repair disc*: for its n-th attempt (n = 1, 2, ...), the BD's readable disc
@@ -15,16 +15,18 @@ uncertainty"), one decision per step:
    be further than its radius from P: along that line the error is past the plan's margin, across it
    the error barely matters at a radius much larger than the error); the attempts after that line
    reaches the nominal position visit a hexagonal spiral of points around it, ``SPIRAL_SPACING``
-   readable radii apart (an error larger than the radius), over and over; the MA starts pointed at the
-   nominal position;
+   readable radii apart (an error larger than the radius), over and over;
 3. a repair is flown where it lengthens the rest of the flight least (cheapest insertion): before the
    plan's next hover point, or between two later ones, each at the point of its repair disc that
    lengthens that leg least (:func:`detour_point`); it is flown now when now is cheapest, else the plan
-   goes on and the choice is made again at the next decision.
+   goes on and the choice is made again at the next decision;
+4. at every hover point the MA starts where serving what the UAV expects to read there (the unread BDs
+   readable at their nominal positions in the mean channel, and a repaired BD) turns least; at a plan
+   point that expects what the plan did, that is the plan's own pointing.
 
 The mission ends when every BD is read (or the battery, C6) or after ``steps`` decisions. The rest of
 the plan is kept, not searched again: a failed read tells the UAV only about that BD (its region
-shrinks toward the nominal position, attempt by attempt). With no uncertainty no read fails and the
+moves away from where its read failed, attempt by attempt). With no uncertainty no read fails and the
 flight is the plan's own, to the last bit.
 
 Everything is one ``lax.scan`` over decisions, jit- and vmap-able (one world per draw).
@@ -209,16 +211,17 @@ def fly_closed_loop(
         has_plan = jnp.any(ahead)
         h = jnp.argmax(ahead)
         pending = (failed | ~has_plan) & unread
-        centre, reach, facing = repair_discs(fail_xy, attempts)  # [K, 2], [K], [K, 2]
+        centre, disc_radius, facing = repair_discs(fail_xy, attempts)  # [K, 2], [K], [K, 2]
         # a repair goes where it lengthens the rest of the flight least: now (before the next plan
         # point) or between two later ones (cheapest insertion), each leg at its own cheapest point of
         # the repair disc; it is flown when "now" is cheapest
         first = jnp.where(has_plan, plan.targets_xy_m[h], here)
         q_now = jnp.clip(
-            detour_point(here[None], first[None], centre, reach, facing, DETOUR_SPREAD), 0.0, sc.side_m
+            detour_point(here[None], first[None], centre, disc_radius, facing, DETOUR_SPREAD), 0.0, sc.side_m
         )  # [K, 2]
-        now = dist(here, q_now) + dist(q_now, first) - jnp.where(has_plan, dist(here, first), 0.0)
-        now = jnp.where(has_plan, now, dist(here, q_now))
+        now = jnp.where(
+            has_plan, dist(here, q_now) + dist(q_now, first) - dist(here, first), dist(here, q_now)
+        )
         follows = later & ahead[None, :]
         succ = jnp.argmax(follows, axis=1)
         has_succ = jnp.any(follows, axis=1)
@@ -226,7 +229,7 @@ def fly_closed_loop(
         b_xy = jnp.where(has_succ[:, None], plan.targets_xy_m[succ], a_xy)
         q = jnp.clip(
             detour_point(
-                a_xy[:, None], b_xy[:, None], centre[None], reach[None], facing[None], DETOUR_SPREAD
+                a_xy[:, None], b_xy[:, None], centre[None], disc_radius[None], facing[None], DETOUR_SPREAD
             ),
             0.0,
             sc.side_m,
