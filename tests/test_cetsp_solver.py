@@ -13,6 +13,7 @@ from scipy.optimize import minimize
 from mauav.cli import main
 from mauav.planners.cetsp_solver import (
     InstanceError,
+    default_rounds,
     dominated_discs,
     read_instance,
     solve_close_enough_tour,
@@ -202,3 +203,22 @@ def test_a_span_float64_cannot_resolve_is_refused():
     centres = np.array([[1e12, 0.0], [1e12 + 1e-4, 0.0]])
     with pytest.raises(InstanceError, match="too small a span for float64"):
         solve_close_enough_tour(centres, np.array([1e-6, 1e-6]), np.array([1e12, 0.0]), True, 1.0)
+
+
+def test_the_default_bound_is_by_work(monkeypatch):
+    """With neither bound given the search runs ``default_rounds`` of the searched discs (the same tour twice,
+    whatever the clock); the default falls as the instance grows and stays between its bounds."""
+    import mauav.planners.cetsp_solver as solver
+
+    asked = []
+    monkeypatch.setattr(solver, "default_rounds", lambda searched: asked.append(searched) or 2)
+    inst = read_instance(DATA / "concentricCircles1.txt")
+    first, second = (solve_close_enough_tour(inst.centres, inst.radii, inst.depot, True) for _ in range(2))
+    assert asked == [inst.size - int((dominated_discs(inst.centres, inst.radii) >= 0).sum())] * 2
+    np.testing.assert_array_equal(first.order, second.order)
+    assert first.length == second.length
+    monkeypatch.undo()
+    rounds = [default_rounds(n) for n in range(1, 2001)]
+    assert all(20 <= r <= 150 for r in rounds)
+    small, large = rounds[:249], rounds[249:]  # below and from 250 searched discs
+    assert all(np.diff(small) <= 0) and all(np.diff(large) <= 0)

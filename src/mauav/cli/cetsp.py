@@ -48,14 +48,14 @@ class Point(click.ParamType):
     "--time-limit",
     type=Seconds(0.0, 86400.0, low_open=True),
     default=None,
-    help="Search seconds (default: 5 + 0.2 N, at most 50; with --max-rounds, whichever ends first).",
+    help="Bound the search by the clock instead: seconds (with --max-rounds, whichever ends first).",
 )
 @click.option(
     "--max-rounds",
     type=click.IntRange(0, 10**7),
     default=None,
-    help="Bound the search by work instead: rounds of its iterated local search (the same tour under any "
-    "load).",
+    help="Rounds of the iterated local search, a bound by work: the same tour under any load (default: "
+    "6,000 / N, 20 to 150, below 250 searched discs, else 20,000 / N, at least 20).",
 )
 @click.option(
     "--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the search."
@@ -89,7 +89,12 @@ def cetsp_command(
     if plot is not None and not str(plot).lower().endswith((".png", ".svg")):
         raise UserError(f"--plot {plot!r}: give a .png or .svg file")
     from mauav.fileio import write_json_atomic
-    from mauav.planners.cetsp_solver import default_time_limit_s, read_instance, solve_close_enough_tour
+    from mauav.planners.cetsp_solver import (
+        default_rounds,
+        dominated_discs,
+        read_instance,
+        solve_close_enough_tour,
+    )
 
     inst = read_instance(instance, depot)
     if inst.depot is None:
@@ -97,8 +102,10 @@ def cetsp_command(
     if not (quiet or as_json) and sys.stderr.isatty():
         if max_rounds is not None:
             bound = f"{max_rounds} rounds" + ("" if time_limit is None else f" or {time_limit:g} s")
+        elif time_limit is not None:
+            bound = f"{time_limit:g} s"
         else:
-            bound = f"{default_time_limit_s(inst.size) if time_limit is None else time_limit:g} s"
+            bound = f"{default_rounds(int((dominated_discs(inst.centres, inst.radii) < 0).sum()))} rounds"
         click.echo(f"{inst.name}: {inst.size} discs, compiling, then searching for {bound} ...", err=True)
     tour = solve_close_enough_tour(
         inst.centres, inst.radii, inst.depot, not open_tour, time_limit, seed, max_rounds=max_rounds

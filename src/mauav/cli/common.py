@@ -99,6 +99,7 @@ class Seconds(click.ParamType):
     numeric library loads, so a usage error answers at once)."""
 
     name = "seconds"
+    unit = "seconds"
 
     def __init__(self, low: float, high: float, low_open: bool = False) -> None:
         self.low, self.high, self.low_open = low, high, low_open
@@ -109,16 +110,23 @@ class Seconds(click.ParamType):
         try:
             number = float(value)
         except (TypeError, ValueError):
-            self.fail(f"{value!r} is not a number of seconds", param, ctx)
+            self.fail(f"{value!r} is not a number of {self.unit}", param, ctx)
         above = number > self.low if self.low_open else number >= self.low
         if not (math.isfinite(number) and above and number <= self.high):
             bracket = "(" if self.low_open else "["
             self.fail(
-                f"{value} is invalid: allowed is a number of seconds in {bracket}{self.low:g}, {self.high:g}]",
+                f"{value} is invalid: allowed is a number of {self.unit} in {bracket}{self.low:g}, {self.high:g}]",
                 param,
                 ctx,
             )
         return number
+
+
+class Metres(Seconds):
+    """A finite number of metres in a range, checked when the command line is parsed."""
+
+    name = "metres"
+    unit = "metres"
 
 
 POSITIVE_INT = click.IntRange(min=1)

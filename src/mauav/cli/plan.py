@@ -9,6 +9,7 @@ import click
 from mauav.cli.common import (
     Config,
     InputFile,
+    Metres,
     NonEmptyPath,
     RegistryChoice,
     Seconds,
@@ -98,7 +99,7 @@ def _parse_seed_range(text: str | None) -> range | None:
 )
 @click.option(
     "--margin",
-    type=Seconds(0.0, 1e4),
+    type=Metres(0.0, 1e4),
     default=None,
     help="Search: keep every visit this far [m] inside its BD's readable radius (default 0.002): a plan "
     "robust to a position error of about that size (mauav simulate --draws measures it).",

@@ -34,7 +34,7 @@ import numpy as np
 from mauav.config import ConfigError
 from mauav.fileio import read_text
 from mauav.planners.placement import nearest_in_discs
-from mauav.planners.search import EXACT_NODES, TourSearch
+from mauav.planners.search import EXACT_NODES, NEIGHBOUR_MOVES_FROM, TourSearch
 from mauav.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
 _SCALE_M = 200.0
@@ -88,9 +88,19 @@ class CloseEnoughTour:
         }
 
 
-def default_time_limit_s(num_discs: int) -> float:
-    """The search time [s] used when none is given: 5 + 0.2 N, at most 50 s (K = 1,000 ends within 60 s)."""
-    return min(5.0 + 0.2 * num_discs, 50.0)
+def default_rounds(searched: int) -> int:
+    """Rounds of the iterated local search when no bound is given, for ``searched`` discs (a work bound: the
+    same tour under any load).
+
+    6,000 / N, between 20 and 150, below ``search.NEIGHBOUR_MOVES_FROM`` discs (each round's local search
+    places its windows exactly), 20,000 / N, at least 20, from there (the cheap moves alone): measured on
+    the 2-core test machine beside one other search, the rounds' time stays under about 50 s up to 1,000
+    discs (docs/planner.md "Close-enough TSP").
+    """
+    searched = max(int(searched), 1)
+    if searched < NEIGHBOUR_MOVES_FROM:
+        return max(20, min(150, round(6000 / searched)))
+    return max(20, round(20000 / searched))
 
 
 def dominated_discs(centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -159,12 +169,12 @@ def solve_close_enough_tour(
 ) -> CloseEnoughTour:
     """A short tour from ``depot`` [2] touching every disc (``centres`` [N, 2], ``radii`` [N]).
 
-    ``closed``: back to the depot at the end; ``time_limit_s``: search time
-    (default :func:`default_time_limit_s`); ``solver``: the open-tour solver
-    of the re-sequencing (``tour.open_tour``). The tour's length is
-    recomputed in float64 from visit points projected into their discs. ``max_rounds``: a bound by work
-    instead (rounds of the iterated local search; PyVRP and the branch-and-bound bounded by iterations and
-    nodes): the same tour under any load; with ``time_limit_s`` as well, whichever ends first.
+    ``closed``: back to the depot at the end; ``max_rounds``: the bound by work (rounds of the iterated
+    local search; PyVRP and the branch-and-bound bounded by iterations and nodes), the same tour under any
+    load; default :func:`default_rounds` unless ``time_limit_s`` is given; ``time_limit_s``: a bound by
+    the clock [s] instead (with ``max_rounds`` as well, whichever ends first); ``solver``: the open-tour
+    solver of the re-sequencing (``tour.open_tour``). The tour's length is recomputed in float64 from
+    visit points projected into their discs.
     """
     t0 = time.perf_counter()
     centres, radii, depot = _check_discs(centres, radii, depot)
@@ -177,14 +187,16 @@ def solve_close_enough_tour(
         raise InstanceError(f"max_rounds = {max_rounds!r} is invalid: allowed is an integer >= 0")
     if n == 0:
         return CloseEnoughTour(np.zeros(0, int), np.zeros((0, 2)), 0.0, closed, 0, time.perf_counter() - t0)
+    inner = dominated_discs(centres, radii)
+    kept = np.flatnonzero(inner < 0)
+    if max_rounds is None and time_limit_s is None:
+        max_rounds = default_rounds(len(kept))
     if max_rounds is None:
-        stop = MaxRuntime(default_time_limit_s(n) if time_limit_s is None else float(time_limit_s))
+        stop = MaxRuntime(float(time_limit_s))
     else:
         stop = MaxIterations(max_rounds)
         if time_limit_s is not None:
             stop = MultipleCriteria([stop, MaxRuntime(float(time_limit_s))])
-    inner = dominated_discs(centres, radii)
-    kept = np.flatnonzero(inner < 0)
     # shift and scale to the search's frame (lengths scale exactly)
     lo = np.minimum((centres - radii[:, None]).min(axis=0), depot)
     hi = np.maximum((centres + radii[:, None]).max(axis=0), depot)

@@ -167,7 +167,7 @@ def cover_hover_points(
         use = solver
         if not first and use == "auto" and len(hover) <= 60:
             use = "local"
-        iterations = pyvrp_iterations(time_limit_s) if by_work else None
+        iterations = pyvrp_iterations(time_limit_s, len(hover)) if by_work else None
         return hover[open_tour(start, hover, time_limit_s, use, seed, closed, max_iterations=iterations)]
 
     hover = tour(chosen, first=True)

@@ -86,6 +86,13 @@ ACCEPT_WORSE = 0.002
 RESTART_EVERY = 30
 """... and goes back to the best tour every this many rounds."""
 
+FINAL_SHARE = 0.15
+"""On a large instance the windows search the walk's best tour once, at the end, in this share of a time
+bound (to their local optimum under a work bound); the walk itself uses the cheap moves alone."""
+
+ELITE = 6
+"""On a large instance every other ruin is a recombination with one of this many best tours found."""
+
 EXHAUSTIVE_MAX = 6
 """Up to this many BDs every order is placed (720 at most): the search is exact."""
 
@@ -96,6 +103,9 @@ visit and segment, and a first pass over every window, cost most of the search's
 
 NEIGHBOURS = 12
 """Candidate partners of a visit in the neighbour-list moves: the discs with the nearest centres."""
+
+OR_OPT_RUNS = (2, 3)
+"""Run lengths that :meth:`TourSearch.or_opt` moves (a single visit moves in the relocation rounds)."""
 
 
 def _crossing_candidates(centres: np.ndarray, radii: np.ndarray, limit: int) -> np.ndarray:
@@ -297,6 +307,51 @@ class TourSearch:
             return tour
         return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
 
+    def ruin_string(self, tour: Tour) -> Tour:
+        """A perturbation: take a string of consecutive visits out of the tour, insert them again.
+
+        Between 3 and max(5, K / 8) consecutive visits leave (a random stretch); the path then flies
+        straight across the gap and :meth:`recreate` inserts the left-out discs it no longer touches,
+        farthest first: a stretch that zig-zags through overlapping discs can come back as a few
+        straight legs (the string removals of Christiaens and Vanden Berghe's SISR, for one route).
+        """
+        n_out = int(self.rng.integers(3, max(5, self.k // 8) + 1))
+        first = int(self.rng.integers(self.k - n_out + 1))
+        keep = np.r_[0:first, first + n_out : self.k]
+        if not len(keep):
+            return tour
+        return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
+
+    def recombine(self, tour: Tour, other: Tour) -> Tour:
+        """A child of two tours: ``tour``'s order without the discs where it disagrees with ``other``.
+
+        A visit disagrees when an edge to its predecessor or successor in ``tour`` (the start counts as
+        a disc) is no edge of ``other``: those discs leave (at most max(5, K / 8) of them, the nearest
+        a random one of them), the rest keep their order and points, and :meth:`recreate` inserts the
+        left-out discs the path no longer touches. The edges both tours share are kept (an
+        edge-preserving crossover, as edge assembly crossover keeps its parents' edges); the walk
+        spends its ruin where good tours differ, not anywhere.
+        """
+
+        def edges(order: np.ndarray) -> set[tuple[int, int]]:
+            seq = [-1, *(int(b) for b in order)] + ([-1] if self.closed else [])
+            return {(min(a, b), max(a, b)) for a, b in itertools.pairwise(seq)}
+
+        ends = {disc for edge in edges(tour.order) - edges(other.order) for disc in edge}
+        differ = [int(b) for b in tour.order if int(b) in ends]
+        if not differ:
+            return self.ruin_and_recreate(tour)
+        limit = max(5, self.k // 8)
+        if len(differ) > limit:
+            differ = np.asarray(differ)
+            centre = self.bd[int(self.rng.choice(differ))]
+            differ = differ[np.argsort(np.linalg.norm(self.bd[differ] - centre, axis=1))[:limit]]
+        out = {int(b) for b in differ}
+        keep = [i for i, b in enumerate(tour.order) if int(b) not in out]
+        if not keep:
+            return tour
+        return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
+
     def recreate(self, sequence: list[int], visits: np.ndarray) -> Tour:
         """Insert the disc farthest outside the path at its cheapest place, until the path touches every disc.
 
@@ -359,30 +414,54 @@ class TourSearch:
         flat = (centres.reshape(-1, m, 2), starts.reshape(-1, 2), radii.reshape(-1, m), lengths.reshape(-1))
         return starts_i, flat, q0.reshape(-1, m, 2)
 
-    def improve(self, tour: Tour, deadline: float, dirty: np.ndarray | None = None) -> Tour:
+    def improve(
+        self, tour: Tour, deadline: float, dirty: np.ndarray | None = None, thorough: bool = True
+    ) -> Tour:
         """Windowed moves and relocations, alternated until neither improves or time is up.
 
-        ``dirty``: the positions to search windows around first (all when None).
+        ``dirty``: the positions to search windows around first (all when None). On a large
+        instance (neighbour lists) the cheap moves (:meth:`improve_cheap`) come first and stand in for
+        the relocations; ``thorough=False`` stops there (the windows, each candidate placed exactly,
+        cost most of the search's time and are kept for tours that may become the best).
         """
         if self.k < 2:
             return tour
-        if self.neighbours is not None:  # 2-opt over the whole tour, on its visit points (cheap)
-            opened = self.two_opt(tour)
-            if opened is not None:
-                dirty = None if dirty is None else dirty | self.changed_positions(tour.order, opened.order)
-                tour = opened
-        moved = self.relocate(tour, deadline)  # cheap: settle the relocations before the windows
-        if moved is not None:
-            dirty = None if dirty is None else dirty | self.changed_positions(tour.order, moved.order)
-            tour = moved
+        if self.neighbours is not None:
+            cheap = self.improve_cheap(tour, deadline)
+            if cheap is not None:
+                dirty = None if dirty is None else dirty | self.changed_positions(tour.order, cheap.order)
+                tour = cheap
+            if not thorough:
+                return tour
+            settle = self.improve_cheap
+        else:
+            settle = self.relocate
+            moved = self.relocate(tour, deadline)  # cheap: settle the relocations before the windows
+            if moved is not None:
+                dirty = None if dirty is None else dirty | self.changed_positions(tour.order, moved.order)
+                tour = moved
         while time.perf_counter() < deadline:
             tour = self.improve_windows(tour, deadline, dirty)
-            moved = self.relocate(tour, deadline)
+            moved = settle(tour, deadline)
             if moved is None:
                 return tour
             dirty = self.changed_positions(tour.order, moved.order)
             tour = moved
         return tour
+
+    def improve_cheap(self, tour: Tour, deadline: float) -> Tour | None:
+        """2-opt, Or-opt and relocation over the current visit points (each pass's order placed exactly
+        once), until none shortens the tour or time is up; None when none helped (large instances)."""
+        improved = None
+        while time.perf_counter() < deadline:
+            length = tour.length_m
+            for move in (self.two_opt, self.or_opt, lambda t: self.relocate(t, deadline)):
+                new = move(tour)
+                if new is not None and new.length_m < tour.length_m - 1e-6:
+                    tour = improved = new
+            if tour.length_m >= length - 1e-6:
+                break
+        return improved
 
     def two_opt(self, tour: Tour, max_passes: int = 50) -> Tour | None:
         """Reverse stretches of the tour while its polyline through the current visit points shortens
@@ -428,6 +507,71 @@ class TourSearch:
                 new[a:b] = order[a:b][::-1]
                 newq[a:b] = q[a:b][::-1]
             order, q, moved = new, newq, True
+        if not moved:
+            return None
+        placed = self.place(order, q)
+        return placed if placed.length_m < tour.length_m - 1e-6 else None
+
+    def or_opt(self, tour: Tour, max_passes: int = 50) -> Tour | None:
+        """Move runs of ``OR_OPT_RUNS`` consecutive visits (either way round) between the visits of
+        their discs' ``NEIGHBOURS`` nearest discs while the polyline through the current visit points
+        shortens, then place the new order exactly; None when no move helps.
+
+        A run of points P_{s+1} .. P_{s+L} between P_s and P_{s+L+1} saves |P_s P_{s+1}| +
+        |P_{s+L} P_{s+L+1}| - |P_s P_{s+L+1}| on leaving and costs |P_e P_{s+1}| + |P_{s+L} P_{e+1}| -
+        |P_e P_{e+1}| (or reversed) in edge e; the non-overlapping best moves of a pass are applied
+        together. The points stay in their discs, so each pass's length bounds the new order's (as in
+        :meth:`two_opt`); an open tour's last run stays at the end.
+        """
+        order, q = tour.order.copy(), tour.visits_xy_m.copy()
+        k, moved = self.k, False
+        for _ in range(max_passes):
+            pts = np.vstack([self.start[None], self.polyline(q)])  # pts[p]: position p - 1 (0: the start)
+            last = len(pts) - 1  # edges e: pts[e] -> pts[e + 1], e < last
+            where = np.empty(k, int)
+            where[order] = np.arange(k) + 1
+            moves = []
+            for run in OR_OPT_RUNS:
+                s = np.arange(0, last - run)  # run points s + 1 .. s + run, its successor s + run + 1
+                if not len(s):
+                    continue
+                head, tail, nxt = s + 1, s + run, s + run + 1
+                leave = _gaps(pts, s, head) + _gaps(pts, tail, nxt) - _gaps(pts, s, nxt)
+                near = np.concatenate(
+                    [where[self.neighbours[order[head - 1]]], where[self.neighbours[order[tail - 1]]]], axis=1
+                )
+                edges = np.concatenate([near - 1, near], axis=1)  # the edges ending and starting there
+                e = edges.reshape(-1)
+                rows = np.repeat(np.arange(len(s)), edges.shape[1])
+                ok = (e >= 0) & (e < last) & ((e < s[rows]) | (e > nxt[rows] - 1))
+                e, rows = e[ok], rows[ok]
+                h, t = head[rows], tail[rows]
+                base = _gaps(pts, e, e + 1)
+                forward = _gaps(pts, e, h) + _gaps(pts, t, e + 1) - base
+                backward = _gaps(pts, e, t) + _gaps(pts, h, e + 1) - base
+                gain = leave[rows] - np.minimum(forward, backward)
+                good = gain > 1e-9
+                moves.append((gain[good], s[rows][good], e[good], (backward < forward)[good], run))
+            gains = np.concatenate([m[0] for m in moves]) if moves else np.zeros(0)
+            if not (gains > 1e-9).any():
+                break
+            starts = np.concatenate([m[1] for m in moves])
+            targets = np.concatenate([m[2] for m in moves])
+            flips = np.concatenate([m[3] for m in moves])
+            runs = np.concatenate([np.full(len(m[0]), m[4]) for m in moves])
+            taken = np.zeros(last + 2, bool)
+            keys = np.arange(k, dtype=np.float64)  # position p sorts at key p
+            for m in np.argsort(-gains):
+                a, e, run = int(starts[m]), int(targets[m]), int(runs[m])
+                if taken[a : a + run + 2].any() or taken[e : e + 2].any():
+                    continue
+                taken[a : a + run + 2] = True
+                taken[e : e + 2] = True
+                # positions a .. a + run - 1 go between positions e - 1 and e
+                share = (np.arange(run) + 1.0) / (run + 1.0)
+                keys[a : a + run] = e - 1.0 + (share[::-1] if flips[m] else share)
+            perm = np.argsort(keys, kind="stable")
+            order, q, moved = order[perm], q[perm], True
         if not moved:
             return None
         placed = self.place(order, q)
@@ -617,7 +761,7 @@ class TourSearch:
         solver = self.tour_solver
         if not first and solver == "auto" and pyvrp_available():
             solver = "pyvrp"
-        iterations = pyvrp_iterations(time_limit_s) if self.by_work else None
+        iterations = pyvrp_iterations(time_limit_s, len(points)) if self.by_work else None
         return open_tour(self.start, points, time_limit_s, solver, seed, self.closed, gaps, iterations)
 
     def _double_bridge(self, order: np.ndarray) -> np.ndarray:
@@ -654,9 +798,14 @@ class TourSearch:
         if self.k <= EXHAUSTIVE_MAX:
             return self.exhaustive()
         share = 0.0 if self.by_work else exact_share
-        local_deadline = t0 + (1.0 - share) * (deadline - t0) if math.isfinite(deadline) else math.inf
+        large = self.neighbours is not None  # the windows once, on the walk's best tour, at the end
+        walk = 1.0 - share - (FINAL_SHARE if large else 0.0)
+        local_deadline = t0 + walk * (deadline - t0) if math.isfinite(deadline) else math.inf
         pool = self._iterated_local_search(stop, local_deadline)
         best = min(pool.values(), key=lambda t: t.length_m)
+        if large:
+            best = self.improve(best, deadline if math.isfinite(deadline) else math.inf)
+            pool.setdefault(tuple(best.order), best)
         remaining = deadline - time.perf_counter()
         exact = self.k > 2 and (exact_nodes > 0 if self.by_work else exact_share > 0 and remaining > 0)
         if exact:
@@ -682,6 +831,36 @@ class TourSearch:
         q, lengths = self._place_batch(*self._orders_batch(orders))
         return [Tour(orders[i], q[i, : self.k], float(lengths[i])) for i in np.argsort(lengths)]
 
+    def _kick(
+        self, kind: int, current: Tour, pool: dict[tuple[int, ...], Tour], tsp_time: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The perturbation of a round of the iterated local search, by ``kind`` (the round mod 4): an order
+        and its starting visit points. 0: ruin and recreate a region; 1: a tour over the visit points,
+        jittered; 2: a large instance's recombination with one of the ``ELITE`` best tours found, else as
+        0; 3: a large instance's string removal, else a double bridge."""
+        large = self.neighbours is not None
+        if kind == 2 and large:
+            elite = sorted(pool.values(), key=lambda t: t.length_m)[:ELITE]
+            elite = [t for t in elite if not np.array_equal(t.order, current.order)]
+            if elite:
+                moved = self.recombine(current, elite[int(self.rng.integers(len(elite)))])
+                return moved.order, moved.visits_xy_m
+        if kind in (0, 2):
+            moved = self.ruin_and_recreate(current)
+            return moved.order, moved.visits_xy_m
+        if kind == 3 and large:
+            moved = self.ruin_string(current)
+            return moved.order, moved.visits_xy_m
+        if kind == 1:
+            scale = self.radii[current.order][:, None] * self.rng.uniform(0.1, 1.0)
+            jitter = self.rng.uniform(-1.0, 1.0, (self.k, 2)) * scale
+            pts = np.clip(current.visits_xy_m + jitter, 0.0, self.side)
+            order = current.order[self._tour_over(pts, tsp_time)]
+        else:
+            order = self._double_bridge(current.order)
+        pos = {int(b): i for i, b in enumerate(current.order)}
+        return order, current.visits_xy_m[[pos[int(b)] for b in order]]
+
     def _iterated_local_search(self, stop: StoppingCriterion, deadline: float) -> dict[tuple[int, ...], Tour]:
         t0 = time.perf_counter()
         time_limit_s = deadline - t0  # inf under a work bound
@@ -696,31 +875,20 @@ class TourSearch:
         if self.neighbours is not None:  # large instances
             starts.insert(1, self.cover_start)
         pool: dict[tuple[int, ...], Tour] = {}
+        large = self.neighbours is not None  # the windows come once, at the end (``run``)
         for make in starts:
             if time.perf_counter() < deadline or not pool:
-                tour = self.improve(make(), min(deadline, time.perf_counter() + START_SHARE * time_limit_s))
+                finish = min(deadline, time.perf_counter() + START_SHARE * time_limit_s)
+                tour = self.improve(make(), finish, thorough=not large)
                 # (under a work bound each start is improved to its local optimum)
                 pool.setdefault(tuple(tour.order), tour)
         best = current = min(pool.values(), key=lambda t: t.length_m)
         rounds = 0
         while self.k > 2 and time.perf_counter() < deadline and not stop(best.length_m):
             rounds += 1
-            kind = rounds % 4
-            if kind in (0, 2):  # ruin and recreate a region
-                moved = self.ruin_and_recreate(current)
-                order, q0 = moved.order, moved.visits_xy_m
-            else:
-                if kind == 1:  # re-sequence the visit points, jittered
-                    scale = self.radii[current.order][:, None] * self.rng.uniform(0.1, 1.0)
-                    jitter = self.rng.uniform(-1.0, 1.0, (self.k, 2)) * scale
-                    pts = np.clip(current.visits_xy_m + jitter, 0.0, self.side)
-                    order = current.order[self._tour_over(pts, tsp_time)]
-                else:
-                    order = self._double_bridge(current.order)
-                pos = {int(b): i for i, b in enumerate(current.order)}
-                q0 = current.visits_xy_m[[pos[int(b)] for b in order]]
+            order, q0 = self._kick(rounds % 4, current, pool, tsp_time)
             dirty = self.changed_positions(current.order, order)
-            cand = self.improve(self.place(order, q0), deadline, dirty)
+            cand = self.improve(self.place(order, q0), deadline, dirty, thorough=not large)
             pool.setdefault(tuple(cand.order), cand)
             # the walk may step to a slightly longer tour (it escapes a local optimum that way)
             if cand.length_m < current.length_m * (1.0 + ACCEPT_WORSE):

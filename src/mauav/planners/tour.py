@@ -39,13 +39,21 @@ def _distance_matrix(start: np.ndarray, points: np.ndarray, gaps: np.ndarray | N
 
 
 PYVRP_ITERATIONS_PER_S = 2000
-"""PyVRP iterations that stand for one second of its search when a work bound replaces a time limit
-(measured on 2 cores: 1,000 iterations take 0.08 s at 20 points, 0.26 s at 50, 0.4 s at 200)."""
+"""PyVRP iterations that stand for one second of its search when a work bound replaces a time limit, up to
+``PYVRP_RATE_POINTS`` points (measured on 2 cores: 1,000 iterations take 0.08 s at 20 points, 0.26 s at
+50, 0.4 s at 200)."""
+
+PYVRP_RATE_POINTS = 200
+"""Beyond this many points an iteration costs more in proportion to the points (1,000 iterations took
+2.7 s at 1,000 points), so a second stands for ``PYVRP_ITERATIONS_PER_S * PYVRP_RATE_POINTS / points``
+iterations."""
 
 
-def pyvrp_iterations(time_limit_s: float) -> int:
-    """The PyVRP iterations a work-bounded search gives a tour that a time-bounded one gives ``time_limit_s``."""
-    return max(50, round(PYVRP_ITERATIONS_PER_S * time_limit_s))
+def pyvrp_iterations(time_limit_s: float, points: int = 0) -> int:
+    """The PyVRP iterations a work-bounded search gives a tour over ``points`` points that a time-bounded one
+    gives ``time_limit_s``."""
+    rate = PYVRP_ITERATIONS_PER_S * min(1.0, PYVRP_RATE_POINTS / max(int(points), 1))
+    return max(50, round(rate * time_limit_s))
 
 
 def _pyvrp_order(
