@@ -95,6 +95,8 @@ def main() -> None:
         inst = read_instance(files[name], (float(ref["depot_x"]), float(ref["depot_y"])))
         row = {"instance": name, "targets": inst.size, "best_known": float(ref["best_known"])}
         row.update(placed_order(inst, their_tour(solution)))
+        if "their_order_placed" in row:
+            row["placed_over_printed"] = row["their_order_placed"] / row["best_known"] - 1.0
         rows.append(row)
         placed = row.get("their_order_placed", float("nan"))
         print(
@@ -107,9 +109,17 @@ def main() -> None:
         from mauav.fileio import write_json_atomic
         from mauav.provenance import compute_environment
 
+        ratios = [r["placed_over_printed"] for r in rows if "placed_over_printed" in r]
         record = {
             "mauav_version": __version__,
             "command": "python benchmarks/cetsp_best_known_orders.py " + " ".join(sys.argv[1:]),
+            "summary": {
+                "instances": len(rows),
+                "placed": len(ratios),
+                "every_placed_tour_checked": all(r.get("placed_tour_checked", False) for r in rows),
+                "lowest_placed_over_printed": min(ratios, default=None),
+                "highest_placed_over_printed": max(ratios, default=None),
+            },
             "rows": rows,
             "machine": compute_environment(),
         }

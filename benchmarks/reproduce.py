@@ -1,12 +1,15 @@
 """The reproduction's results file: ``mauav reproduce`` (the default budget), timed, its tables kept.
 
     python benchmarks/reproduce.py [--setup guided] [--out runs/reproduce]
+    python benchmarks/reproduce.py --ablation [--out runs/ablation]
     python benchmarks/reproduce.py --record runs/reproduce --time-file runs/reproduce.time [--setup guided]
 
 The first form runs ``mauav reproduce --setup SETUP --out OUT --quiet`` (every experiment but the
-ablation, the default budget) in a fresh process under ``/usr/bin/time -v``; the second records a run
-of that command made before, whose ``/usr/bin/time -v`` output is ``--time-file``. Either writes
-``benchmarks/results/reproduce_<setup>.json``: the run's ``summary.json`` (the numbers of every table of
+ablation, the default budget) in a fresh process under ``/usr/bin/time -v``, the second ``mauav
+reproduce ablation --out OUT --quiet`` (the ablation alone; it spans the setups); the third records a
+run of either made before (with ``--ablation`` for the ablation's), whose ``/usr/bin/time -v`` output
+is ``--time-file``. Each writes ``benchmarks/results/reproduce_<setup>.json`` (``reproduce_ablation.json``
+for the ablation): the run's ``summary.json`` (the numbers of every table of
 its REPORT.md), the manifest's budget and failed jobs, each job's wall time by method, and the run's wall
 time and peak memory (the largest process's resident set: the jobs run in worker processes). A
 finished job is skipped on rerun, so run it on an empty folder for the whole time; docs/reproducing.md
@@ -64,12 +67,14 @@ def job_times(out: Path) -> dict[str, dict]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--setup", default="guided")
+    parser.add_argument("--ablation", action="store_true", help="the ablation alone (--setup does not apply)")
     parser.add_argument("--out", default="runs/reproduce", help="the run's folder")
     parser.add_argument("--record", default=None, help="record this finished run's folder instead")
     parser.add_argument("--time-file", default=None, help="its /usr/bin/time -v output (with --record)")
     parser.add_argument("--results", default=None, help="default benchmarks/results/reproduce_<setup>.json")
     args = parser.parse_args()
-    command = f"mauav reproduce --setup {args.setup} --out {args.record or args.out} --quiet"
+    what = "ablation" if args.ablation else f"--setup {args.setup}"
+    command = f"mauav reproduce {what} --out {args.record or args.out} --quiet"
     if args.record:
         if not args.time_file:
             raise SystemExit("--record needs --time-file (the run's /usr/bin/time -v output)")
@@ -89,7 +94,8 @@ def main() -> None:
     summary = json.loads((out / "summary.json").read_text())
     from mauav.provenance import write_results_file
 
-    path = Path(args.results or ROOT / "benchmarks" / "results" / f"reproduce_{args.setup}.json")
+    name = "ablation" if args.ablation else args.setup
+    path = Path(args.results or ROOT / "benchmarks" / "results" / f"reproduce_{name}.json")
     write_results_file(
         path,
         command + "  (via python benchmarks/reproduce.py, under /usr/bin/time -v)",

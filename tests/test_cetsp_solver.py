@@ -219,6 +219,6 @@ def test_the_default_bound_is_by_work(monkeypatch):
     assert first.length == second.length
     monkeypatch.undo()
     rounds = [default_rounds(n) for n in range(1, 2001)]
-    assert all(20 <= r <= 150 for r in rounds)
+    assert all(10 <= r <= 150 for r in rounds)
     small, large = rounds[:249], rounds[249:]  # below and from 250 searched discs
     assert all(np.diff(small) <= 0) and all(np.diff(large) <= 0)

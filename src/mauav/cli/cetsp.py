@@ -55,7 +55,7 @@ class Point(click.ParamType):
     type=click.IntRange(0, 10**7),
     default=None,
     help="Rounds of the iterated local search, a bound by work: the same tour under any load (default: "
-    "6,000 / N, 20 to 150, below 250 searched discs, else 20,000 / N, at least 20).",
+    "9,000 / N, 20 to 150, below 250 searched discs, else 110 (300 / N)^1.5, at least 10).",
 )
 @click.option(
     "--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the search."

@@ -92,15 +92,16 @@ def default_rounds(searched: int) -> int:
     """Rounds of the iterated local search when no bound is given, for ``searched`` discs (a work bound: the
     same tour under any load).
 
-    6,000 / N, between 20 and 150, below ``search.NEIGHBOUR_MOVES_FROM`` discs (each round's local search
-    places its windows exactly), 20,000 / N, at least 20, from there (the cheap moves alone): measured on
-    the 2-core test machine beside one other search, the rounds' time stays under about 50 s up to 1,000
-    discs (docs/planner.md "Close-enough TSP").
+    Below ``search.NEIGHBOUR_MOVES_FROM`` discs (each round's local search places its windows exactly):
+    9,000 / N, between 20 and 150. From there (the cheap moves alone, whose round costs about
+    N^1.5): 110 (300 / N)^1.5, at least 10 (110 rounds at 300 discs, 51 at 500, 18 at 1,000). Measured
+    on the 2-core test machine beside one other search, a default search ends within about 50 s up to
+    1,000 discs (docs/planner.md "Close-enough TSP").
     """
     searched = max(int(searched), 1)
     if searched < NEIGHBOUR_MOVES_FROM:
-        return max(20, min(150, round(6000 / searched)))
-    return max(20, round(20000 / searched))
+        return max(20, min(150, round(9000 / searched)))
+    return max(10, round(110 * (300 / searched) ** 1.5))
 
 
 def dominated_discs(centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
