@@ -2,14 +2,16 @@
 
     python benchmarks/reproduce.py [--setup guided] [--out runs/reproduce]
     python benchmarks/reproduce.py --ablation [--out runs/ablation]
+    python benchmarks/reproduce.py --quick [--setup guided] [--out runs/reproduce-quick]
     python benchmarks/reproduce.py --record runs/reproduce --time-file runs/reproduce.time [--setup guided]
 
 The first form runs ``mauav reproduce --setup SETUP --out OUT --quiet`` (every experiment but the
 ablation, the default budget) in a fresh process under ``/usr/bin/time -v``, the second ``mauav
 reproduce ablation --out OUT --quiet`` (the ablation alone; it spans the setups); the third records a
 run of either made before (with ``--ablation`` for the ablation's), whose ``/usr/bin/time -v`` output
-is ``--time-file``. Each writes ``benchmarks/results/reproduce_<setup>.json`` (``reproduce_ablation.json``
-for the ablation): the run's ``summary.json`` (the numbers of every table of
+is ``--time-file``. ``--quick`` adds ``--quick`` (the small budget) to either. Each writes
+``benchmarks/results/reproduce_<setup>.json`` (``reproduce_ablation.json`` for the ablation, ``_quick``
+before ``.json`` with ``--quick``): the run's ``summary.json`` (the numbers of every table of
 its REPORT.md), the manifest's budget and failed jobs, each job's wall time by method, and the run's wall
 time and peak memory (the largest process's resident set: the jobs run in worker processes). A
 finished job is skipped on rerun, so run it on an empty folder for the whole time; docs/reproducing.md
@@ -68,13 +70,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--setup", default="guided")
     parser.add_argument("--ablation", action="store_true", help="the ablation alone (--setup does not apply)")
-    parser.add_argument("--out", default="runs/reproduce", help="the run's folder")
+    parser.add_argument("--quick", action="store_true", help="the small budget (mauav reproduce --quick)")
+    parser.add_argument("--out", default=None, help="the run's folder (default runs/reproduce[-quick])")
     parser.add_argument("--record", default=None, help="record this finished run's folder instead")
     parser.add_argument("--time-file", default=None, help="its /usr/bin/time -v output (with --record)")
     parser.add_argument("--results", default=None, help="default benchmarks/results/reproduce_<setup>.json")
     args = parser.parse_args()
+    args.out = args.out or ("runs/reproduce-quick" if args.quick else "runs/reproduce")
     what = "ablation" if args.ablation else f"--setup {args.setup}"
-    command = f"mauav reproduce {what} --out {args.record or args.out} --quiet"
+    budget = " --quick" if args.quick else ""
+    command = f"mauav reproduce {what}{budget} --out {args.record or args.out} --quiet"
     if args.record:
         if not args.time_file:
             raise SystemExit("--record needs --time-file (the run's /usr/bin/time -v output)")
@@ -94,7 +99,7 @@ def main() -> None:
     summary = json.loads((out / "summary.json").read_text())
     from mauav.provenance import write_results_file
 
-    name = "ablation" if args.ablation else args.setup
+    name = ("ablation" if args.ablation else args.setup) + ("_quick" if args.quick else "")
     path = Path(args.results or ROOT / "benchmarks" / "results" / f"reproduce_{name}.json")
     write_results_file(
         path,
