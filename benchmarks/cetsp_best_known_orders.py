@@ -105,25 +105,18 @@ def main() -> None:
             flush=True,
         )
     if args.out:
-        from mauav import __version__
-        from mauav.fileio import write_json_atomic
-        from mauav.provenance import compute_environment
+        from mauav.provenance import write_results_file
 
         ratios = [r["placed_over_printed"] for r in rows if "placed_over_printed" in r]
-        record = {
-            "mauav_version": __version__,
-            "command": "python benchmarks/cetsp_best_known_orders.py " + " ".join(sys.argv[1:]),
-            "summary": {
-                "instances": len(rows),
-                "placed": len(ratios),
-                "every_placed_tour_checked": all(r.get("placed_tour_checked", False) for r in rows),
-                "lowest_placed_over_printed": min(ratios, default=None),
-                "highest_placed_over_printed": max(ratios, default=None),
-            },
-            "rows": rows,
-            "machine": compute_environment(),
+        summary = {
+            "instances": len(rows),
+            "placed": len(ratios),
+            "every_placed_tour_checked": all(r.get("placed_tour_checked", False) for r in rows),
+            "lowest_placed_over_printed": min(ratios, default=None),
+            "highest_placed_over_printed": max(ratios, default=None),
         }
-        write_json_atomic(args.out, record)
+        command = "python benchmarks/cetsp_best_known_orders.py " + " ".join(sys.argv[1:])
+        write_results_file(args.out, command, summary=summary, rows=rows)
         print(f"-> {args.out}")
 
 

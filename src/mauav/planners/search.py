@@ -463,6 +463,15 @@ class TourSearch:
                 break
         return improved
 
+    def _pass_points(self, order: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
+        """A pass's view of a tour: the polyline's points (``pts[p]`` is position p - 1's visit, ``pts[0]``
+        the start, a closed tour's last point the start again), the last point's index (edges e:
+        ``pts[e] -> pts[e + 1]``, e < last) and each disc's point index [K]."""
+        pts = np.vstack([self.start[None], self.polyline(q)])
+        where = np.empty(self.k, int)
+        where[order] = np.arange(self.k) + 1
+        return pts, len(pts) - 1, where
+
     def two_opt(self, tour: Tour, max_passes: int = 50) -> Tour | None:
         """Reverse stretches of the tour while its polyline through the current visit points shortens
         (2-opt with neighbour lists: the edge after a visit against the edges after its ``NEIGHBOURS``
@@ -472,10 +481,7 @@ class TourSearch:
         order, q = tour.order.copy(), tour.visits_xy_m.copy()
         k, moved = self.k, False
         for _ in range(max_passes):
-            pts = np.vstack([self.start[None], self.polyline(q)])  # pts[p]: position p - 1 (0: the start)
-            last = len(pts) - 1  # edges e: pts[e] -> pts[e + 1], e < last
-            where = np.empty(k, int)
-            where[order] = np.arange(k) + 1  # point index of each disc's visit
+            pts, last, where = self._pass_points(order, q)
             i = np.repeat(np.arange(k + 1), NEIGHBOURS)  # edge after the start and after each visit
             owner = np.concatenate([[order[0]], order])  # a start's neighbours: the first disc's
             j = where[self.neighbours[owner].reshape(-1)]
@@ -526,10 +532,7 @@ class TourSearch:
         order, q = tour.order.copy(), tour.visits_xy_m.copy()
         k, moved = self.k, False
         for _ in range(max_passes):
-            pts = np.vstack([self.start[None], self.polyline(q)])  # pts[p]: position p - 1 (0: the start)
-            last = len(pts) - 1  # edges e: pts[e] -> pts[e + 1], e < last
-            where = np.empty(k, int)
-            where[order] = np.arange(k) + 1
+            pts, last, where = self._pass_points(order, q)
             moves = []
             for run in OR_OPT_RUNS:
                 s = np.arange(0, last - run)  # run points s + 1 .. s + run, its successor s + run + 1
