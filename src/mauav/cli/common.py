@@ -94,12 +94,11 @@ class InputFile(NonEmptyPath):
         return value
 
 
-class Seconds(click.ParamType):
-    """A finite number of seconds in a range, checked when the command line is parsed (before any
+class _Quantity(click.ParamType):
+    """A finite number of ``unit`` in a range, checked when the command line is parsed (before any
     numeric library loads, so a usage error answers at once)."""
 
-    name = "seconds"
-    unit = "seconds"
+    unit = "units"
 
     def __init__(self, low: float, high: float, low_open: bool = False) -> None:
         self.low, self.high, self.low_open = low, high, low_open
@@ -122,7 +121,14 @@ class Seconds(click.ParamType):
         return number
 
 
-class Metres(Seconds):
+class Seconds(_Quantity):
+    """A finite number of seconds in a range, checked when the command line is parsed."""
+
+    name = "seconds"
+    unit = "seconds"
+
+
+class Metres(_Quantity):
     """A finite number of metres in a range, checked when the command line is parsed."""
 
     name = "metres"

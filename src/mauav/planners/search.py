@@ -170,6 +170,11 @@ class TourSearch:
         self.tour_solver = tour_solver
         self.by_work = False  # set by ``run``: PyVRP then counts iterations, not seconds
 
+    @property
+    def large(self) -> bool:
+        """A large instance (from ``NEIGHBOUR_MOVES_FROM`` discs): neighbour-list moves, the cheap walk."""
+        return self.neighbours is not None
+
     def warm_up(self) -> None:
         """Compile every batch shape the search will use, so that its time limit is search time."""
         warm_up(self.k + self.closed)
@@ -302,8 +307,12 @@ class TourSearch:
         n_out = int(self.rng.integers(3, max(5, self.k // 8) + 1))
         centre = self.bd[int(self.rng.integers(self.k))]
         out = set(np.argsort(np.linalg.norm(self.bd - centre, axis=1))[:n_out].tolist())
-        keep = [i for i, b in enumerate(tour.order) if int(b) not in out]
-        if not keep:
+        return self._reinsert(tour, [i for i, b in enumerate(tour.order) if int(b) not in out])
+
+    def _reinsert(self, tour: Tour, keep) -> Tour:
+        """``tour`` with only the positions ``keep`` kept (their order and points), the discs left out
+        inserted again by :meth:`recreate`; ``tour`` itself when nothing is kept."""
+        if not len(keep):
             return tour
         return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
 
@@ -317,10 +326,7 @@ class TourSearch:
         """
         n_out = int(self.rng.integers(3, max(5, self.k // 8) + 1))
         first = int(self.rng.integers(self.k - n_out + 1))
-        keep = np.r_[0:first, first + n_out : self.k]
-        if not len(keep):
-            return tour
-        return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
+        return self._reinsert(tour, np.r_[0:first, first + n_out : self.k])
 
     def recombine(self, tour: Tour, other: Tour) -> Tour:
         """A child of two tours: ``tour``'s order without the discs where it disagrees with ``other``.
@@ -347,10 +353,7 @@ class TourSearch:
             centre = self.bd[int(self.rng.choice(differ))]
             differ = differ[np.argsort(np.linalg.norm(self.bd[differ] - centre, axis=1))[:limit]]
         out = {int(b) for b in differ}
-        keep = [i for i, b in enumerate(tour.order) if int(b) not in out]
-        if not keep:
-            return tour
-        return self.recreate([int(b) for b in tour.order[keep]], tour.visits_xy_m[keep])
+        return self._reinsert(tour, [i for i, b in enumerate(tour.order) if int(b) not in out])
 
     def recreate(self, sequence: list[int], visits: np.ndarray) -> Tour:
         """Insert the disc farthest outside the path at its cheapest place, until the path touches every disc.
@@ -426,7 +429,7 @@ class TourSearch:
         """
         if self.k < 2:
             return tour
-        if self.neighbours is not None:
+        if self.large:
             cheap = self.improve_cheap(tour, deadline)
             if cheap is not None:
                 dirty = None if dirty is None else dirty | self.changed_positions(tour.order, cheap.order)
@@ -556,7 +559,7 @@ class TourSearch:
                 good = gain > 1e-9
                 moves.append((gain[good], s[rows][good], e[good], (backward < forward)[good], run))
             gains = np.concatenate([m[0] for m in moves]) if moves else np.zeros(0)
-            if not (gains > 1e-9).any():
+            if not len(gains):  # (only moves that gain were kept)
                 break
             starts = np.concatenate([m[1] for m in moves])
             targets = np.concatenate([m[2] for m in moves])
@@ -801,13 +804,12 @@ class TourSearch:
         if self.k <= EXHAUSTIVE_MAX:
             return self.exhaustive()
         share = 0.0 if self.by_work else exact_share
-        large = self.neighbours is not None  # the windows once, on the walk's best tour, at the end
-        walk = 1.0 - share - (FINAL_SHARE if large else 0.0)
+        walk = 1.0 - share - (FINAL_SHARE if self.large else 0.0)
         local_deadline = t0 + walk * (deadline - t0) if math.isfinite(deadline) else math.inf
         pool = self._iterated_local_search(stop, local_deadline)
         best = min(pool.values(), key=lambda t: t.length_m)
-        if large:
-            best = self.improve(best, deadline if math.isfinite(deadline) else math.inf)
+        if self.large:  # the windows once, on the walk's best tour, at the end
+            best = self.improve(best, deadline)
             pool.setdefault(tuple(best.order), best)
         remaining = deadline - time.perf_counter()
         exact = self.k > 2 and (exact_nodes > 0 if self.by_work else exact_share > 0 and remaining > 0)
@@ -841,8 +843,7 @@ class TourSearch:
         and its starting visit points. 0: ruin and recreate a region; 1: a tour over the visit points,
         jittered; 2: a large instance's recombination with one of the ``ELITE`` best tours found, else as
         0; 3: a large instance's string removal, else a double bridge."""
-        large = self.neighbours is not None
-        if kind == 2 and large:
+        if kind == 2 and self.large:
             elite = sorted(pool.values(), key=lambda t: t.length_m)[:ELITE]
             elite = [t for t in elite if not np.array_equal(t.order, current.order)]
             if elite:
@@ -851,7 +852,7 @@ class TourSearch:
         if kind in (0, 2):
             moved = self.ruin_and_recreate(current)
             return moved.order, moved.visits_xy_m
-        if kind == 3 and large:
+        if kind == 3 and self.large:
             moved = self.ruin_string(current)
             return moved.order, moved.visits_xy_m
         if kind == 1:
@@ -875,14 +876,13 @@ class TourSearch:
             lambda: self.place(self._tour_over(self.bd, first_time, first=True)),
             lambda: self.place(self._tour_over(self.bd, first_time, self.radii)),
         ]
-        if self.neighbours is not None:  # large instances
+        if self.large:
             starts.insert(1, self.cover_start)
         pool: dict[tuple[int, ...], Tour] = {}
-        large = self.neighbours is not None  # the windows come once, at the end (``run``)
         for make in starts:
             if time.perf_counter() < deadline or not pool:
                 finish = min(deadline, time.perf_counter() + START_SHARE * time_limit_s)
-                tour = self.improve(make(), finish, thorough=not large)
+                tour = self.improve(make(), finish, thorough=not self.large)  # windows: in ``run``
                 # (under a work bound each start is improved to its local optimum)
                 pool.setdefault(tuple(tour.order), tour)
         best = current = min(pool.values(), key=lambda t: t.length_m)
@@ -891,7 +891,7 @@ class TourSearch:
             rounds += 1
             order, q0 = self._kick(rounds % 4, current, pool, tsp_time)
             dirty = self.changed_positions(current.order, order)
-            cand = self.improve(self.place(order, q0), deadline, dirty, thorough=not large)
+            cand = self.improve(self.place(order, q0), deadline, dirty, thorough=not self.large)
             pool.setdefault(tuple(cand.order), cand)
             # the walk may step to a slightly longer tour (it escapes a local optimum that way)
             if cand.length_m < current.length_m * (1.0 + ACCEPT_WORSE):
