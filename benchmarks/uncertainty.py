@@ -1,6 +1,6 @@
 """Missions under position error and a random channel: open loop, robust open loop, closed loop, clairvoyant.
 
-    python benchmarks/uncertainty.py [--layouts 20] [--draws 1000] [--steps 100]
+    python benchmarks/uncertainty.py [--layouts 20] [--draws 1000] [--steps 300] [--methods open,closed]
         [--clairvoyant-layouts 5] [--clairvoyant-draws 20] [--results benchmarks/results/uncertainty.json]
 
 K = 20, L = 200 m, the MA with position errors sigma = 1, 2, 5 m and the FPA with 0.5, 1, 2 m
@@ -20,7 +20,9 @@ which no method was tuned on):
   flown on exactly those draws for their ratios.
 
 Every method flies at most ``--steps`` steps (the step limit, raised from the paper's 50 so that the
-closed loop has room to repair). Per cell: the share of draws that read every BD, the mean mission
+closed loop has room to probe and repair: it probes only while more steps are left than it may need,
+``closed_loop.PROBE_RESERVE``). ``--methods`` picks the groups: ``open`` (open loop and robust open
+loop), ``closed`` (both closed loops and, on the first layouts, the clairvoyant). Per cell: the share of draws that read every BD, the mean mission
 time of those [s], the BDs left unread per draw, and for the clairvoyant cells the ratio of the closed
 loop's mean mission to the clairvoyant's on the same draws, and the time per closed-loop decision in a
 batch of draws.
@@ -61,7 +63,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--layouts", type=int, default=20)
     parser.add_argument("--draws", type=int, default=1000)
-    parser.add_argument("--steps", type=int, default=100)
+    parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--methods", default="open,closed", help="open, closed or both (comma separated)")
+    parser.add_argument(
+        "--probes", type=int, default=None, help="closed loop's probe steps (default: the package's)"
+    )
     parser.add_argument("--closed-margin", type=float, default=1.0, help="closed loop's margin in sigmas")
     parser.add_argument("--clairvoyant-layouts", type=int, default=5)
     parser.add_argument("--clairvoyant-draws", type=int, default=20)
@@ -69,6 +75,11 @@ def main() -> None:
     parser.add_argument("--antennas", default="ma,fpa")
     parser.add_argument("--results", default=None)
     args = parser.parse_args()
+    groups = set(args.methods.split(","))
+    if not groups or not groups <= {"open", "closed"}:
+        raise SystemExit(
+            f"--methods {args.methods!r} is invalid: allowed are open and closed, comma separated"
+        )
     base = preset("paper").with_overrides({"mdp.max_steps": args.steps})
     seeds = layout_seeds(args.seed_set, args.layouts)
     rows, ratios = [], []
@@ -81,8 +92,16 @@ def main() -> None:
             layout = layout_from_seed(seed, base.scenario)
             margin = lambda m: PlannerOptions(margin_m=max(m, 2e-3))  # noqa: E731
             nominal = plan_mission(base, layout, antenna)
-            robust = {s: plan_mission(base, layout, antenna, margin(ROBUST_SIGMAS * s)) for s in sigmas}
-            closed = {s: plan_mission(base, layout, antenna, margin(args.closed_margin * s)) for s in sigmas}
+            robust = (
+                {s: plan_mission(base, layout, antenna, margin(ROBUST_SIGMAS * s)) for s in sigmas}
+                if "open" in groups
+                else {}
+            )
+            closed = (
+                {s: plan_mission(base, layout, antenna, margin(args.closed_margin * s)) for s in sigmas}
+                if "closed" in groups
+                else {}
+            )
             for sigma in sigmas:
                 for channel, extra in SHADOWING.items():
                     config = base.with_overrides({"scenario.position_error_m": sigma, **extra})
@@ -92,16 +111,24 @@ def main() -> None:
 
                     def fly_closed(plan, draws, env=env, params=params, key=key, radii=radii):
                         flight = closed_loop_plan(plan.actions, plan.trajectory.served)
-                        return monte_carlo_closed_loop(env, params, flight, radii, key, draws, args.steps)
+                        return monte_carlo_closed_loop(
+                            env, params, flight, radii, key, draws, args.steps, args.probes
+                        )
 
-                    for method, plan in (("open loop", nominal), ("robust open loop", robust[sigma])):
+                    opened = (("open loop", nominal), ("robust open loop", robust[sigma])) if robust else ()
+                    for method, plan in opened:
                         results = monte_carlo_plan(env, params, plan.actions, key, args.draws, args.steps)
                         rows.append({**cell, "method": method, "nominal_mission_s": plan.summary.mission_time_s,
                                      **_row(summarise_draws(results))})  # fmt: skip
-                    for method, plan in (
-                        ("closed loop (nominal plan)", nominal),
-                        (f"closed loop ({args.closed_margin:g} sigma margin)", closed[sigma]),
-                    ):
+                    loops = (
+                        (
+                            ("closed loop (nominal plan)", nominal),
+                            (f"closed loop ({args.closed_margin:g} sigma margin)", closed[sigma]),
+                        )
+                        if closed
+                        else ()
+                    )
+                    for method, plan in loops:
                         t0 = time.perf_counter()  # the first cell's call compiles: its time is left out
                         results = fly_closed(plan, args.draws)
                         per_decision_ms = 1e3 * (time.perf_counter() - t0) / (args.draws * args.steps)
@@ -110,14 +137,11 @@ def main() -> None:
                         rows.append({**cell, "method": method, "nominal_mission_s": plan.summary.mission_time_s,
                                      **timed,
                                      **_row(summarise_draws(results))})  # fmt: skip
-                    if n < args.clairvoyant_layouts:
+                    if n < args.clairvoyant_layouts and closed:
                         told, seconds = clairvoyant_draws(
                             config, layout, antenna, key, args.clairvoyant_draws, None, args.steps
                         )
-                        for method, plan in (
-                            ("closed loop (nominal plan)", nominal),
-                            (f"closed loop ({args.closed_margin:g} sigma margin)", closed[sigma]),
-                        ):
+                        for method, plan in loops:
                             mine = fly_closed(plan, args.clairvoyant_draws)
                             both = told.read.all(axis=1) & mine.read.all(axis=1)
                             ratios.append({**cell, "method": method, "draws": int(both.sum()),
@@ -139,6 +163,8 @@ def main() -> None:
             layouts=seeds,
             draws=args.draws,
             steps=args.steps,
+            methods=sorted(groups),
+            probes=args.probes,
             cells=summary,
             clairvoyant=clairvoyant,
             rows=rows,

@@ -8,14 +8,22 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mauav.config import preset
+from mauav.config import ConfigError, preset
 from mauav.env import Layout, layout_from_seed, make_env
-from mauav.env.closed_loop import approach_step_m, closed_loop_plan, detour_point, spiral_offsets
+from mauav.env.closed_loop import (
+    PROBE_STEPS,
+    approach_step_m,
+    closed_loop_plan,
+    detour_point,
+    probe_point,
+    spiral_offsets,
+)
 from mauav.env.rollout import rollout_actions
 from mauav.env.uncertainty import (
     monte_carlo_closed_loop,
     monte_carlo_closed_loop_worlds,
     monte_carlo_plan,
+    probe_steps,
     summarise_draws,
 )
 from mauav.physics.link import coverage_radius_m
@@ -76,6 +84,81 @@ def test_a_bd_far_from_its_nominal_position_is_found_by_the_repair_spiral():
     _, _, params2, _, worlds2 = far_off_world(offset_m=8.0)
     closer = monte_carlo_closed_loop_worlds(env, params2, plan, np.array([r]), worlds2, None, 60)
     assert closer.read.all() and closer.steps[0] <= results.steps[0]
+
+
+def _gap_steps(point, centre, radius, step):
+    """NumPy: how far outside the disc (``centre``, ``radius``) ``point`` lies, in ``step``s."""
+    return (np.hypot(*(np.asarray(point, np.float64) - centre)) - radius) / step
+
+
+@pytest.mark.parametrize("margin_steps", [0.0, 2.0])
+def test_probes_sit_on_the_leg_at_each_whole_step_outside_the_disc(margin_steps):
+    """A leg toward a plan point on a BD's disc (or ``margin_steps`` inside it): the probes are on the leg,
+    each where the gap first falls to 5, 4, ... steps, down to the last above the plan point's; another BD
+    not in the mask is ignored; an empty mask has none."""
+    centre, radius, step = np.array([110.0, 5.0]), 20.0, 2.0
+    centres = jnp.asarray([centre, [0.0, 60.0]], jnp.float32)
+    radii, steps = jnp.asarray([radius, 20.0]), jnp.asarray([step, step])
+    mask = jnp.asarray([True, False])
+    # the plan point: on the line toward the centre, margin_steps inside the disc
+    target = centre + (radius - margin_steps * step) * np.array([-1.0, 0.0])
+    here = np.array([0.0, 5.0])
+    got = []
+    for _ in range(12):
+        q, useful = probe_point(jnp.asarray(here), jnp.asarray(target), centres, radii, steps, mask, 5)
+        if not bool(useful):
+            break
+        q = np.asarray(q, np.float64)
+        assert q[1] == pytest.approx(5.0, abs=1e-4) and here[0] < q[0] < target[0]  # on the leg, ahead
+        got.append(_gap_steps(q, centre, radius, step))
+        here = q
+    want = np.arange(5, -margin_steps, -1.0)  # 5 ... 1 (on the disc) or 5 ... -1 (two steps inside)
+    np.testing.assert_allclose(got, want, atol=1e-3)
+    assert all(g <= w + 1e-4 for g, w in zip(got, want, strict=True))  # never short of the level
+    _, useful = probe_point(
+        jnp.asarray([0.0, 5.0]), jnp.asarray(target), centres, radii, steps, jnp.zeros(2, bool), 5
+    )
+    assert not bool(useful)
+
+
+def test_a_bd_closer_than_its_nominal_position_is_read_at_a_probe_on_the_way():
+    """FPA, one BD 3 m closer to the start than its nominal position: with probes the UAV reads it on the
+    way, before the plan point, and its mission is shorter; without, it flies to the plan point."""
+    config, env, params, actions, worlds = far_off_world(offset_m=-3.0)
+    r = float(coverage_radius_m(config, "fpa")[0])
+    plan = closed_loop_plan(actions, np.ones((1, 1), bool))
+    plain = monte_carlo_closed_loop_worlds(env, params, plan, np.array([r]), worlds, None, 60, probes=0)
+    probing = monte_carlo_closed_loop_worlds(env, params, plan, np.array([r]), worlds, None, 60, probes=5)
+    assert plain.read.all() and probing.read.all() and plain.steps[0] == 1
+    assert probing.mission_time_s[0] < plain.mission_time_s[0] - 0.1
+    assert (probing.repairs == 0).all()
+    # a BD beyond the radius of the plan point is not read at a probe on the way: the repair reads it
+    config, env, params, actions, worlds = far_off_world(offset_m=12.0)
+    away = monte_carlo_closed_loop_worlds(env, params, plan, np.array([r]), worlds, None, 60, probes=5)
+    assert away.read.all() and away.repairs[0] >= 1
+
+
+@pytest.mark.parametrize("steps", [5, 16, 17, 33])
+def test_the_step_limit_holds_inside_a_block_of_decisions(steps):
+    """Decisions run in blocks (``DECISION_BLOCK``); a limit inside a block still ends the flight there."""
+    config, env, params, actions, worlds = far_off_world(offset_m=32.0)
+    r = float(coverage_radius_m(config, "fpa")[0])
+    plan = closed_loop_plan(actions, np.ones((1, 1), bool))
+    short = monte_carlo_closed_loop_worlds(env, params, plan, np.array([r]), worlds, None, steps, probes=0)
+    full = monte_carlo_closed_loop_worlds(env, params, plan, np.array([r]), worlds, None, 60, probes=0)
+    assert full.read.all() and full.steps[0] > 33  # the BD needs more decisions than any limit here
+    assert short.steps[0] == steps and not short.read.any()
+
+
+def test_probes_are_on_by_default_only_where_a_read_can_fail():
+    base = preset("paper")
+    assert probe_steps(base) == 0
+    assert probe_steps(base.with_overrides({"scenario.position_error_m": 1.0})) == PROBE_STEPS
+    assert probe_steps(base.with_overrides({"radio.shadowing_db": 4.0})) == PROBE_STEPS
+    assert probe_steps(base, 3) == 3
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ConfigError, match="probes"):
+            probe_steps(base, bad)
 
 
 def test_a_repair_step_moves_half_a_sigma_and_a_fiftieth_of_the_radius():

@@ -35,7 +35,7 @@ EXAMPLES = {
         "mauav plan --layout-seed 7",
         "mauav plan --layout-seed 7 --method policy --save-trajectory mission.json",
         "mauav plan --layout-seeds 0:100 --method policy --out rows.jsonl",
-        "mauav plan --layout-seed 7 --margin 2 --set scenario.position_error_m=2 --set mdp.max_steps=100 "
+        "mauav plan --layout-seed 7 --margin 2 --set scenario.position_error_m=2 --set mdp.max_steps=300 "
         "--draws 1000",
     ],
     "cetsp": ["mauav cetsp tests/data/cetsp/concentricCircles1.txt --json"],

@@ -20,9 +20,16 @@ uncertainty"), one decision per step:
    plan's next hover point, or between two later ones, each at the point of its repair disc that
    lengthens that leg least (:func:`detour_point`); it is flown now when now is cheapest, else the plan
    goes on and the choice is made again at the next decision;
-4. at every hover point the MA starts where serving what the UAV expects to read there (the unread BDs
-   readable at their nominal positions in the mean channel, and a repaired BD) turns least; at a plan
-   point that expects what the plan did, that is the plan's own pointing.
+4. on the way to a plan point the UAV *probes*: with ``probes`` > 0 it hovers on the straight leg
+   wherever a BD the point expects could be read if its true position were closer than its nominal
+   one, at each whole repair step from ``probes`` steps outside its readable disc inwards
+   (:func:`probe_point`). A probe lies on the leg, so it costs no flight, and the env charges a hover that
+   reads nothing nothing; a BD read there leaves the plan point with nothing to expect, and the UAV turns
+   to the next one from where it is: the corner a closer BD lets the clairvoyant cut, found by reads;
+5. at every hover point the MA starts where serving what the UAV expects to read there (the unread BDs
+   readable at their nominal positions in the mean channel, and a repaired BD; at a probe, the BDs of
+   the plan point it leads to) turns least; at a plan point that expects what the plan did, that is the
+   plan's own pointing.
 
 The mission ends when every BD is read (or the battery, C6) or after ``steps`` decisions. The rest of
 the plan is kept, not searched again: a failed read tells the UAV only about that BD (its region
@@ -75,12 +82,23 @@ class ClosedLoopFlight(NamedTuple):
     missed: jax.Array  # [steps, K] bool: a read expected there (by the plan or a repair) that failed
 
 
+DECISION_BLOCK = 16
+"""Decisions are flown in blocks of this many, and none after the block in which the mission ends."""
+PLAN_PAD = 4
+"""A closed-loop plan's points are padded to a multiple of this many (``closed_loop_plan``)."""
+
+
 def closed_loop_plan(actions: np.ndarray, served: np.ndarray) -> ClosedLoopPlan:
     """A plan's physical actions [H, 6] (exact targets) and the BDs its nominal flight read at each [H, K]."""
     acts = np.asarray(actions, np.float32).reshape(-1, 6)
     served = np.asarray(served, bool)
     if served.shape[0] != acts.shape[0]:
         raise ValueError(f"{acts.shape[0]} actions but {served.shape[0]} rows of served BDs")
+    # padded to a multiple of PLAN_PAD points: plans of a few shapes, a few compiled flights (a decision's
+    # work grows with the points, so not to K); a padded point expects nothing, so it is never flown
+    pad = -acts.shape[0] % PLAN_PAD
+    acts = np.pad(acts, ((0, pad), (0, 0)))
+    served = np.pad(served, ((0, pad), (0, 0)))
     return ClosedLoopPlan(jnp.asarray(acts[:, 4:6]), jnp.asarray(acts[:, 2:4]), jnp.asarray(served))
 
 
@@ -102,6 +120,58 @@ def spiral_offsets(rings: int = SPIRAL_RINGS) -> np.ndarray:
     pts = np.asarray(pts, np.float64)
     order = np.lexsort((np.arctan2(pts[:, 1], pts[:, 0]), np.round(np.hypot(pts[:, 0], pts[:, 1]), 9)))
     return pts[order].astype(np.float32)
+
+
+PROBE_STEPS = 10
+"""How many repair steps (:func:`approach_step_m`) outside a BD's readable disc its probes start (and at
+most how many inside). Chosen on 3 layouts of the validation seed range, 300 draws (docs/study.md
+"Probes on the way"): with the mean channel 5 and 10 gave the same missions (a Gaussian error of sigma
+per axis is within 2.5 sigma, 5 steps of sigma / 2, with probability 0.99); with 4 dB shadowing and a
+drawn LoS state, 10 was 2 s quicker than 5 (a drawn channel reads from much further than the mean)."""
+PROBE_RESERVE = 3
+"""A probe is flown only while more decisions are left than this many for each BD still unread (its plan
+point and repairs) and a whole repair spiral besides (``spiral_offsets``): probes never take the steps a
+repair needs, and with the paper's 50 steps a 20-BD mission makes none."""
+
+
+def probe_point(
+    here: jax.Array,
+    target: jax.Array,
+    centres: jax.Array,
+    radius: jax.Array,
+    step: jax.Array,
+    mask,
+    levels: int,
+) -> tuple[jax.Array, jax.Array]:
+    """The next probe on the leg ``here`` -> ``target`` [2] toward the BDs of ``mask`` [K] (nominal
+    ``centres`` [K, 2], readable ``radius`` [K] and repair ``step`` [K] [m]), and whether there is one.
+
+    A BD's *gap* at a point is how far outside its nominal readable disc the point lies, in its steps;
+    probes sit where the least gap of ``mask`` along the leg first falls to a whole number of steps, from
+    ``levels`` down to the last above the gap at ``target`` (a plan point is on the disc, gap 0, or
+    inside it by the plan's margin) and at most ``levels`` inside, each below the gap at ``here``, each
+    found exactly (where the leg meets that circle). None when the leg gets no closer before ``target``."""
+
+    def gaps(points):  # [..., 2] -> least gap [steps] of mask at each point
+        d = jnp.hypot(*jnp.moveaxis(points[..., None, :] - centres, -1, 0))
+        return jnp.min(jnp.where(mask, (d - radius) / step, jnp.inf), -1)
+
+    level = jnp.minimum(jnp.ceil(gaps(here) - 0.01) - 1.0, float(levels))  # the next whole gap below here's
+    # where the leg first meets each BD's circle of that gap: the smaller root t of |d + t v| = R
+    leg = target - here
+    d = here - centres  # [K, 2]
+    reach = radius + level * step  # [K] [m]
+    a = jnp.maximum(jnp.sum(leg * leg), 1e-12)
+    b = jnp.sum(d * leg, -1)
+    c = jnp.sum(d * d, -1) - reach**2
+    disc = b * b - a * c
+    t = (-b - jnp.sqrt(jnp.maximum(disc, 0.0))) / a
+    meets = mask & (disc >= 0.0) & (reach > 0.0) & (t > 0.0) & (t < 1.0 - 1e-3)
+    at = jnp.min(jnp.where(meets, t, jnp.inf))
+    floor = jnp.maximum(gaps(target) + 0.5, -float(levels))  # down to the plan point, at most levels inside
+    useful = jnp.any(meets) & (level >= floor)
+    at = jnp.where(useful, at, 0.0)
+    return here + at * leg, useful
 
 
 DETOUR_STAGES = 4
@@ -161,13 +231,15 @@ def fly_closed_loop(
     radius_m: jax.Array,
     approach_step_m: jax.Array,
     steps: int,
+    probes: int = 0,
 ) -> ClosedLoopFlight:
     """Fly ``plan`` closed loop for at most ``steps`` decisions (see the module docstring).
 
     ``params.layout`` is the true world; ``nominal_xy_m`` [K, 2] the positions the UAV knows,
     ``radius_m`` [K] their readable radii (nominal channel), which space the repair spiral, and
     ``approach_step_m`` [K] how far each repair attempt moves toward the nominal position
-    (:func:`approach_step_m`).
+    (:func:`approach_step_m`); ``probes``: how many repair steps outside its readable disc a BD's probes
+    start (0: none; :func:`probe_point`, ``PROBE_STEPS``).
     """
     cfg = params.config
     sc = cfg.scenario
@@ -240,7 +312,16 @@ def fly_closed_loop(
         due = pending & (now <= best_later + 1e-3)
         repair = jnp.any(due)
         j = jnp.argmin(jnp.where(due, now, jnp.inf))
-        target = jnp.where(repair, q_now[j], plan.targets_xy_m[h])
+        toward = plan.expect[h] & unread  # what the next plan point expects
+        if probes:
+            probe_xy, probe = probe_point(here, first, nominal, radius, step_m, toward, probes)
+            # never the decisions the rest may need: PROBE_RESERVE for each BD still unread, and a spiral
+            left = steps - state.time
+            reserve = PROBE_RESERVE * jnp.sum(unread) + n_spiral + 1
+            probe = probe & ~repair & has_plan & (left > reserve)
+        else:
+            probe_xy, probe = first, jnp.zeros((), bool)
+        target = jnp.where(repair, q_now[j], jnp.where(probe, probe_xy, plan.targets_xy_m[h]))
         if env.antenna.steerable:
             # the MA starts where serving what the UAV expects to read there turns least (the planner's
             # rule, env.flight): the unread BDs readable there at their nominal positions and the mean
@@ -248,21 +329,22 @@ def fly_closed_loop(
             # plan's own pointing (the same rule, computed in planning)
             known = state.replace(layout=state.layout.replace(bd_xy_m=nominal))
             expected = env.link_state(known, target, params.replace(channel_draws=None))[0]
-            expected = expected | (repair & (jnp.arange(k) == j))
+            expected = expected | (repair & (jnp.arange(k) == j)) | (probe & toward)
             start = jnp.stack(least_turning_start(target, expected, nominal, cfg, env.antenna))
-            as_planned = ~repair & jnp.all(expected == plan.expect[h])
+            as_planned = ~repair & ~probe & jnp.all(expected == plan.expect[h])
             pointing = jnp.where(as_planned, plan.pointing_rad[h], start)
         else:
             pointing = jnp.where(repair, jnp.zeros(2, jnp.float32), plan.pointing_rad[h])
-        return repair, h, j, target, pointing
+        return repair, probe, h, j, target, pointing
 
     def step(carry, _):
         state, nxt, failed, fail_xy, attempts = carry
         done = jnp.all(state.read) | state.battery_empty
-        repair, h, j, target, pointing = decide(carry)
+        repair, probe, h, j, target, pointing = decide(carry)
         act = move_to(state.uav_xy_m, target, pointing[0], pointing[1], cfg)
         _, new_state, _, _, _ = env.step_physical(state, act, params)
-        missed = jnp.where(repair, jnp.zeros(k, bool), plan.expect[h] & ~new_state.read)
+        aside = repair | probe  # not the plan point itself: nothing it expects has failed yet
+        missed = jnp.where(aside, jnp.zeros(k, bool), plan.expect[h] & ~new_state.read)
         new_failed = failed | missed
         new_fail_xy = jnp.where((missed & ~failed)[:, None], target[None], fail_xy)
         tried = repair & ~new_state.read[j]
@@ -270,7 +352,7 @@ def fly_closed_loop(
         failed_here = missed | (jnp.arange(k) == j) & tried
         new = (
             new_state,
-            jnp.where(repair, nxt, h + 1),
+            jnp.where(aside, nxt, h + 1),
             new_failed,
             new_fail_xy,
             new_attempts,
@@ -286,6 +368,31 @@ def fly_closed_loop(
         nominal,  # a BD no hover point expected is repaired from its nominal position directly
         jnp.zeros(k, jnp.int32),
     )
-    end, (actions, flown, repaired, missed) = jax.lax.scan(step, start, None, length=steps)
+    # the decisions in blocks, and no block once the mission is over (in a batch of draws: once every
+    # draw's is): the same flight as one scan of ``steps`` decisions, without the idle tail
+    blocks = -(-steps // DECISION_BLOCK)
+    shapes = jax.eval_shape(lambda c: step(c, None)[1], start)
+    buffers = jax.tree.map(lambda x: jnp.zeros((blocks * DECISION_BLOCK, *x.shape), x.dtype), shapes)
+
+    def over(carry):
+        return jnp.all(carry[0].read) | carry[0].battery_empty | (carry[0].time >= steps)
+
+    def limited(carry, x):  # a decision past the step limit (in the last block) is not flown
+        new, out = step(carry, x)
+        late = carry[0].time >= steps
+        new = jax.tree.map(lambda old, upd: jnp.where(late, old, upd), carry, new)
+        return new, jax.tree.map(lambda o: jnp.where(late, jnp.zeros_like(o), o), out)
+
+    def block(loop):
+        b, carry, outs = loop
+        carry, out = jax.lax.scan(limited, carry, None, length=DECISION_BLOCK)
+        at = b * DECISION_BLOCK
+        outs = jax.tree.map(lambda buf, o: jax.lax.dynamic_update_slice_in_dim(buf, o, at, 0), outs, out)
+        return b + 1, carry, outs
+
+    _, end, outs = jax.lax.while_loop(
+        lambda loop: (loop[0] < blocks) & ~over(loop[1]), block, (jnp.int32(0), start, buffers)
+    )
+    actions, flown, repaired, missed = jax.tree.map(lambda x: x[:steps], outs)
     count = lambda flags: jnp.sum(flags.astype(jnp.int32))  # noqa: E731
     return ClosedLoopFlight(end[0], count(flown), count(repaired), actions, flown, missed)

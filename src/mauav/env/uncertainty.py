@@ -29,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mauav.config import Config, ConfigError
-from mauav.env.closed_loop import ClosedLoopPlan, approach_step_m, fly_closed_loop
+from mauav.env.closed_loop import PROBE_STEPS, ClosedLoopPlan, approach_step_m, fly_closed_loop
 from mauav.env.core import DataCollectionEnv, EnvParams, PhysicalAction
 from mauav.env.layout import Layout
 from mauav.env.rollout import _physical_episode
@@ -141,7 +141,7 @@ def monte_carlo_plan(
     return DrawResults(np.asarray(times, np.float64), np.asarray(read, bool), np.asarray(steps))
 
 
-@partial(jax.jit, static_argnames=("env", "steps"))
+@partial(jax.jit, static_argnames=("env", "steps", "probes"))
 def _fly_worlds_closed_loop(
     env: DataCollectionEnv,
     params: EnvParams,
@@ -151,12 +151,13 @@ def _fly_worlds_closed_loop(
     worlds,
     channel,
     steps: int,
+    probes: int,
 ):
     nominal = params.layout.bd_xy_m
 
     def one(layout, draws):
         world = params.replace(layout=layout, channel_draws=draws)
-        flight = fly_closed_loop(env, world, plan, nominal, radius_m, step_m, steps)
+        flight = fly_closed_loop(env, world, plan, nominal, radius_m, step_m, steps, probes)
         return flight.final.mission_time_s, flight.final.read, flight.steps, flight.repairs
 
     return jax.vmap(one)(worlds, channel)
@@ -170,13 +171,15 @@ def monte_carlo_closed_loop(
     key: jax.Array,
     draws: int,
     steps: int | None = None,
+    probes: int | None = None,
 ) -> DrawResults:
     """Fly ``plan`` closed loop (``env.closed_loop``: plan + repair) in ``draws`` worlds drawn as
     :func:`monte_carlo_plan` draws them (the same ``key``, the same true positions), for at most ``steps``
-    decisions each (default ``mdp.max_steps``)."""
+    decisions each (default ``mdp.max_steps``), probing ``probes`` repair steps ahead of each plan point
+    (:func:`probe_steps`: the default)."""
     steps = step_limit(params.config, steps)
     worlds, channel = draw_worlds(params.config, params.layout, key, draws, steps)
-    return monte_carlo_closed_loop_worlds(env, params, plan, radius_m, worlds, channel, steps)
+    return monte_carlo_closed_loop_worlds(env, params, plan, radius_m, worlds, channel, steps, probes)
 
 
 def monte_carlo_closed_loop_worlds(
@@ -187,12 +190,13 @@ def monte_carlo_closed_loop_worlds(
     worlds: Layout,
     channel: jax.Array | None,
     steps: int,
+    probes: int | None = None,
 ) -> DrawResults:
     """:func:`monte_carlo_closed_loop` in given worlds (a batch of true layouts and their channel draws
     [draws, steps, 2, K] or None); the UAV knows ``params.layout``'s positions."""
     radius, step_m = _repair_scales(env, params, radius_m)
     times, read, flown, repairs = _fly_worlds_closed_loop(
-        env, params, plan, radius, step_m, worlds, channel, int(steps)
+        env, params, plan, radius, step_m, worlds, channel, int(steps), probe_steps(params.config, probes)
     )
     return DrawResults(
         np.asarray(times, np.float64), np.asarray(read, bool), np.asarray(flown), np.asarray(repairs)
@@ -206,7 +210,17 @@ def _repair_scales(env: DataCollectionEnv, params: EnvParams, radius_m) -> tuple
     return jnp.asarray(radius), jnp.asarray(step_m, jnp.float32)
 
 
-_fly_one_closed_loop = jax.jit(fly_closed_loop, static_argnames=("env", "steps"))
+def probe_steps(config: Config, probes: int | None = None) -> int:
+    """``probes``, or by default ``closed_loop.PROBE_STEPS`` when ``config`` is uncertain and 0 when it is
+    not (no read can fail: the closed loop flies the plan as it is); a count of at least 0."""
+    if probes is None:
+        return PROBE_STEPS if uncertain(config) else 0
+    if isinstance(probes, bool) or not isinstance(probes, int) or probes < 0:
+        raise ConfigError(f"probes = {probes!r} is invalid: allowed is an integer >= 0")
+    return probes
+
+
+_fly_one_closed_loop = jax.jit(fly_closed_loop, static_argnames=("env", "steps", "probes"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,6 +242,7 @@ def closed_loop_draw(
     draws: int,
     index: int,
     steps: int | None = None,
+    probes: int | None = None,
 ) -> DrawFlight:
     """World ``index`` of :func:`monte_carlo_closed_loop`'s ``draws`` worlds (the same key: the same
     world) flown closed loop once more, step by step."""
@@ -240,7 +255,16 @@ def closed_loop_draw(
     truth = jax.tree.map(lambda leaf: leaf[index], worlds)
     world = params.replace(layout=truth, channel_draws=None if channel is None else channel[index])
     radius, step_m = _repair_scales(env, params, radius_m)
-    flight = _fly_one_closed_loop(env, world, plan, params.layout.bd_xy_m, radius, step_m, steps=steps)
+    flight = _fly_one_closed_loop(
+        env,
+        world,
+        plan,
+        params.layout.bd_xy_m,
+        radius,
+        step_m,
+        steps=steps,
+        probes=probe_steps(params.config, probes),
+    )
     flown = np.asarray(flight.flown)
     actions = np.asarray(flight.actions)[flown]
     trajectory, summary = rollout_actions(

@@ -7,7 +7,8 @@ Monte Carlo) the planner (``plan_mission``, a work bound: the same plan under an
 true positions with the paper's mean channel, and the plan is flown in that world closed loop
 (``env.closed_loop``): with position error alone nothing fails and this is the plan's own mission; a
 random channel is not known in advance even here, so a read it fails is repaired as the closed loop
-repairs it.
+repairs it. It probes on its way only then (``env.uncertainty.probe_steps`` of the channel alone): with
+true positions and the mean channel no read comes before its plan point.
 """
 
 import dataclasses
@@ -21,7 +22,13 @@ import numpy as np
 from mauav.config import Config
 from mauav.env import Layout, make_env
 from mauav.env.closed_loop import closed_loop_plan
-from mauav.env.uncertainty import DrawResults, draw_worlds, monte_carlo_closed_loop_worlds, step_limit
+from mauav.env.uncertainty import (
+    DrawResults,
+    draw_worlds,
+    monte_carlo_closed_loop_worlds,
+    probe_steps,
+    step_limit,
+)
 from mauav.physics.antennas import AntennaModel, get_antenna
 from mauav.physics.link import readable_radii_m
 from mauav.planners.base import PlannerOptions
@@ -55,6 +62,7 @@ def clairvoyant_draws(
     xi_db = None if layout.xi_db is None else np.asarray(layout.xi_db, np.float64)
     radii, _ = readable_radii_m(plain, antenna, xi_db, config.scenario.num_bds)
     env, params = make_env(config, antenna, layout)
+    probes = probe_steps(config.with_overrides({"scenario.position_error_m": 0.0}))
     rows, seconds = [], []
     for d in range(draws):
         truth = jax.tree.map(lambda leaf, d=d: leaf[d], worlds)
@@ -68,7 +76,7 @@ def clairvoyant_draws(
         world = params.replace(layout=jax.tree.map(jnp.asarray, true_layout))
         one = jax.tree.map(lambda leaf: leaf[None], truth)
         draw = None if channel is None else channel[d : d + 1]
-        rows.append(monte_carlo_closed_loop_worlds(env, world, flight, radii, one, draw, steps))
+        rows.append(monte_carlo_closed_loop_worlds(env, world, flight, radii, one, draw, steps, probes))
         if progress is not None:
             progress(d + 1)
     results = DrawResults(
