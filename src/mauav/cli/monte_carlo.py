@@ -19,8 +19,8 @@ draws_option = click.option(
     default=None,
     help="Also fly the mission in this many Monte Carlo worlds of the uncertainty options (--set "
     "scenario.position_error_m=S, radio.los_state=drawn, radio.shadowing_db=D), open loop and closed "
-    "loop (plan + repair, for at most mdp.max_steps steps), and report the share that read every BD and "
-    "their mission time.",
+    "loop (plan + repair, probing on the way while the steps allow: raise mdp.max_steps, to 300 for K = 20), "
+    "and report the share that read every BD and their mission time.",
 )
 draw_seed_option = click.option(
     "--draw-seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the draws."
