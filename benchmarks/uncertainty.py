@@ -73,8 +73,22 @@ def main() -> None:
     parser.add_argument("--clairvoyant-draws", type=int, default=20)
     parser.add_argument("--seed-set", default="benchmark", help="layout seed set (benchmark, train, ...)")
     parser.add_argument("--antennas", default="ma,fpa")
+    parser.add_argument(
+        "--sigmas", default=None, help="position errors [m], comma separated (default: each antenna's 3)"
+    )
+    parser.add_argument(
+        "--channels", default="mean,shadowing", help="mean, shadowing or both (comma separated)"
+    )
     parser.add_argument("--results", default=None)
     args = parser.parse_args()
+    picked = args.channels.split(",")
+    if not picked or not set(picked) <= {"mean", "shadowing"}:
+        raise SystemExit(f"--channels {args.channels!r} is invalid: allowed are mean and shadowing")
+    channels = {
+        name: extra
+        for (name, extra), key in zip(SHADOWING.items(), ("mean", "shadowing"), strict=True)
+        if key in picked
+    }
     groups = set(args.methods.split(","))
     if not groups or not groups <= {"open", "closed"}:
         raise SystemExit(
@@ -85,7 +99,7 @@ def main() -> None:
     rows, ratios = [], []
     for antenna in args.antennas.split(","):
         first_call = True
-        sigmas = SIGMAS[antenna]
+        sigmas = SIGMAS[antenna] if args.sigmas is None else tuple(float(x) for x in args.sigmas.split(","))
         radii, _ = readable_radii_m(base, get_antenna(antenna), None, base.scenario.num_bds)
         for n, seed in enumerate(seeds):
             started = time.perf_counter()
@@ -103,7 +117,7 @@ def main() -> None:
                 else {}
             )
             for sigma in sigmas:
-                for channel, extra in SHADOWING.items():
+                for channel, extra in channels.items():
                     config = base.with_overrides({"scenario.position_error_m": sigma, **extra})
                     env, params = make_env(config, antenna, layout)
                     key = jax.random.PRNGKey(seed)
