@@ -337,9 +337,12 @@ def fly_closed_loop(
             pointing = jnp.where(repair, jnp.zeros(2, jnp.float32), plan.pointing_rad[h])
         return repair, probe, h, j, target, pointing
 
+    def over(state):  # the mission has ended: every BD read, the battery (C6) or the step limit
+        return jnp.all(state.read) | state.battery_empty | (state.time >= steps)
+
     def step(carry, _):
         state, nxt, failed, fail_xy, attempts = carry
-        done = jnp.all(state.read) | state.battery_empty
+        done = over(state)
         repair, probe, h, j, target, pointing = decide(carry)
         act = move_to(state.uav_xy_m, target, pointing[0], pointing[1], cfg)
         _, new_state, _, _, _ = env.step_physical(state, act, params)
@@ -374,24 +377,15 @@ def fly_closed_loop(
     shapes = jax.eval_shape(lambda c: step(c, None)[1], start)
     buffers = jax.tree.map(lambda x: jnp.zeros((blocks * DECISION_BLOCK, *x.shape), x.dtype), shapes)
 
-    def over(carry):
-        return jnp.all(carry[0].read) | carry[0].battery_empty | (carry[0].time >= steps)
-
-    def limited(carry, x):  # a decision past the step limit (in the last block) is not flown
-        new, out = step(carry, x)
-        late = carry[0].time >= steps
-        new = jax.tree.map(lambda old, upd: jnp.where(late, old, upd), carry, new)
-        return new, jax.tree.map(lambda o: jnp.where(late, jnp.zeros_like(o), o), out)
-
     def block(loop):
         b, carry, outs = loop
-        carry, out = jax.lax.scan(limited, carry, None, length=DECISION_BLOCK)
+        carry, out = jax.lax.scan(step, carry, None, length=DECISION_BLOCK)
         at = b * DECISION_BLOCK
         outs = jax.tree.map(lambda buf, o: jax.lax.dynamic_update_slice_in_dim(buf, o, at, 0), outs, out)
         return b + 1, carry, outs
 
     _, end, outs = jax.lax.while_loop(
-        lambda loop: (loop[0] < blocks) & ~over(loop[1]), block, (jnp.int32(0), start, buffers)
+        lambda loop: (loop[0] < blocks) & ~over(loop[1][0]), block, (jnp.int32(0), start, buffers)
     )
     actions, flown, repaired, missed = jax.tree.map(lambda x: x[:steps], outs)
     count = lambda flags: jnp.sum(flags.astype(jnp.int32))  # noqa: E731
