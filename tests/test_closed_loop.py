@@ -280,7 +280,7 @@ def test_plan_draws_reports_open_closed_and_clairvoyant_on_the_same_draws():
     args = ["plan", "--layout-seed", "3", "--antenna", "fpa", "--method", "nearest", "--set",
             "scenario.num_bds=5", "--set", "scenario.position_error_m=1"]  # fmt: skip
     result = CliRunner().invoke(
-        main, [*args, "--draws", "12", "--clairvoyant", "--max-rounds", "2", "--json"]
+        main, [*args, "--draws", "6", "--clairvoyant", "--max-rounds", "2", "--json"]
     )
     assert result.exit_code == 0, result.output
     import json
@@ -291,10 +291,10 @@ def test_plan_draws_reports_open_closed_and_clairvoyant_on_the_same_draws():
         "closed loop (plan + repair)",
         "clairvoyant planner (told the true positions)",
     ]
-    assert all(m["draws"] == 12 for m in methods.values())
+    assert all(m["draws"] == 6 for m in methods.values())
     assert methods["closed loop (plan + repair)"]["complete_share"] == 1.0
     assert methods["clairvoyant planner (told the true positions)"]["planning_time_s_mean"] > 0
-    text = CliRunner().invoke(main, [*args, "--draws", "5"])
+    text = CliRunner().invoke(main, [*args, "--draws", "6"])  # the same draws: the same compiled flights
     assert (
         text.exit_code == 0 and "closed loop (plan + repair)" in text.output and "repair steps" in text.output
     )

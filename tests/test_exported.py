@@ -84,8 +84,28 @@ def test_a_second_process_loads_the_program_instead_of_tracing(tmp_path):
         for _ in range(2)
     ]
     assert runs[0]["out"] == runs[1]["out"] == [0.0, 3.0, 9.0, 18.0, 30.0]
-    assert (runs[0]["exported"], runs[0]["loaded"]) == (1, 0)
+    assert (runs[0]["exported"], runs[0]["loaded"], runs[0]["executables"]) == (1, 0, 0)
     assert (runs[1]["exported"], runs[1]["loaded"], runs[1]["traced"]) == (0, 1, 0)
+    assert runs[1]["executables"] == 1  # and its compiled code: neither lowered nor compiled again
+    (kept,) = (tmp_path / "executables").glob("f-*.xlaexec")
+    assert kept.name.endswith(f"-{exported.machine_fingerprint()}.xlaexec")  # this machine's only
+
+
+def test_a_damaged_executable_is_compiled_again_and_a_cached_compile_is_never_kept(cache):
+    x = np.arange(4, dtype=np.float32)
+    want = np.asarray(_scaled(x, 2.0, factor=7.0).scaled)
+    (path,) = cache.parent.glob("executables/_scaled-*.xlaexec")
+    data = bytearray(path.read_bytes())
+    data[-1] ^= 0xFF  # one flipped bit of the machine code: the checksum refuses it
+    path.write_bytes(bytes(data))
+    loaded = STATS["executables"]
+    again = cached_jit(static_argnames=("factor",))(_scaled.__wrapped__)
+    np.testing.assert_array_equal(again(x, 2.0, factor=7.0).scaled, want)
+    assert STATS["executables"] == loaded  # not loaded: compiled (from JAX's compilation cache)
+    # an executable from JAX's cache serialises without its code on the CPU: it is not kept
+    assert not path.exists()
+    newer = cached_jit(static_argnames=("factor",))(_scaled.__wrapped__)
+    np.testing.assert_array_equal(newer(x, 2.0, factor=7.0).scaled, want)
 
 
 def test_a_damaged_program_is_made_again(cache):

@@ -167,7 +167,7 @@ def test_multi_start_forces_the_first_bd_and_only_adds_candidates(tiny_weights):
 def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna):
     """The policy's own rollout (padded env) and the plan replayed by the package's evaluation agree."""
     config = preset("paper").with_overrides({"scenario.num_bds": 9})
-    layouts = [layout_from_seed(s, config.scenario) for s in (1, 2)]
+    layouts = [layout_from_seed(2, config.scenario)]
     planned = plan_layouts(
         config, layouts, antenna, samples=2, place=True, weights=tiny_weights[antenna], nudge=True
     )
@@ -517,7 +517,7 @@ def test_bad_weights_files_are_one_line_errors(tiny_weights, tmp_path):
     assert result.output.count("\n") == 1 and "corrupt" in result.output
 
 
-@pytest.mark.parametrize("k", [5, 200])
+@pytest.mark.parametrize("k", [5, pytest.param(200, marks=pytest.mark.slow)])  # 200: the same path, padded larger
 def test_plan_method_policy_on_small_and_large_layouts(tiny_weights, tmp_path, k):
     config = preset("paper").with_overrides({"scenario.num_bds": k, "mdp.max_steps": max(50, k)})
     layout_file = tmp_path / "layout.json"

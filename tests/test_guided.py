@@ -56,6 +56,7 @@ def test_the_guide_follows_the_plan_and_returns_to_what_is_left():
     assert not bool(prior.guide(jnp.asarray(done)[None])[1][0])
 
 
+@pytest.mark.slow  # 77 s of CI's loaded cores: the algorithm is checked in CI by the cloning test (test_cloning_alone_...)
 def test_guided_sac_imitates_the_plan_and_reads_every_bd():
     env, params, prior = hand_prior("ma")
     config = SACConfig(

@@ -112,11 +112,12 @@ def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
     assert "## Where the time went" in report and all(f"| {label} | 1 |" in report for label in walls)
 
 
-def test_a_sweep_runs_resumes_reports_views_and_finishes_on_ray(tmp_path, monkeypatch):
+def test_a_sweep_runs_resumes_reports_views_and_finishes(tmp_path, monkeypatch):
     """The sweep machinery end to end at CI's budget: ``mauav reproduce`` with the trajectories
     experiment's plan jobs only (the nearest-neighbour planner: no training compile), through the local
-    engine, a rerun, a partial report, the viewer and Ray finishing a dropped job (the tiny sweep with its
-    learners is the slow twin above)."""
+    engine, a rerun, a partial report, the viewer and a rerun finishing a dropped job. Ray finishing one is
+    the slow twin above (the tiny sweep with its learners): starting Ray took 100-300 s of CI's 2 loaded
+    cores."""
     import mauav.experiments.reproduce as reproduce_module
 
     base = experiment_jobs("trajectories", BUDGETS["tiny"], setup="paper")["K=20 L=200"]
@@ -140,9 +141,9 @@ def test_a_sweep_runs_resumes_reports_views_and_finishes_on_ray(tmp_path, monkey
     assert "partial results: 1 job(s) have no result yet" in (out / "REPORT.md").read_text()
     viewed = CliRunner().invoke(main, ["view", str(out)])
     assert viewed.exit_code == 0 and "warning: partial results" in viewed.output, viewed.output
-    ray_run = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet", "--engine", "ray"])
-    assert ray_run.exit_code == 0, ray_run.output
-    assert "1 job(s) run" in ray_run.output and "0 failed" in ray_run.output
+    rerun = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
+    assert rerun.exit_code == 0, rerun.output
+    assert "1 job(s) run" in rerun.output and "0 failed" in rerun.output
     assert all(result_path(out, j).is_file() for j in plans)
     viewed = CliRunner().invoke(main, ["view", str(out)])
     assert viewed.exit_code == 0 and "2 mission(s)" in viewed.output, viewed.output

@@ -28,6 +28,15 @@ argument of a class of theirs is refused). A shipped program made by other
 code or other library versions therefore never matches and is never used;
 it costs only the tracing it would have saved.
 
+A program's compiled code is kept as well, beside it in ``executables/`` (XLA's executable, serialised by
+``jax.experimental.serialize_executable``), keyed by the program's key and the machine that compiled it
+(:func:`machine_fingerprint`: the CPU's model and flags, the XLA flags and options): a later process on
+the same machine loads it and calls it without lowering the program or asking the compilation cache,
+which was half of a repeated ``mauav plan --method policy`` call (lowering 8 programs, and the LAPACK
+set-up JAX runs for any exported program on the CPU, which imports SciPy). A program that calls LAPACK
+is not kept so (its kernels need that set-up); a file that fails its checksum or cannot be loaded is
+compiled again. Only the user's folder holds executables, never the package (they are machine code).
+
 Where this cannot apply it is ``jax.jit`` as it is: the cache is off
 (``MAUAV_COMPILATION_CACHE=off``), the call is inside another trace, a static
 argument has no stable text (an object shown by its address), or the program
@@ -53,9 +62,10 @@ import jax
 from mauav.fileio import write_bytes_atomic
 from mauav.jax_setup import compilation_cache_dir
 
-STATS = {"loaded": 0, "shipped": 0, "exported": 0, "jit": 0, "prepared": 0}
+STATS = {"loaded": 0, "shipped": 0, "exported": 0, "jit": 0, "prepared": 0, "executables": 0}
 """This process's programs by how they were found: loaded from the user's folder, loaded from the package's
-(``SHIPPED_FOLDER``), traced and stored, plain jit (calls), and compiled ahead (``prepare``)."""
+(``SHIPPED_FOLDER``), traced and stored, plain jit (calls), compiled ahead (``prepare``), and compiled
+code loaded from the user's folder (``executables``)."""
 
 SHIPPED_FOLDER = Path(__file__).parent / "weights" / "programs"
 """Traced programs shipped with the package, read-only (``mauav.generalist.shipped_programs`` makes them)."""
@@ -190,7 +200,7 @@ class CachedJit:
             exported = self._exported(key, statics, tree, specs)
             if exported is None:
                 return _plain(self.jitted, args, kwargs)
-            program = self._programs[key] = _jit(exported.call)
+            program = self._programs[key] = self._compiled(key, exported, specs)
         return program(*leaves)
 
     def out_shapes(self, *args, **kwargs) -> Any:
@@ -223,7 +233,7 @@ class CachedJit:
                 exported = self._exported(key, statics, tree, specs)
                 if exported is None:
                     raise _Plain(key)
-                compiled = _jit(exported.call).lower(*specs).compile()
+                compiled = self._compiled(key, exported, specs)
                 STATS["prepared"] += 1
                 return compiled
 
@@ -266,6 +276,19 @@ class CachedJit:
             digest.update(part.encode())
             digest.update(b"\0")
         return digest.hexdigest()[:32], statics, tree, specs, leaves
+
+    def _compiled(self, key: str, exported: "jax.export.Exported", specs: list) -> Callable:
+        """``exported`` compiled for ``specs``: its executable from the user's folder, else compiled (with
+        the compilation cache) and its executable kept there."""
+        path = executable_path(self.fun, key)
+        if path is not None and (loaded := _read_executable(path, exported, len(specs))) is not None:
+            STATS["executables"] += 1
+            return loaded
+        _COMPILING.from_cache = False
+        compiled = _jit(exported.call).lower(*specs).compile()
+        if path is not None and not _COMPILING.from_cache:
+            _write_executable(path, compiled, exported)
+        return compiled
 
     def _exported(self, key: str, statics: dict, tree, specs: list) -> "jax.export.Exported | None":
         """The traced program of ``key``: this process's, else the user's stored one, else the package's
@@ -310,6 +333,99 @@ fast; 1,000 layouts planned from an empty cache in 50.7 s instead of 90.8 s, aga
 43.7 s. The paper layout's planner and policy missions came out the same to the last bit as at the
 default level; a level can change the last bit of a float elsewhere (fused multiply-adds), so compare
 missions flown by the same programs."""
+
+
+@functools.cache
+def machine_fingerprint() -> str:
+    """A hash of what a compiled executable depends on beyond its program: the CPU (model name and
+    instruction-set flags, from ``/proc/cpuinfo`` where there is one), the backend's platform version,
+    ``XLA_FLAGS`` and :data:`COMPILER_OPTIONS`; two machines with the same fingerprint run each other's
+    executables."""
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as info:
+            wanted = ("model name", "flags", "Features", "CPU part")
+            cpu = "\n".join(sorted({line.strip() for line in info if line.startswith(wanted)}))
+    except OSError:
+        pass
+    try:
+        from jax.extend.backend import get_backend
+
+        version = get_backend().platform_version
+    except Exception:
+        version = ""
+    digest = hashlib.sha256()
+    for part in (
+        cpu,
+        version,
+        os.environ.get("XLA_FLAGS", ""),
+        json.dumps(COMPILER_OPTIONS, sort_keys=True),
+    ):
+        digest.update(str(part).encode())
+        digest.update(b"\0")
+    return digest.hexdigest()[:16]
+
+
+def executable_path(fun: Callable, key: str) -> Path | None:
+    """Where ``fun``'s compiled program of ``key`` is kept on this machine (``executables/`` beside
+    ``programs/``); None: the cache is off."""
+    folder = program_dir()
+    if folder is None:
+        return None
+    return folder.parent / "executables" / f"{program_name(fun, key)}-{machine_fingerprint()}.xlaexec"
+
+
+_EXECUTABLE_MAGIC = b"mauav-xla-executable-1\n"
+
+_COMPILING = threading.local()
+"""``from_cache``: this thread's last compile came from JAX's persistent compilation cache. Such an
+executable serialises without its machine code on the CPU (measured with jax 0.10.2: loaded again it fails
+at its first call, "Function ... not found"), so only an executable compiled here is kept."""
+
+
+def _note_cache_hit(event: str, **_: Any) -> None:
+    if event == "/jax/compilation_cache/cache_hits":
+        _COMPILING.from_cache = True
+
+
+jax.monitoring.register_event_listener(_note_cache_hit)
+
+
+def _write_executable(path: Path, compiled: Any, exported: "jax.export.Exported") -> None:
+    """Keep ``compiled`` at ``path`` (magic, the payload's SHA-256, the payload), unless its program calls
+    LAPACK or it cannot be serialised or written (then it is only not kept)."""
+    try:
+        if "lapack" in exported.mlir_module():
+            return
+        from jax.experimental import serialize_executable
+
+        payload = bytes(serialize_executable.serialize(compiled)[0])
+        write_bytes_atomic(path, _EXECUTABLE_MAGIC + hashlib.sha256(payload).digest() + payload, durable=False)
+    except Exception:
+        pass
+
+
+def _read_executable(path: Path, exported: "jax.export.Exported", n_inputs: int) -> Callable | None:
+    """The executable kept at ``path`` for ``exported`` with ``n_inputs`` flat inputs; None where there is
+    none, its checksum fails or it cannot be loaded."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return None
+    head = len(_EXECUTABLE_MAGIC)
+    payload = data[head + 32 :]
+    if data[:head] != _EXECUTABLE_MAGIC or hashlib.sha256(payload).digest() != data[head : head + 32]:
+        path.unlink(missing_ok=True)  # damaged: compiled again, and kept again when compiled here
+        return None
+    try:
+        from jax.experimental import serialize_executable
+
+        in_tree = jax.tree.structure((tuple(range(n_inputs)), {}))
+        return serialize_executable.deserialize_and_load(payload, in_tree, exported.out_tree)
+    except Exception:
+        return None
 
 
 def _jit(fun: Callable) -> Callable:
