@@ -279,9 +279,7 @@ def test_plan_draws_reports_open_closed_and_clairvoyant_on_the_same_draws():
 
     args = ["plan", "--layout-seed", "3", "--antenna", "fpa", "--method", "nearest", "--set",
             "scenario.num_bds=5", "--set", "scenario.position_error_m=1"]  # fmt: skip
-    result = CliRunner().invoke(
-        main, [*args, "--draws", "6", "--clairvoyant", "--max-rounds", "2", "--json"]
-    )
+    result = CliRunner().invoke(main, [*args, "--draws", "6", "--clairvoyant", "--max-rounds", "2", "--json"])
     assert result.exit_code == 0, result.output
     import json
 

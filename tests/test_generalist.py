@@ -517,7 +517,8 @@ def test_bad_weights_files_are_one_line_errors(tiny_weights, tmp_path):
     assert result.output.count("\n") == 1 and "corrupt" in result.output
 
 
-@pytest.mark.parametrize("k", [5, pytest.param(200, marks=pytest.mark.slow)])  # 200: the same path, padded larger
+# K = 200: the same path, padded larger (a slow check)
+@pytest.mark.parametrize("k", [5, pytest.param(200, marks=pytest.mark.slow)])
 def test_plan_method_policy_on_small_and_large_layouts(tiny_weights, tmp_path, k):
     config = preset("paper").with_overrides({"scenario.num_bds": k, "mdp.max_steps": max(50, k)})
     layout_file = tmp_path / "layout.json"

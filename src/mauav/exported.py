@@ -402,7 +402,9 @@ def _write_executable(path: Path, compiled: Any, exported: "jax.export.Exported"
         from jax.experimental import serialize_executable
 
         payload = bytes(serialize_executable.serialize(compiled)[0])
-        write_bytes_atomic(path, _EXECUTABLE_MAGIC + hashlib.sha256(payload).digest() + payload, durable=False)
+        write_bytes_atomic(
+            path, _EXECUTABLE_MAGIC + hashlib.sha256(payload).digest() + payload, durable=False
+        )
     except Exception:
         pass
 
