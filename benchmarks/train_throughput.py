@@ -319,6 +319,11 @@ def main() -> None:
         default="paper",
         help="Our like-for-like learner's setup, one without a teacher (paper: the best such in the ablation).",
     )
+    parser.add_argument(
+        "--results",
+        default=None,
+        help="also write the figures, the command and the machine to this JSON file",
+    )
     args = parser.parse_args()
     if args.time_to_quality:
         time_to_quality(args.budget_s, args.setup, args.json)
@@ -328,13 +333,17 @@ def main() -> None:
         f"SAC, 1 env, 1 update per env step, batch 256, K = 20"
     )
     ours = {}
+    record: dict = {"steps": args.steps}
     for hidden in ((64, 64), (256, 256)):
         ours[hidden] = our_sac_steps_per_s(hidden, args.steps)
+        record[f"mauav_sac_{hidden[0]}_steps_per_s"] = ours[hidden]
         print(f"mauav SAC {hidden[0]}-{hidden[1]}: {ours[hidden]:8.0f} env steps/s per seed")
     vmapped = our_sac_steps_per_s((64, 64), args.steps, seeds=4)
+    record["mauav_sac_64_4_seeds_vmapped_steps_per_s"] = vmapped
     print(f"mauav SAC 64-64, 4 seeds vmapped in one process: {vmapped:8.0f} env steps/s in total")
     if shutil.which("taskset") and not args.skip_pinned:
         pinned = pinned_processes_steps_per_s(args.steps)
+        record["mauav_sac_64_pinned_processes_steps_per_s"] = pinned
         print(f"mauav SAC 64-64, one pinned process per core:   {pinned:8.0f} env steps/s in total")
     if not args.skip_sb3:
         for hidden in ((64, 64), (256, 256)):
@@ -345,16 +354,26 @@ def main() -> None:
                     "Stable-Baselines3 not installed (pip install torch==2.13.0 stable-baselines3): skipped"
                 )
                 break
+            record[f"sb3_sac_{hidden[0]}_steps_per_s"] = sb3
+            record[f"ratio_{hidden[0]}"] = ours[hidden] / sb3
             print(
                 f"SB3 SAC {hidden[0]}-{hidden[1]}: {sb3:8.0f} env steps/s  -> mauav is {ours[hidden] / sb3:.1f}x"
             )
     if not args.skip_default_run:
         r = default_run()
+        record["default_run"] = r
         print(
             f"default `mauav train` (SAC + MA, {r['total_steps']} steps): {r['wall_s']:.0f} s wall, "
             f"peak memory {r['peak_mib']:.0f} MiB, final mission time {r['final_mission_time_s']:.1f} s "
             f"(stochastic policy), within 5% of it after {r['steps_to_quality']} steps / {r['wall_to_quality_s']:.0f} s"
         )
+    if args.results:
+        from mauav.provenance import write_results_file
+
+        write_results_file(
+            args.results, "python benchmarks/train_throughput.py " + " ".join(sys.argv[1:]), **record
+        )
+        print(f"-> {args.results}")
 
 
 if __name__ == "__main__":
