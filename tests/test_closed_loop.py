@@ -277,9 +277,10 @@ def test_plan_draws_reports_open_closed_and_clairvoyant_on_the_same_draws():
 
     from mauav.cli import main
 
-    args = ["plan", "--layout-seed", "3", "--antenna", "fpa", "--method", "nearest", "--set",
-            "scenario.num_bds=5", "--set", "scenario.position_error_m=1"]  # fmt: skip
-    result = CliRunner().invoke(main, [*args, "--draws", "6", "--clairvoyant", "--max-rounds", "2", "--json"])
+    # the layout, error, draws and work bound of the clairvoyant test above: the same compiled flights
+    args = ["plan", "--layout-seed", "1", "--antenna", "fpa", "--set", "scenario.num_bds=4",
+            "--set", "scenario.position_error_m=1.5", "--max-rounds", "3"]  # fmt: skip
+    result = CliRunner().invoke(main, [*args, "--draws", "6", "--clairvoyant", "--json"])
     assert result.exit_code == 0, result.output
     import json
 

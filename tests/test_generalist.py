@@ -167,7 +167,8 @@ def test_multi_start_forces_the_first_bd_and_only_adds_candidates(tiny_weights):
 def test_the_plan_flies_the_same_mission_in_the_plain_env(tiny_weights, antenna):
     """The policy's own rollout (padded env) and the plan replayed by the package's evaluation agree."""
     config = preset("paper").with_overrides({"scenario.num_bds": 9})
-    layouts = [layout_from_seed(2, config.scenario)]
+    # the layouts and options of the chunk test's unchunked call: the same compiled programs
+    layouts = [layout_from_seed(s, config.scenario) for s in (1, 2)]
     planned = plan_layouts(
         config, layouts, antenna, samples=2, place=True, weights=tiny_weights[antenna], nudge=True
     )
@@ -201,7 +202,7 @@ def _missions(config, layouts, antenna, plans):
 def test_an_ensemble_keeps_the_quickest_candidate_of_its_networks(tiny_weights, tmp_path):
     """Several weights files plan as one policy: per layout the quickest of every network's candidates."""
     config = preset("paper").with_overrides({"scenario.num_bds": 9})
-    layouts = [layout_from_seed(s, config.scenario) for s in (1, 2, 3)]
+    layouts = [layout_from_seed(s, config.scenario) for s in (1, 2)]  # the batch shape of the tests above
     other = tmp_path / "other.msgpack"  # a second MA network: the tiny one with other initial weights
     run = GeneralistRun(tmp_path / "r", "ma", TINY, 1, preset("paper"))
     export_weights(other, run.initial_state().variables, "ma", TINY, 1, [])
@@ -615,18 +616,23 @@ def test_train_generalist_trains_and_resumes_from_the_command_line(tmp_path):
     toml = tmp_path / "tiny.toml"
     toml.write_text("[generalist]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in changed.items()))
     out = tmp_path / "run"
+    # the FPA and TINY, as the resume test trains: the same compiled training step
     first = CliRunner().invoke(
-        main, ["train-generalist", "--out", str(out), "--quiet", "--config", str(toml)]
+        main, ["train-generalist", "--antenna", "fpa", "--out", str(out), "--quiet", "--config", str(toml)]
     )
     assert first.exit_code == 0, first.output
     assert "2 of 2 steps" in first.output
-    again = CliRunner().invoke(main, ["train-generalist", "--out", str(out), "--quiet", *sets])
+    again = CliRunner().invoke(
+        main, ["train-generalist", "--antenna", "fpa", "--out", str(out), "--quiet", *sets]
+    )
     assert again.exit_code != 0 and "--resume" in again.output
     more = [s if "iterations" not in s else "--set=generalist.iterations=4" for s in sets]
-    resumed = CliRunner().invoke(main, ["train-generalist", "--out", str(out), "--quiet", "--resume", *more])
+    resumed = CliRunner().invoke(
+        main, ["train-generalist", "--antenna", "fpa", "--out", str(out), "--quiet", "--resume", *more]
+    )
     assert resumed.exit_code == 0, resumed.output
     assert "4 of 4 steps" in resumed.output
-    assert load_weights(out / "seed-0" / "weights.msgpack", "ma").meta["iteration"] == 4
+    assert load_weights(out / "seed-0" / "weights.msgpack", "fpa").meta["iteration"] == 4
 
 
 @pytest.mark.parametrize(
