@@ -161,7 +161,11 @@ def test_ac_improves_on_the_paper_scenario():
 
 
 # ---------------------------------------------------------------- determinism and seeds
-@pytest.mark.parametrize("algo", ["sac", pytest.param("ac", marks=pytest.mark.slow)])  # AC: same code path
+# slow: 47 s of CI's loaded cores; in CI the resume test checks SAC's exact reproduction and the probes train
+# their seeds vmapped
+@pytest.mark.parametrize(
+    "algo", [pytest.param("sac", marks=pytest.mark.slow), pytest.param("ac", marks=pytest.mark.slow)]
+)
 def test_same_seed_same_result_and_vmapped_seeds_differ(algo):
     env, params = tiny()
     config = (
@@ -250,7 +254,10 @@ def test_checkpoint_errors_are_one_line(tmp_path):
         load_checkpoint(tmp_path / "none.msgpack", state)
 
 
-@pytest.mark.parametrize(("algo", "antenna"), [("sac", "ma"), ("ac", "fpa")])
+# AC + FPA: the same command path (a slow check); AC's training is checked in CI by test_ac_improves_...
+@pytest.mark.parametrize(
+    ("algo", "antenna"), [("sac", "ma"), pytest.param("ac", "fpa", marks=pytest.mark.slow)]
+)
 def test_train_then_evaluate_cli(tmp_path, algo, antenna):
     out = tmp_path / "run"
     steps = "2000" if algo == "sac" else "4000"

@@ -62,6 +62,7 @@ SWEEP = ["reproduce", "trajectories", "--tiny", "--setup", "paper"]
 
 @pytest.mark.slow  # 250 s on the 2-core machine: CI runs the plan-job sweep below through the same path
 def test_tiny_sweep_local_then_ray_resume_and_figures(tmp_path):
+    pytest.importorskip("ray", reason="the Ray engine's test needs Ray: pip install -e '.[dev]' or '.[ray]'")
     out = tmp_path / "rep"
     result = CliRunner().invoke(main, [*SWEEP, "--out", str(out), "--quiet"])
     assert result.exit_code == 0, result.output
