@@ -14,6 +14,7 @@ in turning alone). The layout seed defaults to the validation range (``generalis
 """
 
 import argparse
+import dataclasses
 
 import jax
 import jax.numpy as jnp
@@ -22,10 +23,9 @@ import numpy as np
 import mauav.env  # noqa: F401  (sets synchronous CPU dispatch before JAX starts)
 from mauav.config import preset
 from mauav.env import make_env
-from mauav.env.closed_loop import approach_step_m, closed_loop_plan
-from mauav.env.core import PhysicalAction
+from mauav.env.closed_loop import closed_loop_plan
 from mauav.env.layout import layout_from_seed
-from mauav.env.uncertainty import _fly_one_closed_loop, draw_worlds, probe_steps
+from mauav.env.uncertainty import closed_loop_draw, draw_worlds, monte_carlo_closed_loop
 from mauav.physics.antennas import get_antenna
 from mauav.physics.link import readable_radii_m
 from mauav.physics.start_pointing import start_turn_times
@@ -44,57 +44,53 @@ def main() -> None:
     args = parser.parse_args()
     base = preset("paper").with_overrides({"mdp.max_steps": STEPS})
     config = base.with_overrides({"scenario.position_error_m": args.sigma})
-    k = base.scenario.num_bds
     layout = layout_from_seed(args.layout_seed, base.scenario)
-    radii, _ = readable_radii_m(base, get_antenna(args.antenna), None, k)
-    radius = np.broadcast_to(np.asarray(radii, np.float32), (k,))
+    radii, _ = readable_radii_m(base, get_antenna(args.antenna), None, base.scenario.num_bds)
     env, params = make_env(config, args.antenna, layout)
     nominal = plan_mission(base, layout, args.antenna)
     flight = closed_loop_plan(nominal.actions, nominal.trajectory.served)
-    worlds, _ = draw_worlds(config, layout, jax.random.PRNGKey(args.layout_seed), args.draws, STEPS)
-    step_m = jnp.asarray(approach_step_m(args.sigma, radius), jnp.float32)
-    known = jnp.asarray(layout.bd_xy_m, jnp.float32)
+    key = jax.random.PRNGKey(args.layout_seed)
+    # the closed loop in every draw (its repairs), each draw flown once more step by step, and the
+    # planner told that draw's true positions: the same worlds throughout (the same key and draws)
+    batch = monte_carlo_closed_loop(env, params, flight, radii, key, args.draws, STEPS)
+    worlds, _ = draw_worlds(config, layout, key, args.draws, STEPS)
     speed = base.scenario.speed_m_s
-    step_fn = jax.jit(env.step_physical)
     rows, turning, oracle = [], 0.0, 0.0
     for d in range(args.draws):
-        truth = jax.tree.map(lambda leaf, d=d: leaf[d], worlds)
-        world = params.replace(layout=truth)
-        flown = _fly_one_closed_loop(
-            env, world, flight, known, jnp.asarray(radius), step_m, STEPS, probe_steps(config)
-        )
+        one = closed_loop_draw(env, params, flight, radii, key, args.draws, d, STEPS)
+        truth = dataclasses.replace(layout, bd_xy_m=np.asarray(worlds.bd_xy_m[d]))
         told = plan_mission(base, truth, args.antenna)
-        end = flown.final
+        flown = one.summary
         rows.append(
             (
-                float(end.mission_time_s),
-                float(end.distance_m),
-                float(end.mission_time_s) - float(end.distance_m) / speed,
-                int(flown.steps),
-                int(flown.repairs),
+                flown.mission_time_s,
+                flown.distance_m,
+                flown.mission_time_s - flown.distance_m / speed,
+                flown.steps,
                 told.summary.mission_time_s,
                 told.tour_length_m,
                 told.summary.mission_time_s - told.tour_length_m / speed,
             )
         )
-        if d < args.replays:  # the same flight again, step by step, for each step's turning
-            _, state = env.reset_env(jax.random.PRNGKey(0), world)
-            for action in np.asarray(flown.actions[: int(flown.steps)]):
-                _, state, _, _, info = step_fn(state, PhysicalAction(*map(jnp.float32, action)), world)
-                served = np.asarray(info["served"])
-                if served.any():
-                    _, _, times = start_turn_times(
-                        jnp.asarray(action[4:6]), jnp.asarray(served), truth.bd_xy_m, config, env.antenna
-                    )
-                    turning += float(info["ma_time_s"])
-                    oracle += float(jnp.min(times))
+        if d < args.replays:  # each step's turning as flown, and from the least-turning start of what it read
+            path = one.trajectory
+            for t in np.nonzero(path.served.any(axis=1))[0]:
+                _, _, times = start_turn_times(
+                    jnp.asarray(path.positions_m[t + 1], jnp.float32),
+                    jnp.asarray(path.served[t]),
+                    jnp.asarray(path.bd_xy_m, jnp.float32),
+                    config,
+                    env.antenna,
+                )
+                turning += float(path.ma_time_s[t])
+                oracle += float(jnp.min(times))
     r = np.asarray(rows).mean(axis=0)
     print(f"{args.antenna.upper()}, sigma {args.sigma:g} m, layout {args.layout_seed}, {args.draws} draws")
     print(f"closed loop : {r[0]:6.2f} s, {r[1]:6.1f} m flown, {r[2]:5.2f} s at hover points, "
-          f"{r[3]:5.1f} decisions, {r[4]:4.1f} repairs")  # fmt: skip
-    print(f"clairvoyant : {r[5]:6.2f} s, {r[6]:6.1f} m tour,  {r[7]:5.2f} s at hover points")
-    print(f"ratio {r[0] / r[5]:.3f}; the gap {r[0] - r[5]:.2f} s: {(r[1] - r[6]) / speed:.2f} s of distance, "
-          f"{r[2] - r[7]:.2f} s at hover points")  # fmt: skip
+          f"{r[3]:5.1f} decisions, {batch.repairs.mean():4.1f} repairs")  # fmt: skip
+    print(f"clairvoyant : {r[4]:6.2f} s, {r[5]:6.1f} m tour,  {r[6]:5.2f} s at hover points")
+    print(f"ratio {r[0] / r[4]:.3f}; the gap {r[0] - r[4]:.2f} s: {(r[1] - r[5]) / speed:.2f} s of distance, "
+          f"{r[2] - r[6]:.2f} s at hover points")  # fmt: skip
     n = min(args.replays, args.draws)
     if n:
         print(f"MA turning per mission ({n} replays): {turning / n:.2f} s as flown, "
