@@ -31,9 +31,10 @@ it costs only the tracing it would have saved.
 A program's compiled code is kept as well, beside it in ``executables/`` (XLA's executable, serialised by
 ``jax.experimental.serialize_executable``), keyed by the program's key and the machine that compiled it
 (:func:`machine_fingerprint`: the CPU's model and flags, the XLA flags and options): a later process on
-the same machine loads it and calls it without lowering the program or asking the compilation cache,
-which was half of a repeated ``mauav plan --method policy`` call (lowering 8 programs, and the LAPACK
-set-up JAX runs for any exported program on the CPU, which imports SciPy). A program that calls LAPACK
+the same machine loads it and calls it without lowering the program or asking the compilation cache
+(for a repeated ``mauav plan --method policy`` call: lowering its 8 programs, and the LAPACK set-up JAX
+runs for any exported program on the CPU, which imports SciPy; the call took 2.85-3.07 s instead of
+3.04-3.71 s on the 2-core test machine). A program that calls LAPACK
 is not kept so (its kernels need that set-up); a file that fails its checksum or cannot be loaded is
 compiled again. Only the user's folder holds executables, never the package (they are machine code).
 
